@@ -1,0 +1,181 @@
+#!/usr/bin/env bash
+# Create or update the project's environment in <repo>/.venv (idempotent).
+#
+#   1. find a Python 3.12 (the ROS 2 Jazzy wheels on PyPI are cp312 only)
+#   2. create .venv/ and install requirements.txt (exact pins) into it
+#   3. build src/touch_msgs with CMake in a staging dir, install it into the
+#      venv prefix only when the whole build succeeded
+#   4. install the root package (touch_localization) editable, so its console
+#      scripts are in .venv/bin and source edits need no reinstall
+#
+# Every step is skipped when its inputs are unchanged (stamps in
+# .venv/.touch-stamps/); a second run with nothing changed takes a few seconds.
+# Nothing is written outside the repository and its .venv/.
+#
+# Environment:
+#   TOUCH_PYTHON   use this Python 3.12 interpreter instead of searching
+#   TOUCH_JOBS     parallel build jobs (default: number of cores)
+#   TOUCH_SETUP_QUIET=1   print only what is done, not what is up to date
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="$REPO/.venv"
+STAMPS="$VENV/.touch-stamps"
+WORK="$VENV/.touch-build"
+REQ="$REPO/requirements.txt"
+MSGS_SRC="$REPO/src/touch_msgs"
+
+say() { printf '[setup] %s\n' "$*"; }
+info() { [[ "${TOUCH_SETUP_QUIET:-0}" == 1 ]] || say "$@"; }
+die() { printf '[setup] ERROR: %s\n' "$*" >&2; exit 1; }
+
+# ---------------------------------------------------------------- Python 3.12
+is_py312() {  # prints the interpreter's real path when it is a usable CPython 3.12
+  "$1" - <<'EOF' 2>/dev/null
+import sys, venv, ensurepip  # venv + ensurepip: Debian splits them off (python3.12-venv)
+assert sys.version_info[:2] == (3, 12) and sys.implementation.name == "cpython"
+print(sys.executable)
+EOF
+}
+
+find_python() {
+  local cand real
+  local -a cands=()
+  if [[ -n "${TOUCH_PYTHON:-}" ]]; then
+    real="$(is_py312 "$TOUCH_PYTHON")" || die "TOUCH_PYTHON=$TOUCH_PYTHON is not a usable CPython 3.12 (with venv/ensurepip)"
+    echo "$real"; return
+  fi
+  command -v python3.12 >/dev/null 2>&1 && cands+=("$(command -v python3.12)")
+  if command -v pyenv >/dev/null 2>&1; then
+    local root; root="$(pyenv root 2>/dev/null || true)"
+    if [[ -n "$root" ]]; then
+      # newest 3.12.x first
+      while IFS= read -r cand; do cands+=("$cand"); done < <(
+        ls -d "$root"/versions/3.12*/bin/python3.12 2>/dev/null | sort -t. -k2,2n -k3,3n -r)
+    fi
+  fi
+  command -v python3 >/dev/null 2>&1 && cands+=("$(command -v python3)")
+  for cand in "${cands[@]}"; do
+    if real="$(is_py312 "$cand")"; then echo "$real"; return; fi
+  done
+  cat >&2 <<'EOF'
+[setup] ERROR: no Python 3.12 found (the ROS 2 Jazzy wheels on PyPI are built for CPython 3.12 only).
+[setup] Looked at: python3.12 on PATH, $(pyenv root)/versions/3.12*/bin/python3.12, python3.
+[setup] Get one, then run scripts/setup.sh again:
+[setup]   Ubuntu 24.04:  sudo apt install python3.12 python3.12-venv
+[setup]   pyenv:         pyenv install 3.12
+[setup]   or point TOUCH_PYTHON at a Python 3.12 interpreter.
+[setup] Nothing was created.
+EOF
+  exit 1
+}
+
+# ------------------------------------------------------------------- helpers
+hash_files() {  # sha256 over the names and contents of the given files
+  local f
+  for f in "$@"; do printf '%s\n' "${f#"$REPO"/}"; cat "$f"; done | sha256sum | cut -d' ' -f1
+}
+stamp_ok() { [[ -f "$STAMPS/$1" && "$(cat "$STAMPS/$1")" == "$2" ]]; }
+stamp_set() { mkdir -p "$STAMPS"; printf '%s\n' "$2" > "$STAMPS/$1"; }
+
+check_build_tools() {
+  command -v cmake >/dev/null 2>&1 || die "cmake not found: touch_msgs needs CMake >= 3.21 (apt install cmake, or pip install cmake)"
+  local v; v="$(cmake --version | head -n1 | awk '{print $3}')"
+  if ! printf '3.21\n%s\n' "$v" | sort -V -C; then
+    die "CMake $v is too old: touch_msgs needs CMake >= 3.21 (cmake_language(DEFER))"
+  fi
+  command -v "${CC:-cc}" >/dev/null 2>&1 || die "no C compiler (cc) found: install gcc or clang"
+  command -v "${CXX:-c++}" >/dev/null 2>&1 || die "no C++ compiler (c++) found: install g++ or clang++"
+}
+
+# ------------------------------------------------------------------- 1. venv
+# Check the build tools before anything is created.
+check_build_tools
+if [[ -x "$VENV/bin/python" ]] && is_py312 "$VENV/bin/python" >/dev/null; then
+  PY="$VENV/bin/python"
+else
+  BASE_PY="$(find_python)"
+  if [[ -e "$VENV" ]]; then
+    say "existing .venv is not a working Python 3.12 venv: recreating it"
+    rm -rf "$VENV"
+  fi
+  say "creating .venv with $BASE_PY"
+  "$BASE_PY" -m venv "$VENV" || { rm -rf "$VENV"; die "could not create $VENV with $BASE_PY"; }
+  PY="$VENV/bin/python"
+fi
+PYVER="$("$PY" -c 'import sys; print(sys.version)')"
+
+# The venv is the ament prefix; the build and the generators need to see it.
+export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export PATH="$VENV/bin:$PATH"
+export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
+
+# ----------------------------------------------------------- 2. dependencies
+DEPS_HASH="$(printf '%s\n%s\n' "$PYVER" "$(hash_files "$REQ")" | sha256sum | cut -d' ' -f1)"
+if stamp_ok deps "$DEPS_HASH"; then
+  info "dependencies up to date"
+else
+  say "installing pinned dependencies from requirements.txt (first time: several minutes)"
+  rm -f "$STAMPS/deps"
+  "$PY" -m pip install -r "$REQ" || die "pip install -r requirements.txt failed (see above)"
+  stamp_set deps "$DEPS_HASH"
+fi
+
+# -------------------------------------------------------------- 3. touch_msgs
+mapfile -t MSGS_FILES < <(cd "$MSGS_SRC" && find CMakeLists.txt package.xml cmake msg action srv \
+  -type f 2>/dev/null | LC_ALL=C sort | sed "s|^|$MSGS_SRC/|")
+MSGS_HASH="$(printf '%s\n%s\n' "$DEPS_HASH" "$(hash_files "${MSGS_FILES[@]}")" | sha256sum | cut -d' ' -f1)"
+MSGS_MANIFEST="$STAMPS/touch_msgs.files"
+if stamp_ok touch_msgs "$MSGS_HASH" && [[ -f "$VENV/lib/python3.12/site-packages/touch_msgs/__init__.py" ]]; then
+  info "touch_msgs up to date"
+else
+  say "building touch_msgs (about 15-30 s)"
+  BUILD="$WORK/touch_msgs/build"
+  STAGE="$WORK/touch_msgs/stage"
+  LOG="$WORK/touch_msgs/build.log"
+  mkdir -p "$BUILD"
+  rm -rf "$STAGE"
+  # Configure with the venv as the install prefix (files that embed the prefix
+  # get the final one), but install into the staging dir: the venv is changed
+  # only after the whole build succeeded.
+  if ! {
+    cmake -S "$MSGS_SRC" -B "$BUILD" \
+      -DCMAKE_INSTALL_PREFIX="$VENV" \
+      -DCMAKE_BUILD_TYPE=Release \
+      -DBUILD_TESTING=OFF \
+      -DPython3_EXECUTABLE="$VENV/bin/python3" \
+      -DPYTHON_EXECUTABLE="$VENV/bin/python3" &&
+    cmake --build "$BUILD" -j "${TOUCH_JOBS:-$(nproc 2>/dev/null || echo 2)}" &&
+    cmake --install "$BUILD" --prefix "$STAGE"
+  } >"$LOG" 2>&1; then
+    grep -n -i -E -B2 -A12 'error|exception|traceback' "$LOG" | head -n 80 >&2 || tail -n 60 "$LOG" >&2
+    rm -rf "$STAGE"
+    die "touch_msgs failed to build (full log: ${LOG#"$REPO"/}); the environment was left as it was"
+  fi
+  # Swap: remove what the previous build installed, then copy the new files in.
+  if [[ -f "$MSGS_MANIFEST" ]]; then
+    while IFS= read -r f; do rm -f "$VENV/$f"; done < "$MSGS_MANIFEST"
+  fi
+  (cd "$STAGE" && find . -type f -o -type l | sed 's|^\./||' | LC_ALL=C sort) > "$MSGS_MANIFEST.new"
+  cp -a "$STAGE/." "$VENV/"
+  mv "$MSGS_MANIFEST.new" "$MSGS_MANIFEST"
+  rm -rf "$STAGE"
+  stamp_set touch_msgs "$MSGS_HASH"
+  say "touch_msgs installed into .venv"
+fi
+
+# -------------------------------------------------------- 4. root package
+mkdir -p "$WORK"
+ROOT_HASH="$(printf '%s\n%s\n' "$DEPS_HASH" "$(hash_files "$REPO/setup.py" "$REPO/setup.cfg" "$REPO/package.xml")" | sha256sum | cut -d' ' -f1)"
+if stamp_ok root "$ROOT_HASH" && [[ -x "$VENV/bin/localizer_node" ]]; then
+  info "touch_localization (editable) up to date"
+else
+  say "installing touch_localization (editable)"
+  rm -f "$STAMPS/root"
+  "$PY" -m pip install --no-deps --no-build-isolation -e "$REPO" >"$WORK/root-install.log" 2>&1 \
+    || { cat "$WORK/root-install.log" >&2; die "pip install -e . failed (see above)"; }
+  stamp_set root "$ROOT_HASH"
+fi
+
+info "environment ready: source scripts/env.sh (or run scripts/test.sh, scripts/demo.sh)"

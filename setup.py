@@ -1,0 +1,55 @@
+"""Root ament_python package ``touch_localization``.
+
+Provides the Python packages ``touch_localizer`` and ``touch_sim_fr3`` (in src/)
+and their console scripts (see docs/ARCHITECTURE.md). Installed editable into
+.venv by scripts/setup.sh; built by colcon on a real ROS 2 Jazzy install, where
+setup.cfg sends the scripts to lib/touch_localization for ``ros2 run``.
+"""
+from glob import glob
+import os
+
+from setuptools import setup
+
+PACKAGE = 'touch_localization'
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def files_in(folder):
+    """Plain files directly inside ``folder`` (relative to this file), sorted."""
+    paths = glob(os.path.join(HERE, folder, '*'))
+    return sorted(os.path.relpath(p, HERE) for p in paths if os.path.isfile(p))
+
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=['touch_localizer', 'touch_sim_fr3'],
+    package_dir={'': 'src'},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', files_in('config')),
+        ('share/' + PACKAGE + '/maps', files_in('maps')),
+    ],
+    install_requires=['setuptools'],
+    # colcon runs pytest only when the test deps are declared this way
+    # (with tests_require it silently falls back to unittest).
+    extras_require={'test': ['pytest']},
+    zip_safe=False,
+    maintainer='Touch Localization Maintainers',
+    maintainer_email='maintainers@touch-localization.example.org',
+    description='Touch-based hole localization for robotic assembly (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'localizer_node = touch_localizer.localizer_node:main',
+            'sim_node = touch_sim_fr3.sim_node:main',
+            'touch-map = touch_localizer.map_cli:main',
+            'touch-bench = touch_localizer.bench_cli:main',
+            'touch-sim-bench = touch_sim_fr3.bench_cli:main',
+            'touch-localize = touch_localizer.localize_cli:main',
+            'touch-record = touch_localizer.recorder:main',
+            'touch-replay = touch_localizer.replay_cli:main',
+        ],
+    },
+)

@@ -1,0 +1,28 @@
+"""Localizer node (PLACEHOLDER from issue 2; issue 5 replaces it).
+
+Starts, says it is a placeholder, spins until SIGINT/SIGTERM, exits 0.
+Proves that the console script, rclpy and the touch_msgs types work.
+"""
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from touch_msgs.action import Localize  # noqa: F401  (proves the interfaces are installed)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = Node('localizer_node')
+    node.get_logger().info('localizer_node placeholder started (the localizer arrives with issue 5)')
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
