@@ -149,7 +149,7 @@ else
     cmake --build "$BUILD" -j "${TOUCH_JOBS:-$(nproc 2>/dev/null || echo 2)}" &&
     cmake --install "$BUILD" --prefix "$STAGE"
   } >"$LOG" 2>&1; then
-    grep -n -i -E -B2 -A12 'error|exception|traceback' "$LOG" | head -n 80 >&2 || tail -n 60 "$LOG" >&2
+    grep -i -E -B2 -A12 'error|exception|traceback' "$LOG" | head -n 80 >&2 || tail -n 60 "$LOG" >&2
     rm -rf "$STAGE"
     die "touch_msgs failed to build (full log: ${LOG#"$REPO"/}); the environment was left as it was"
   fi
@@ -177,5 +177,14 @@ else
     || { cat "$WORK/root-install.log" >&2; die "pip install -e . failed (see above)"; }
   stamp_set root "$ROOT_HASH"
 fi
+# An editable install skips setup.py's data_files. Register the package in the venv's
+# ament index anyway, its share/ dir linking back to the repository (edits stay live), so
+# get_package_share_directory('touch_localization') works here as on a colcon install.
+SHARE="$VENV/share/touch_localization"
+mkdir -p "$SHARE" "$VENV/share/ament_index/resource_index/packages"
+: > "$VENV/share/ament_index/resource_index/packages/touch_localization"
+for item in package.xml config maps; do
+  [[ "$(readlink "$SHARE/$item" 2>/dev/null)" == "$REPO/$item" ]] || ln -sfn "$REPO/$item" "$SHARE/$item"
+done
 
 info "environment ready: source scripts/env.sh (or run scripts/test.sh, scripts/demo.sh)"

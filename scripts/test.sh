@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Run the test suite: sets up the environment when needed (scripts/setup.sh), then pytest.
+#   scripts/test.sh                  every test in test/ except those marked slow
+#   scripts/test.sh -m slow          only the slow ones;  scripts/test.sh -m ""  all of them
+#   scripts/test.sh test/test_x.py -k name -x    any pytest arguments
+# Works from any directory. Exits non-zero when a test fails or when no test ran.
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+TOUCH_SETUP_QUIET=1 "$REPO/scripts/setup.sh"
+# shellcheck source=env.sh
+source "$REPO/scripts/env.sh"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST  # tests never leave this machine
+cd "$REPO"
+
+# Test paths default to test/ unless the arguments name some.
+have_path=0
+for a in "$@"; do
+  if [[ "$a" != -* && ( -e "${a%%::*}" ) ]]; then have_path=1; fi
+done
+paths=()
+[[ $have_path == 1 ]] || paths=(test)
+
+set +e
+python -m pytest -m "not slow" -ra "${paths[@]}" "$@"
+rc=$?
+set -e
+if [[ $rc == 5 ]]; then
+  echo "[test] ERROR: pytest collected no tests (exit 5): nothing was tested" >&2
+fi
+exit $rc
