@@ -34,7 +34,7 @@ is_py312() {  # prints the interpreter's real path when it is a usable CPython 3
   "$1" - <<'EOF' 2>/dev/null
 import sys, venv, ensurepip  # venv + ensurepip: Debian splits them off (python3.12-venv)
 assert sys.version_info[:2] == (3, 12) and sys.implementation.name == "cpython"
-print(sys.executable)
+print(getattr(sys, "_base_executable", sys.executable))  # the real interpreter, also when run from a venv
 EOF
 }
 

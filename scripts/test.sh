@@ -11,18 +11,23 @@ TOUCH_SETUP_QUIET=1 "$REPO/scripts/setup.sh"
 # shellcheck source=env.sh
 source "$REPO/scripts/env.sh"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST  # tests never leave this machine
-cd "$REPO"
 
-# Test paths default to test/ unless the arguments name some.
+# Paths among the arguments are relative to the caller's directory: make them absolute,
+# since pytest runs from the repository. Without any, the suite is test/.
+args=()
 have_path=0
 for a in "$@"; do
-  if [[ "$a" != -* && ( -e "${a%%::*}" ) ]]; then have_path=1; fi
+  if [[ "$a" != -* && -e "${a%%::*}" ]]; then
+    case "$a" in /*) ;; *) a="$PWD/$a" ;; esac
+    have_path=1
+  fi
+  args+=("$a")
 done
-paths=()
-[[ $have_path == 1 ]] || paths=(test)
+[[ $have_path == 1 ]] || args+=("$REPO/test")
+cd "$REPO"
 
 set +e
-python -m pytest -m "not slow" -ra "${paths[@]}" "$@"
+python -m pytest -m "not slow" -ra "${args[@]}"
 rc=$?
 set -e
 if [[ $rc == 5 ]]; then
