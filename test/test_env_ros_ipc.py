@@ -202,10 +202,11 @@ def test_localize_goal_returns_feedback_and_result(rclpy_context, start_child, s
         assert spin_until(executor, sent.done, REPLY_TIMEOUT), 'no answer to the goal request'
         handle = sent.result()
         assert handle.accepted
+        # rclpy drops a goal's feedback that it handles after the goal's result, so collect
+        # the feedback first, then ask for the result (the server keeps it).
+        spin_until(executor, lambda: len(feedback) >= 3, REPLY_TIMEOUT)
         result_future = handle.get_result_async()
         assert spin_until(executor, result_future.done, REPLY_TIMEOUT), 'no result'
-        # Feedback and result travel on different channels: allow the last feedback to land.
-        spin_until(executor, lambda: len(feedback) >= 3, 5.0)
 
         answer = result_future.result()
         assert answer.status == GoalStatus.STATUS_SUCCEEDED
