@@ -89,16 +89,28 @@ check_build_tools() {
 }
 
 # ------------------------------------------------------------------- 1. venv
-# Check the build tools before anything is created.
+# Check the build tools and find the interpreter before anything is created.
 check_build_tools
-if [[ -x "$VENV/bin/python" ]] && is_py312 "$VENV/bin/python" >/dev/null; then
+venv_ok() { [[ -x "$VENV/bin/python" ]] && is_py312 "$VENV/bin/python" >/dev/null; }
+BASE_PY=""
+venv_ok || BASE_PY="$(find_python)"
+
+# One setup at a time per checkout (test.sh and demo.sh may start together).
+LOCK_NAME=.touch-setup.lock
+mkdir -p "$VENV"
+if command -v flock >/dev/null 2>&1; then
+  exec 9>"$VENV/$LOCK_NAME"
+  flock 9
+fi
+if venv_ok; then
   PY="$VENV/bin/python"
 else
-  BASE_PY="$(find_python)"
-  if [[ -e "$VENV" ]]; then
+  [[ -n "$BASE_PY" ]] || BASE_PY="$(find_python)"
+  if [[ -e "$VENV/pyvenv.cfg" ]]; then
     say "existing .venv is not a working Python 3.12 venv: recreating it"
-    rm -rf "$VENV"
   fi
+  # Empty it but keep the lock file, which other setups may be waiting on.
+  find "$VENV" -mindepth 1 -maxdepth 1 ! -name "$LOCK_NAME" -exec rm -rf {} +
   say "creating .venv with $BASE_PY"
   "$BASE_PY" -m venv "$VENV" || { rm -rf "$VENV"; die "could not create $VENV with $BASE_PY"; }
   PY="$VENV/bin/python"
