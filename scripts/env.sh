@@ -3,7 +3,7 @@
 # It puts .venv/bin first on PATH and sets what the ROS 2 nodes and builds need:
 # AMENT_PREFIX_PATH / CMAKE_PREFIX_PATH (the venv is the ament prefix),
 # LD_LIBRARY_PATH (the venv's lib/ and the wheels' ros_*.libs) and
-# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless already set. Run
+# ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and ROS_LOG_DIR=<repo>/log/ros unless already set. Run
 # scripts/setup.sh first (scripts/test.sh and scripts/demo.sh do that for you).
 # Sourcing it twice adds nothing twice.
 
@@ -42,6 +42,7 @@ done
 _touch_prepend LD_LIBRARY_PATH "$_touch_venv/lib"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+export ROS_LOG_DIR="${ROS_LOG_DIR:-$_touch_repo/log/ros}"  # node logs stay in the checkout, not ~/.ros
 export TOUCH_REPO="$_touch_repo"
 
 unset _touch_env_file _touch_repo _touch_venv _touch_cur _touch_libs

@@ -16,6 +16,8 @@
 #   TOUCH_PYTHON   use this Python 3.12 interpreter instead of searching
 #   TOUCH_JOBS     parallel build jobs (default: number of cores)
 #   TOUCH_SETUP_QUIET=1   print only what is done, not what is up to date
+#   PIP_CACHE_DIR  let pip cache downloads there (default: no cache, nothing written
+#                  outside the repository)
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -122,6 +124,9 @@ export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export PATH="$VENV/bin:$PATH"
 export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
+# Write nothing outside the repository: no pip cache in ~/.cache unless the user asks for
+# one by setting PIP_CACHE_DIR.
+[[ -n "${PIP_CACHE_DIR:-}" ]] || export PIP_NO_CACHE_DIR=1
 
 # ----------------------------------------------------------- 2. dependencies
 DEPS_HASH="$(printf '%s\n%s\n' "$PYVER" "$(hash_files "$REQ")" | sha256sum | cut -d' ' -f1)"

@@ -1,6 +1,5 @@
 cmake_minimum_required(VERSION 3.21)
-project(touch_msgs NONE)
-enable_language(C CXX)
+project(touch_msgs C CXX)
 
 # The ROS 2 wheels from PyPI export include paths of their build machine
 # (/opt/python/...); this module repoints them at this machine's Python and
