@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -171,6 +172,24 @@ def test_contact_published_in_one_process_arrives_in_another(rclpy_context, star
         node.destroy_node()
 
 
+def call_with_retry(executor, spin_until, make_request, total=REPLY_TIMEOUT, per_try=5.0):
+    """Send a request (``make_request() -> Future``) until one is answered; return its Future or None.
+
+    Why retry: a service reply is lost when the server has not yet matched the client's
+    reply reader (discovery is asynchronous on each side; client.server_is_ready() only
+    shows the client's side). On a loaded machine that window lasts seconds. Goal and
+    result requests are idempotent for the test server, so asking again is safe.
+    """
+    futures = []
+    deadline = time.monotonic() + total
+    while time.monotonic() < deadline:
+        futures.append(make_request())
+        if spin_until(executor, lambda: any(f.done() for f in futures),
+                      min(per_try, deadline - time.monotonic())):
+            return next(f for f in futures if f.done())
+    return None
+
+
 def make_goal(max_touches):
     goal = Localize.Goal(map_name='audio_socket', method='alg1', max_touches=max_touches,
                          touch_timeout=5.0, base_height_known=True, base_height=0.1)
@@ -192,21 +211,24 @@ def test_localize_goal_returns_feedback_and_result(rclpy_context, start_child, s
         assert ready, f'/localize not available within {DISCOVERY_TIMEOUT} s'
 
         # A goal the server's goal callback rejects.
-        rejected = client.send_goal_async(make_goal(max_touches=0))
-        assert spin_until(executor, rejected.done, REPLY_TIMEOUT), 'no answer to the goal request'
+        rejected = call_with_retry(executor, spin_until, lambda: client.send_goal_async(make_goal(max_touches=0)))
+        assert rejected is not None, 'no answer to the goal request'
         assert not rejected.result().accepted
 
         feedback = []
-        sent = client.send_goal_async(make_goal(max_touches=7),
-                                      feedback_callback=lambda m: feedback.append(m.feedback.state))
-        assert spin_until(executor, sent.done, REPLY_TIMEOUT), 'no answer to the goal request'
+        sent = call_with_retry(executor, spin_until, lambda: client.send_goal_async(
+            make_goal(max_touches=7),
+            feedback_callback=lambda m: feedback.append((bytes(m.goal_id.uuid), m.feedback.state))))
+        assert sent is not None, 'no answer to the goal request'
         handle = sent.result()
         assert handle.accepted
+        # Feedback of this goal only (a retried request may have started a twin goal).
+        ours = lambda: [state for uuid, state in feedback if uuid == bytes(handle.goal_id.uuid)]  # noqa: E731
         # rclpy drops a goal's feedback that it handles after the goal's result, so collect
         # the feedback first, then ask for the result (the server keeps it).
-        spin_until(executor, lambda: len(feedback) >= 3, REPLY_TIMEOUT)
-        result_future = handle.get_result_async()
-        assert spin_until(executor, result_future.done, REPLY_TIMEOUT), 'no result'
+        spin_until(executor, lambda: len(ours()) >= 3, REPLY_TIMEOUT)
+        result_future = call_with_retry(executor, spin_until, handle.get_result_async)
+        assert result_future is not None, 'no result'
 
         answer = result_future.result()
         assert answer.status == GoalStatus.STATUS_SUCCEEDED
@@ -216,8 +238,8 @@ def test_localize_goal_returns_feedback_and_result(rclpy_context, start_child, s
         assert result.hole_position.header.frame_id == 'fr3_link0'
         assert (result.hole_position.point.x, result.hole_position.point.y) == (0.45, -0.05)
         assert result.message == 'alg1 on audio_socket'
-        assert [s.touches for s in feedback] == [1, 2, 3]
-        assert all(s.method == 'alg1' and s.estimate.z == 0.12 for s in feedback)
+        assert [s.touches for s in ours()] == [1, 2, 3]
+        assert all(s.method == 'alg1' and s.estimate.z == 0.12 for s in ours())
         stop_and_check_clean_exit(server)
     finally:
         client.destroy()
