@@ -28,14 +28,18 @@ REPLY_TIMEOUT = 20.0
 
 # Publishes one fixed Contact (fields from argv) every 50 ms while a subscriber is matched.
 PUBLISHER = textwrap.dedent(f'''
-    import sys, time
+    import signal, sys, threading, time
     import rclpy
-    from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
     from geometry_msgs.msg import Point
     from touch_msgs.msg import Contact
 
+    # Own handlers (as the nodes do): rclpy's would shut the context down under a running spin.
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     target_id, force, n = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('contact_publisher')
     pub = node.create_publisher(Contact, '/touch/contact', 10)
     msg = Contact(target_id=target_id, status=Contact.CONTACT, force=force, travel=0.0042,
@@ -50,11 +54,8 @@ PUBLISHER = textwrap.dedent(f'''
 
     node.create_timer(0.05, tick)
     deadline = time.monotonic() + {CHILD_LIFETIME}
-    try:
-        while rclpy.ok() and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    while not stop.is_set() and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.1)
     node.destroy_node()
     rclpy.try_shutdown()
 ''')
@@ -62,14 +63,18 @@ PUBLISHER = textwrap.dedent(f'''
 # A minimal Localize server: rejects max_touches == 0; otherwise sends N feedbacks
 # (touches = 1..N, N = min(max_touches, 3)) and succeeds with the initial guess as the hole.
 SERVER = textwrap.dedent(f'''
-    import time
+    import signal, threading, time
     import rclpy
     from rclpy.action import ActionServer, CancelResponse, GoalResponse
     from rclpy.callback_groups import ReentrantCallbackGroup
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
     from touch_msgs.action import Localize
 
-    rclpy.init()
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node('minimal_localize_server')
 
     def on_goal(request):
@@ -101,11 +106,8 @@ SERVER = textwrap.dedent(f'''
     executor = MultiThreadedExecutor(num_threads=2)
     executor.add_node(node)
     deadline = time.monotonic() + {CHILD_LIFETIME}
-    try:
-        while rclpy.ok() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    while not stop.is_set() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
     executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()
