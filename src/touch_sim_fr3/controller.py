@@ -1,0 +1,202 @@
+"""Cartesian impedance control of the probe tip on the controller's own Pinocchio model.
+
+The law (libfranka / franka_ros2 Cartesian impedance example, plus the terms measured in
+shared/notes/sim-facts.md to reach 0.1 mm against the FR3's joint friction):
+
+    tau = J^T [ -K e - D (J dq - v_d) - K_i int(e) ]
+          + N (k_n (q_n - q) - 2 sqrt(k_n) dq)          nullspace posture
+          + c_f f_c tanh(tau_c / eps)                     static-friction feed-forward
+          + C(q, dq) dq + g(q)                            (libfranka adds g itself; the sim not)
+
+e = tip pose error (position; log3 for rotation, world axes), D = 2 zeta sqrt(K Lambda) per
+axis with the task-space inertia Lambda, N = I - J^T (J J^T + lambda I)^-1 J. The integrator
+is clamped and can be frozen along one axis (the approach axis in contact). The output obeys
+the FR3's torque limits and its 1 Nm/ms torque-rate limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .robot_model import TORQUE_LIMITS, TORQUE_RATE_LIMIT, PinocchioModel
+
+
+@dataclass
+class ImpedanceGains:
+    k_lateral: float = 6000.0  # N/m
+    k_normal_stiff: float = 6000.0  # N/m: along the approach axis while moving
+    k_normal_touch: float = 400.0  # N/m: along the approach axis while descending/pressing
+    k_rot: float = 300.0  # Nm/rad
+    damping_ratio: float = 1.0
+    k_i_per_s: float = 5.0  # integral gain as a multiple of K per second (k_i = 5 K /s)
+    i_force_max: float = 6.0  # N: clamp of the integral force per axis
+    i_torque_max: float = 1.0  # Nm: clamp of the integral torque per axis
+    k_null: float = 20.0  # Nm/rad nullspace posture stiffness
+    null_lambda: float = 1e-8  # damping of (J J^T + lambda I)^-1 (1e-4 leaks, sim-facts)
+    friction_ff: float = 0.9  # fraction of the joint friction fed forward
+    friction_eps: float = 0.2  # Nm: tanh width (stays under the 1 Nm/ms rate limit)
+    friction_vel_eps: float = 0.002  # rad/s: tanh width of the desired-motion friction term
+    friction_vel_source: str = "measured"  # "measured" dq, "desired" J^+ v_d, or "none"
+
+
+class CartesianImpedance:
+    """Tip-frame impedance controller; call ``torque(q, dq)`` once per 1 ms control cycle."""
+
+    def __init__(self, pmodel: PinocchioModel, gains: ImpedanceGains, friction: np.ndarray,
+                 dt: float = 0.001):
+        self.pm = pmodel
+        self.model, self.data, self.fid = pmodel.model, pmodel.data, pmodel.tip_frame
+        self.gains = gains
+        self.dt = dt
+        self.friction = np.asarray(friction, dtype=float)
+        self.q_null = np.zeros(7)
+        self.p_d = np.zeros(3)
+        self.R_d = np.eye(3)
+        self.v_d = np.zeros(6)
+        self.f_ff = np.zeros(6)
+        self.moving = False
+        # The measured-velocity friction term chatters against a stiff contact: the touch
+        # turns it off at contact onset (then only the torque-direction term remains).
+        self.velocity_friction = True
+        self.axis = np.array([0.0, 0.0, -1.0])
+        self.K = np.zeros((6, 6))
+        self.D = np.zeros((6, 6))
+        self.Ki = np.zeros((6, 6))
+        self.i_mask = np.eye(6)
+        self.i_limit = np.zeros(6)
+        self.integral = np.zeros(6)
+        self.tau_prev: np.ndarray | None = None
+        self.lam = np.diag([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
+        self.p = np.zeros(3)
+        self.R = np.eye(3)
+        self.e = np.zeros(6)
+        self.k_normal = gains.k_normal_stiff
+        self._eye7 = np.eye(7)
+        self._lam_eye = gains.null_lambda * np.eye(6)
+
+    # ---- model queries -------------------------------------------------------------------
+    def tip_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tip centre position and orientation from the controller's forward kinematics."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        oMf = self.data.oMf[self.fid]
+        return oMf.translation.copy(), oMf.rotation.copy()
+
+    def update_inertia(self, q: np.ndarray) -> None:
+        """Task-space inertia Lambda = (J M^-1 J^T)^-1 at q (for the damping design)."""
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        self.lam = np.linalg.inv(J @ np.linalg.solve(M, J.T) + 1e-9 * np.eye(6))
+        self._design()
+
+    # ---- setpoints and gains -------------------------------------------------------------
+    def set_axis_stiffness(self, axis: np.ndarray, k_normal: float) -> None:
+        """Stiffness k_normal along ``axis`` (unit, world), k_lateral across it."""
+        self.axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+        self.k_normal = float(k_normal)
+        self._design()
+
+    def freeze_integrator_along_axis(self, frozen: bool) -> None:
+        a = self.axis
+        P = np.eye(6)
+        if frozen:
+            P[:3, :3] -= np.outer(a, a)
+            # Drop what the integrator holds along the axis: that axis is force-controlled now.
+            self.integral[:3] -= a * (a @ self.integral[:3])
+        self.i_mask = P
+
+    def reset_integrator(self) -> None:
+        self.integral[:] = 0.0
+
+    def _design(self) -> None:
+        g = self.gains
+        a = self.axis
+        Pa = np.outer(a, a)
+        Pl = np.eye(3) - Pa
+        K = np.zeros((6, 6))
+        K[:3, :3] = g.k_lateral * Pl + self.k_normal * Pa
+        K[3:, 3:] = g.k_rot * np.eye(3)
+        # Damping per principal direction: 2 zeta sqrt(k m), m = direction's task inertia.
+        lam_p = self.lam[:3, :3]
+        m_a = float(a @ lam_p @ a)
+        m_l = float(np.trace(Pl @ lam_p) / 2)
+        D = np.zeros((6, 6))
+        D[:3, :3] = 2 * g.damping_ratio * (np.sqrt(g.k_lateral * m_l) * Pl
+                                           + np.sqrt(self.k_normal * m_a) * Pa)
+        m_r = float(np.trace(self.lam[3:, 3:]) / 3)
+        D[3:, 3:] = 2 * g.damping_ratio * np.sqrt(g.k_rot * m_r) * np.eye(3)
+        self.K, self.D = K, D
+        Ki = np.zeros((6, 6))
+        Ki[:3, :3] = g.k_i_per_s * g.k_lateral * Pl + g.k_i_per_s * g.k_normal_stiff * Pa
+        Ki[3:, 3:] = g.k_i_per_s * g.k_rot * np.eye(3)
+        self.Ki = Ki
+        # Clamp the integral state so that |Ki int| stays under the force/torque clamps.
+        kd = np.diag(Ki).copy()
+        kd[kd <= 0] = 1.0
+        self.i_limit = np.concatenate([np.full(3, g.i_force_max), np.full(3, g.i_torque_max)]) / kd
+
+    def set_target(self, p_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray | None = None,
+                   a_d: np.ndarray | None = None) -> None:
+        """Tip setpoint: position, orientation, linear velocity and acceleration (world)."""
+        self.p_d = p_d
+        self.R_d = R_d
+        self.moving = v_d is not None
+        if v_d is None:
+            self.v_d[:] = 0.0
+        else:
+            self.v_d[:3] = v_d
+            self.v_d[3:] = 0.0
+        if a_d is None:
+            self.f_ff[:] = 0.0
+        else:
+            # Inertial feed-forward Lambda a_d: without it a 1 m/s^2 move lags by mm.
+            self.f_ff[:] = self.lam[:, :3] @ a_d
+
+    def start(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """Initialise the torque-rate limiter at the current gravity/bias torque."""
+        self.tau_prev = pin.nonLinearEffects(self.model, self.data, q, dq).copy()
+
+    # ---- the law ---------------------------------------------------------------------------
+    def torque(self, q: np.ndarray, dq: np.ndarray, integrate: bool = True,
+               extra_force: np.ndarray | None = None) -> np.ndarray:
+        model, data, g = self.model, self.data, self.gains
+        J = pin.computeFrameJacobian(model, data, q, self.fid,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        oMf = data.oMf[self.fid]
+        self.p = p = oMf.translation
+        self.R = R = oMf.rotation
+        e = self.e
+        e[:3] = p - self.p_d
+        e[3:] = pin.log3(R @ self.R_d.T)
+        if integrate:
+            ie = self.integral + self.i_mask @ e * self.dt
+            np.clip(ie, -self.i_limit, self.i_limit, out=ie)
+            self.integral = ie
+        F = -(self.K @ e) - self.D @ (J @ dq - self.v_d) - self.Ki @ self.integral + self.f_ff
+        if extra_force is not None:
+            F[:3] += extra_force
+        # Nullspace projector N = I - J^T (J J^T + lambda I)^-1 J (sim-facts: lambda ~ 1e-8).
+        X = np.linalg.solve(J @ J.T + self._lam_eye, J)
+        N = self._eye7 - J.T @ X
+        tau_c = J.T @ F + N @ (g.k_null * (self.q_null - q) - 2.0 * np.sqrt(g.k_null) * dq)
+        # Friction feed-forward: in the direction of the commanded torque, and, while the
+        # setpoint moves, of the desired joint motion dq_d = J^+ v_d (otherwise a compliant
+        # axis lags by f_c / K, millimetres at 400 N/m).
+        arg = tau_c / g.friction_eps
+        if g.friction_vel_source == "desired":
+            if self.moving:
+                arg = arg + (X.T @ self.v_d) / g.friction_vel_eps
+        elif g.friction_vel_source == "measured" and self.velocity_friction:
+            arg = arg + dq / g.friction_vel_eps
+        tau = tau_c + g.friction_ff * self.friction * np.tanh(arg)
+        tau += pin.nonLinearEffects(model, data, q, dq)
+        prev = self.tau_prev
+        if prev is not None:
+            np.clip(tau, prev - TORQUE_RATE_LIMIT, prev + TORQUE_RATE_LIMIT, out=tau)
+        np.clip(tau, -TORQUE_LIMITS, TORQUE_LIMITS, out=tau)
+        self.tau_prev = tau
+        return tau

@@ -1,0 +1,186 @@
+"""The full MuJoCo scene: FR3 + probe, the object built from its surface grid, a backing plate.
+
+Frames: the robot base ``fr3_link0`` is the world frame. The object's map frame sits at
+``p_robot = R @ p_map + t`` with R = R_map @ Rz(yaw) (R_map: the map's orientation, e.g.
+identity for a socket facing up, a permutation for the Task Board's insertion along x).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from .robot_model import ProbeGeometry, robot_spec
+from .surface import Boxes, SurfaceGrid, merge_boxes
+
+# Named map orientations (columns = robot-frame images of map x, y, z). "-x": the map normal
+# points along the robot's -x (the object faces the robot, the probe moves along +x).
+NORMAL_AXES = {
+    "+z": np.eye(3),
+    "-x": np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+    "+x": np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+    "-y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+    "+y": np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]]),
+}
+
+
+def rot_z(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def quat_wxyz(rot: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(rot, dtype=float).reshape(-1))
+    return q
+
+
+def orientation_from_quat_xyzw(q_xyzw) -> np.ndarray:
+    """Rotation matrix of a ROS-order quaternion (x, y, z, w); must be (nearly) unit."""
+    q = np.asarray(q_xyzw, dtype=float).reshape(-1)
+    if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > 1e-3:
+        raise ValueError(f"map orientation must be a unit quaternion [x, y, z, w], got {q_xyzw!r}")
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.array([q[3], q[0], q[1], q[2]]) / np.linalg.norm(q))
+    return rot.reshape(3, 3)
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the object's map frame is in the robot frame: p_robot = rotation @ p_map + t."""
+
+    map_rotation: np.ndarray  # (3, 3) R_map: the orientation the localizer is told
+    yaw: float  # rad about the map normal, unknown to the localizer
+    translation: np.ndarray  # (3,) m
+
+    @property
+    def rotation(self) -> np.ndarray:
+        return self.map_rotation @ rot_z(self.yaw)
+
+    @property
+    def normal(self) -> np.ndarray:
+        """The map normal (out of the object) in the robot frame."""
+        return self.map_rotation[:, 2].copy()
+
+    def to_robot(self, p_map: np.ndarray) -> np.ndarray:
+        return np.asarray(p_map, dtype=float) @ self.rotation.T + self.translation
+
+    def to_map(self, p_robot: np.ndarray) -> np.ndarray:
+        return (np.asarray(p_robot, dtype=float) - self.translation) @ self.rotation
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    dt: float = 0.001
+    object_depth: float = 0.03  # m: object thickness below its lowest face
+    outside_margin: float = 0.01  # m: the surrounding (outside-region) surface around the grid
+    plate_half: float = 0.15  # m: half size of the backing plate (the table for a socket)
+    tip_friction: float = 0.2
+
+
+@dataclass
+class Scene:
+    model: mujoco.MjModel
+    grid: SurfaceGrid
+    placement: Placement
+    probe: ProbeGeometry
+    boxes: Boxes
+    plate_height: float  # map-frame height of the backing plate's surface
+    info: dict = field(default_factory=dict)
+
+
+def _add_box(body, name, center, half, rgba, collide=True):
+    g = body.add_geom()
+    g.name = name
+    g.type = mujoco.mjtGeom.mjGEOM_BOX
+    g.pos = [float(v) for v in center]
+    g.size = [float(v) for v in half]
+    g.rgba = rgba
+    g.contype = 0
+    g.conaffinity = 1 if collide else 0
+    g.group = 0
+    return g
+
+
+def _object_colors(top: np.ndarray) -> np.ndarray:
+    lo, hi = float(top.min()), float(top.max())
+    s = (top - lo) / (hi - lo) if hi > lo else np.zeros_like(top)
+    return np.stack([0.25 + 0.5 * s, 0.35 + 0.3 * s, 0.45 + 0.1 * s, np.ones_like(s)], axis=1)
+
+
+def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
+                options: SceneOptions = SceneOptions()) -> Scene:
+    """Compile the arm, probe and object (boxes merged from the grid) into one model."""
+    rot = placement.rotation
+    if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0:
+        raise ValueError("placement rotation must be a proper rotation")
+    if not np.all(np.isfinite(placement.translation)):
+        raise ValueError("placement translation must be finite")
+    spec = robot_spec(probe, options.dt)
+    spec.body("probe").geoms  # noqa: B018 - ensure exists
+    spec.geom("probe_tip").friction = [options.tip_friction, 0.005, 0.0001]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.stat.center = [0.4, 0.0, 0.2]
+    spec.stat.extent = 1.0
+
+    boxes = merge_boxes(grid)
+    bottom = float(min(grid.heights.min(), grid.outside_height)) - options.object_depth
+    obj = spec.worldbody.add_body()
+    obj.name = "object"
+    obj.pos = placement.translation.tolist()
+    obj.quat = quat_wxyz(rot).tolist()
+    colors = _object_colors(boxes.top)
+    for i in range(len(boxes.top)):
+        top = boxes.top[i]
+        _add_box(obj, f"obj_{i}", [boxes.center[i, 0], boxes.center[i, 1], (top + bottom) / 2],
+                 [boxes.half[i, 0], boxes.half[i, 1], (top - bottom) / 2], colors[i].tolist())
+    # The outside region's surface around the grid, as the map promises (a frame of 4 boxes).
+    xmin, xmax, ymin, ymax = grid.extent()
+    mg = options.outside_margin
+    h_out = float(grid.outside_height)
+    zc, zh = (h_out + bottom) / 2, (h_out - bottom) / 2
+    gray = [0.55, 0.55, 0.6, 1]
+    if mg > 0:
+        _add_box(obj, "outside_w", [xmin - mg / 2, (ymin + ymax) / 2, zc],
+                 [mg / 2, (ymax - ymin) / 2 + mg, zh], gray)
+        _add_box(obj, "outside_e", [xmax + mg / 2, (ymin + ymax) / 2, zc],
+                 [mg / 2, (ymax - ymin) / 2 + mg, zh], gray)
+        _add_box(obj, "outside_s", [(xmin + xmax) / 2, ymin - mg / 2, zc],
+                 [(xmax - xmin) / 2, mg / 2, zh], gray)
+        _add_box(obj, "outside_n", [(xmin + xmax) / 2, ymax + mg / 2, zc],
+                 [(xmax - xmin) / 2, mg / 2, zh], gray)
+    # Backing plate (the table under a socket; the wall behind a sideways object).
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    _add_box(obj, "plate", [cx, cy, bottom - 0.005], [options.plate_half, options.plate_half, 0.005],
+             [0.45, 0.35, 0.25, 1])
+
+    floor = spec.worldbody.add_geom()
+    floor.name = "floor"
+    floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+    floor.size = [1.0, 1.0, 0.01]
+    floor.pos = [0, 0, -0.0005]
+    floor.rgba = [0.8, 0.8, 0.8, 1]
+    floor.contype = 0
+    floor.conaffinity = 0
+    light = spec.worldbody.add_light()
+    light.pos = [0.5, 0.0, 1.5]
+    light.dir = [0, 0, -1]
+    light.diffuse = [0.8, 0.8, 0.8]
+    centre_robot = placement.to_robot(np.array([cx, cy, h_out]))
+    cam = spec.worldbody.add_camera()
+    cam.name = "overview"
+    cam.mode = mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY
+    cam.targetbody = "object"
+    cam.pos = (centre_robot + np.array([0.45, -0.75, 0.45])).tolist()
+    cam2 = spec.worldbody.add_camera()
+    cam2.name = "closeup"
+    cam2.mode = mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY
+    cam2.targetbody = "object"
+    cam2.pos = (centre_robot + 0.06 * np.array([1.0, -1.5, 1.2])
+                + 0.05 * placement.normal).tolist()
+    model = spec.compile()
+    return Scene(model=model, grid=grid, placement=placement, probe=probe, boxes=boxes,
+                 plate_height=bottom, info={"n_boxes": int(len(boxes.top))})
