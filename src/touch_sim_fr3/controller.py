@@ -26,7 +26,7 @@ from .robot_model import TORQUE_LIMITS, TORQUE_RATE_LIMIT, PinocchioModel
 
 @dataclass
 class ImpedanceGains:
-    k_lateral: float = 6000.0  # N/m
+    k_lateral: float = 10000.0  # N/m
     k_normal_stiff: float = 6000.0  # N/m: along the approach axis while moving
     k_normal_touch: float = 400.0  # N/m: along the approach axis while descending/pressing
     k_rot: float = 300.0  # Nm/rad

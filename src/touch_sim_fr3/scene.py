@@ -77,7 +77,7 @@ class SceneOptions:
     object_depth: float = 0.03  # m: object thickness below its lowest face
     outside_margin: float = 0.01  # m: the surrounding (outside-region) surface around the grid
     plate_half: float = 0.15  # m: half size of the backing plate (the table for a socket)
-    tip_friction: float = 0.2
+    tip_friction: float = 0.4  # steel tip on plastic/anodised metal; holds the tip on impact
 
 
 @dataclass
