@@ -1,0 +1,63 @@
+"""Analytic maps shipped in maps/ (drawn from stated dimensions, not from CAD).
+
+Each builder returns a :class:`RegionMap`; ``touch-map synth NAME --out FILE`` writes one.
+The descriptions and sources say where every dimension comes from.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from touch_localizer.region_map import RegionMap
+
+
+def _grid(size: float, resolution: float):
+    """Cell-centre coordinates of a square grid of side ``size`` m centred on the origin."""
+    n = int(round(size / resolution))
+    origin = -0.5 * size + 0.5 * resolution
+    c = origin + resolution * np.arange(n)
+    x, y = np.meshgrid(c, c)            # x varies along columns, y along rows
+    return x, y, np.array([origin, origin])
+
+
+def audio_socket(resolution: float = 1e-4, size: float = 0.04) -> RegionMap:
+    """The paper's audio socket: a 20 mm round housing with a 3.5 mm hole, on a flat panel."""
+    x, y, origin = _grid(size, resolution)
+    r = np.hypot(x, y)
+    labels = np.zeros(x.shape, dtype=np.uint8)           # 0 panel (also outside)
+    labels[r <= 0.010] = 1                               # housing, 20 mm diameter
+    labels[r <= 0.00175] = 2                             # hole, 3.5 mm diameter
+    return RegionMap(
+        name="audio_socket",
+        description="3.5 mm audio socket: 20 mm round housing 8 mm above the panel, "
+                    "3.5 mm hole 6 mm deep at its centre (the goal)",
+        source="Paper (Nemec et al. 2025, Sec. 4): housing 20 mm diameter, hole 3.5 mm; "
+               "heights assumed: panel 0, housing top +8 mm, hole bottom +2 mm (6 mm deep). "
+               "4 x 4 cm search area at 0.1 mm = 400 x 400 cells centred on the hole.",
+        labels=labels, resolution=resolution, origin=origin,
+        region_names=("panel", "housing", "hole"), region_heights=(0.0, 0.008, 0.002),
+        goal_label=2, outside_label=0, tip_radius=0.0005, height_tolerance=0.0003)
+
+
+def stepped_block(resolution: float = 1e-4, size: float = 0.04) -> RegionMap:
+    """A synthetic part with five faces at distinct heights and an off-centre 4 mm hole."""
+    x, y, origin = _grid(size, resolution)
+    labels = np.zeros(x.shape, dtype=np.uint8)                          # 0 panel
+    labels[(np.abs(x) <= 0.015) & (np.abs(y) <= 0.012)] = 1             # plate +3 mm
+    labels[(x >= -0.015) & (x <= 0.0) & (y >= -0.012) & (y <= 0.003)] = 2  # step +6 mm
+    labels[np.hypot(x + 0.008, y + 0.005) <= 0.004] = 3                 # boss +9 mm
+    labels[np.hypot(x - 0.007, y - 0.005) <= 0.002] = 4                 # hole, 4 mm
+    return RegionMap(
+        name="stepped_block",
+        description="synthetic stepped block: panel, plate (+3 mm), step (+6 mm), round boss "
+                    "(+9 mm) and a 4 mm hole (bottom +1.5 mm) off the map centre",
+        source="Synthetic (touch_localizer.synthetic_maps.stepped_block): a test part with "
+               "more faces than the audio socket; plate 30 x 24 mm, step 15 x 15 mm, boss "
+               "8 mm diameter at (-8, -5) mm, hole 4 mm diameter at (7, 5) mm.",
+        labels=labels, resolution=resolution, origin=origin,
+        region_names=("panel", "plate", "step", "boss", "hole"),
+        region_heights=(0.0, 0.003, 0.006, 0.009, 0.0015),
+        goal_label=4, outside_label=0, tip_radius=0.0005, height_tolerance=0.0003)
+
+
+BUILDERS = {"audio_socket": audio_socket, "stepped_block": stepped_block}
