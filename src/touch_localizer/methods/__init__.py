@@ -1,0 +1,69 @@
+"""Search methods behind one interface (docs/ARCHITECTURE.md, "Method interface").
+
+To add a method, add ONE line to :data:`REGISTRY`: ``"name": "module.path:ClassName"``.
+Its class subclasses :class:`~touch_localizer.methods.base.Method`; ``make_method`` passes the
+map and the keyword parameters to its constructor. ``touch-bench`` and the localizer node
+pick it up by name.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from touch_localizer.methods.base import (SWEEP, TOUCH, Method, TouchOutcome, TouchRecord,
+                                          TouchRequest)
+
+REGISTRY = {
+    "alg1": "touch_localizer.methods.alg1:Alg1",
+    "alg2": "touch_localizer.methods.alg2:Alg2",
+    "probabilistic": "touch_localizer.methods.probabilistic:Probabilistic",
+    "spiral_registration": "touch_localizer.methods.spiral_registration:SpiralRegistration",
+    "random": "touch_localizer.methods.baselines:RandomSearch",
+    "spiral": "touch_localizer.methods.baselines:SpiralSearch",
+}
+
+#: Method names in a stable order (the paper's methods, then the baselines, then additions).
+METHOD_NAMES = tuple(REGISTRY)
+
+
+def method_class(name: str):
+    """The class registered under ``name``; ValueError listing the valid names otherwise."""
+    if name not in REGISTRY:
+        raise ValueError(f"unknown method {name!r}; valid methods: {', '.join(REGISTRY)}")
+    module, cls = REGISTRY[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def make_method(name: str, region_map, **params) -> Method:
+    """Build method ``name`` for ``region_map``; ``params`` are its keyword parameters.
+
+    Unknown names and parameters, and impossible values, raise ValueError naming the valid
+    choices.
+    """
+    cls = method_class(name)
+    try:
+        return cls(region_map, **params)
+    except TypeError as e:
+        if "unexpected keyword" in str(e):
+            import inspect
+            valid = sorted(_params_of(cls))
+            raise ValueError(f"method {name!r}: {e}; valid parameters: {', '.join(valid)}") \
+                from None
+        raise
+
+
+def _params_of(cls) -> set:
+    import inspect
+    names = set()
+    for c in cls.__mro__:
+        if c is object:
+            continue
+        sig = inspect.signature(c.__init__)
+        names |= {p.name for p in sig.parameters.values()
+                  if p.kind == p.KEYWORD_ONLY or (p.kind == p.POSITIONAL_OR_KEYWORD
+                                                  and p.name not in ("self", "region_map"))}
+    return names
+
+
+__all__ = ["METHOD_NAMES", "REGISTRY", "Method", "TouchOutcome", "TouchRecord", "TouchRequest",
+           "SWEEP", "TOUCH", "make_method", "method_class"]

@@ -1,0 +1,221 @@
+"""The method interface shared by every search strategy (docs/ARCHITECTURE.md, "Method interface").
+
+A method reasons in the map frame, relative to the first touch point. The caller loops::
+
+    method = make_method("alg1", region_map)
+    while not method.done:
+        request = method.propose()           # displacement(s) from the first touch, m
+        outcome = <execute request>          # TouchOutcome: height (m) or None, sweep samples
+        method.update(request, outcome)
+
+The first ``propose()`` is the zero displacement (the touch at the initial guess). A method
+is done when a touch landed in the goal (``found``), when no hypothesis is left, or after
+``max_touches`` touches (a sweep counts as one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from touch_localizer.felt_map import EDGE
+
+TOUCH = "touch"
+SWEEP = "sweep"
+
+
+@dataclass(frozen=True)
+class TouchRequest:
+    """What to do next. ``points`` (N, 2): m, map frame, displacements from the first touch.
+
+    ``kind == "touch"``: N = 1, touch once at ``points[0]``. ``kind == "sweep"``: touch down
+    at ``points[0]`` and slide, pressed, through the points in order (sampling heights).
+    """
+
+    kind: str
+    points: np.ndarray
+
+    @staticmethod
+    def touch(d) -> "TouchRequest":
+        return TouchRequest(TOUCH, np.asarray(d, dtype=float).reshape(1, 2))
+
+    @staticmethod
+    def sweep(points) -> "TouchRequest":
+        return TouchRequest(SWEEP, np.asarray(points, dtype=float).reshape(-1, 2))
+
+    @property
+    def point(self) -> np.ndarray:
+        """(2,) the (first) touch point."""
+        return self.points[0]
+
+
+@dataclass(frozen=True)
+class TouchOutcome:
+    """What the robot felt.
+
+    Attributes:
+        height: m along the map normal (map datum when the base height is known, raw
+            otherwise) of the touch, or of the sweep's last sample; None = no contact
+            within the travel.
+        points: sweeps only: (M, 2) m, map frame, sample positions relative to the first
+            touch (commanded path positions), in order.
+        heights: sweeps only: (M,) m, the samples' heights (same datum as ``height``).
+        dropped: sweeps only: the sweep ended because the tip fell into a hole (the last
+            sample is after the drop).
+        point: optional measured (2,) position of a touch relative to the first touch (the
+            methods use the commanded displacement, as the paper does).
+    """
+
+    height: float | None
+    points: np.ndarray | None = None
+    heights: np.ndarray | None = None
+    dropped: bool = False
+    point: np.ndarray | None = None
+
+
+@dataclass
+class TouchRecord:
+    """One executed touch as the method saw it (for plots and diagnostics)."""
+
+    request: TouchRequest
+    outcome: TouchOutcome
+    label: int
+    candidate_area: float = field(default=np.nan)
+
+
+class Method:
+    """Base class. Subclasses implement :meth:`_propose` and :meth:`_observe`."""
+
+    name = "base"
+    #: False for methods that need the base height (heights in the map datum).
+    works_without_base_height = False
+
+    def __init__(self, region_map, *, max_touches: int = 100, base_height_known: bool = True,
+                 seed: int | None = None):
+        if not isinstance(max_touches, (int, np.integer)) or max_touches < 1:
+            raise ValueError(f"max_touches must be a positive integer, got {max_touches!r}")
+        if not base_height_known and not self.works_without_base_height:
+            raise ValueError(f"method '{self.name}' needs the base height "
+                             "(base_height_known=True); use alg2 when it is unknown")
+        self.map = region_map
+        self.felt = region_map.felt()
+        self.max_touches = int(max_touches)
+        self.base_height_known = bool(base_height_known)
+        self.rng = np.random.default_rng(seed)
+        self.touches = 0
+        self.done = False
+        self.found = False
+        self.status = "searching"      # "found", "inconsistent", "max_touches", "exhausted"
+        self.history: list[TouchRecord] = []
+        self._pending: TouchRequest | None = None
+        self._found_at = None
+
+    # ------------------------------------------------------------ public interface
+    def propose(self) -> TouchRequest:
+        """The next touch (or sweep); the first is the zero displacement."""
+        if self.done:
+            raise RuntimeError(f"method '{self.name}' is done ({self.status}); nothing to propose")
+        if self._pending is None:
+            self._pending = (TouchRequest.touch((0.0, 0.0)) if self.touches == 0
+                             else self._propose())
+        return self._pending
+
+    def update(self, request: TouchRequest, outcome: TouchOutcome) -> None:
+        """Take the outcome of ``request`` (the last proposal). Bad input changes nothing."""
+        if self.done:
+            raise RuntimeError(f"method '{self.name}' is done ({self.status})")
+        if request is not self._pending:
+            raise ValueError("update() must be given the request returned by the last propose()")
+        outcome = _checked(request, outcome)
+        label = self.felt.classify(outcome.height) if self.base_height_known else EDGE
+        self._pending = None
+        self.touches += 1
+        label = self._observe(request, outcome, label)
+        self.history.append(TouchRecord(request, outcome, label, self.candidate_area()))
+        if not self.done and self.touches >= self.max_touches:
+            self._finish("max_touches")
+
+    @property
+    def last_label(self) -> int | None:
+        """Felt label of the last touch (:data:`EDGE` = inconsistent), None before the first."""
+        return self.history[-1].label if self.history else None
+
+    def last_region(self) -> str:
+        """Name of the last touch's region ("" before the first, "inconsistent" if none)."""
+        lab = self.last_label
+        return "" if lab is None else self.felt.label_name(lab)
+
+    def estimate(self) -> np.ndarray:
+        """(2,) m, map frame: predicted hole position relative to the first touch."""
+        if self._found_at is not None:
+            return np.array(self._found_at, dtype=float)
+        return self._estimate()
+
+    def candidate_area(self) -> float:
+        """m^2 of first-touch hypotheses still consistent."""
+        raise NotImplementedError
+
+    def candidate_mask(self) -> np.ndarray:
+        """(H, W) bool: cells still considered for the first touch (for plots/belief topic)."""
+        raise NotImplementedError
+
+    def belief(self) -> np.ndarray:
+        """(H, W) float, sums to 1: probability that the first touch landed in each cell."""
+        m = self.candidate_mask().astype(float)
+        s = m.sum()
+        return m / s if s > 0 else m
+
+    @property
+    def base_height_resolved(self) -> bool:
+        return self.base_height_known
+
+    # ------------------------------------------------------------ helpers for subclasses
+    def _propose(self) -> TouchRequest:
+        raise NotImplementedError
+
+    def _observe(self, request: TouchRequest, outcome: TouchOutcome, label: int) -> int:
+        """Update the state; return the label to record for this touch."""
+        raise NotImplementedError
+
+    def _estimate(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def _finish(self, status: str, found_at=None) -> None:
+        self.done = True
+        self.status = status
+        if status == "found":
+            self.found = True
+            self._found_at = np.asarray(found_at, dtype=float)
+
+    def shift_of(self, d) -> np.ndarray:
+        """(2,) m map-frame [x, y] displacement -> (2,) int cell shift [drow, dcol]."""
+        d = np.asarray(d, dtype=float)
+        return np.rint(d[..., ::-1] / self.map.resolution).astype(np.int64)
+
+    def displacement_of(self, shift) -> np.ndarray:
+        """(2,) int cell shift [drow, dcol] -> (2,) m map-frame [x, y] displacement."""
+        s = np.asarray(shift, dtype=float)
+        return s[..., ::-1] * self.map.resolution
+
+    def _goal_shift_from(self, cell) -> np.ndarray:
+        """Cell shift from hypothesis ``cell`` to the goal target p_g (Alg. 1 step 3)."""
+        return self.felt.goal_target_cell() - np.asarray(cell)
+
+
+def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
+    if not isinstance(outcome, TouchOutcome):
+        raise TypeError(f"outcome must be a TouchOutcome, got {type(outcome).__name__}")
+    if outcome.height is not None and not np.isfinite(float(outcome.height)):
+        raise ValueError(f"contact height must be finite, got {outcome.height}")
+    if request.kind == SWEEP:
+        if outcome.points is None or outcome.heights is None:
+            raise ValueError("a sweep outcome needs sample points and heights")
+        pts = np.asarray(outcome.points, dtype=float).reshape(-1, 2)
+        hs = np.asarray(outcome.heights, dtype=float).reshape(-1)
+        if pts.shape[0] != hs.shape[0]:
+            raise ValueError(f"sweep outcome: {pts.shape[0]} points but {hs.shape[0]} heights")
+        if not (np.all(np.isfinite(pts)) and np.all(np.isfinite(hs))):
+            raise ValueError("sweep outcome samples must be finite")
+        outcome = TouchOutcome(outcome.height, pts, hs, bool(outcome.dropped), outcome.point)
+    return outcome
