@@ -116,3 +116,12 @@ def step_test_grid(resolution: float = 0.0001) -> SurfaceGrid:
     h[np.hypot(x, y) <= 0.00175] = 0.002
     return SurfaceGrid(heights=h, resolution=resolution, origin=np.array([c[0], c[0]]),
                        outside_height=0.0, name="step_test")
+
+
+def grid_from_map(region_map) -> SurfaceGrid:
+    """The BARE surface of a ``touch_localizer.region_map.RegionMap`` (no tip dilation: the
+    physics of the spherical tip does that)."""
+    return SurfaceGrid(heights=region_map.surface_heights(), resolution=region_map.resolution,
+                       origin=np.asarray(region_map.origin, dtype=float),
+                       outside_height=float(region_map.region_heights[region_map.outside_label]),
+                       name=region_map.name)

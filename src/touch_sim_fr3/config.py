@@ -1,0 +1,115 @@
+"""Sim settings: scenario, gains, motion, scene and error knobs, and their YAML file.
+
+``config/sim.yaml`` is a ROS 2 params file (``sim_node: {ros__parameters: ...}``) so that the
+node and ``scripts/run_sim.sh`` use it as is; the bench reads the same file. Grouped settings
+use dotted names: ``gains.k_lateral``, ``motion.debounce_time``, ``scene.object_depth``,
+``errors.displacement_scale``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from .controller import ImpedanceGains
+from .error_knobs import ErrorKnobs
+from .scene import SceneOptions
+from .touch_robot import MotionConfig
+
+NODE_NAME = "sim_node"
+GROUPS = {"gains": ImpedanceGains, "motion": MotionConfig, "scene": SceneOptions,
+          "errors": ErrorKnobs}
+
+
+@dataclass
+class SimConfig:
+    map_name: str = "audio_socket"
+    tip_radius: float = 0.0  # m; 0 = the map's tip_radius
+    probe_length: float = 0.10  # m flange to tip centre
+    normal_axis: str = "+z"  # the map normal in the robot frame: +z (socket up), -x, +x, -y, +y
+    guess: tuple = (0.5, 0.0, 0.0)  # m robot frame: where the localizer's first touch goes
+    base_height: float = 0.05  # m: the map datum's coordinate along the normal, robot frame
+    yaw: float = 0.0  # rad about the normal (unknown to the localizer)
+    seed: int = 0  # draws p0 (the trial) unless p0 is given
+    initial_error: float = 0.0  # m half-width around the goal for the draw; 0 = whole grid
+    p0: tuple = ()  # m map frame: the first touch's true map point, overrides the draw
+    real_time_factor: float = 0.0  # 0 = as fast as possible
+    render: bool = False
+    render_dir: str = "sim_render"
+    render_every: int = 1  # snapshot every n-th request
+    gains: ImpedanceGains = field(default_factory=ImpedanceGains)
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    scene: SceneOptions = field(default_factory=SceneOptions)
+    errors: ErrorKnobs = field(default_factory=ErrorKnobs)
+
+
+def flat_defaults() -> dict:
+    """Every setting as a flat {dotted name: default} mapping (what the node declares)."""
+    cfg = SimConfig()
+    out = {}
+    for f in dataclasses.fields(SimConfig):
+        if f.name in GROUPS:
+            for g in dataclasses.fields(GROUPS[f.name]):
+                out[f"{f.name}.{g.name}"] = getattr(getattr(cfg, f.name), g.name)
+        else:
+            out[f.name] = getattr(cfg, f.name)
+    return out
+
+
+def from_flat(values: dict) -> SimConfig:
+    """Build a SimConfig from {dotted name: value}; unknown names raise ValueError."""
+    defaults = flat_defaults()
+    unknown = sorted(set(values) - set(defaults))
+    if unknown:
+        raise ValueError(f"unknown sim setting(s): {', '.join(unknown)}")
+    top, groups = {}, {g: {} for g in GROUPS}
+    for k, v in values.items():
+        d = defaults[k]
+        if isinstance(d, float) and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)
+        if isinstance(d, tuple):
+            v = tuple(float(x) for x in v)
+        if "." in k:
+            g, name = k.split(".", 1)
+            groups[g][name] = v
+        else:
+            top[k] = v
+    return SimConfig(**top, **{g: GROUPS[g](**kw) for g, kw in groups.items()})
+
+
+def load_params_file(path) -> dict:
+    """The sim_node's ros__parameters from a ROS params YAML, flattened to dotted names."""
+    p = Path(path)
+    try:
+        doc = yaml.safe_load(p.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read sim params file {p}: {exc}") from exc
+    if not isinstance(doc, dict):
+        raise ValueError(f"{p}: expected a mapping at the top level")
+    node = doc.get(NODE_NAME, doc.get("/" + NODE_NAME, doc.get("/**")))
+    if not isinstance(node, dict) or not isinstance(node.get("ros__parameters"), dict):
+        raise ValueError(f"{p}: expected '{NODE_NAME}: {{ros__parameters: {{...}}}}'")
+    flat = {}
+
+    def walk(prefix, d):
+        for k, v in d.items():
+            name = f"{prefix}.{k}" if prefix else str(k)
+            if isinstance(v, dict):
+                walk(name, v)
+            else:
+                flat[name] = v
+
+    walk("", node["ros__parameters"])
+    return flat
+
+
+def default_config_path() -> Path | None:
+    try:
+        from touch_localizer.region_map import config_dir
+        p = Path(config_dir()) / "sim.yaml"
+        return p if p.is_file() else None
+    except Exception:  # noqa: BLE001 - a missing config dir just means "defaults"
+        return None

@@ -1,0 +1,106 @@
+"""The simulation facade used by the node and the bench: map -> object -> arm -> touches.
+
+ROS-free. Positions in the robot base frame (fr3_link0), metres, newtons, seconds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import SimConfig
+from .error_knobs import DisplacementModel, perturbed_grid
+from .placement import hole_opening_map, place_for_trial, placement_from_p0
+from .robot_model import ProbeGeometry
+from .scene import NORMAL_AXES, build_scene, quat_wxyz
+from .surface import grid_from_map
+from .touch_robot import FAULT, TouchResult, TouchRobot
+
+
+class Simulation:
+    """One placed object and the arm that touches it."""
+
+    def __init__(self, cfg: SimConfig, hook=None, region_map=None):
+        from touch_localizer.region_map import load_map
+
+        cfg.errors.validate()
+        if cfg.normal_axis not in NORMAL_AXES:
+            raise ValueError(f"normal_axis must be one of {sorted(NORMAL_AXES)}, got "
+                             f"{cfg.normal_axis!r}")
+        self.cfg = cfg
+        self.region_map = region_map if region_map is not None else load_map(cfg.map_name)
+        rm = self.region_map
+        tip = cfg.tip_radius if cfg.tip_radius > 0 else rm.tip_radius
+        self.probe = ProbeGeometry(tip_radius=float(tip), length=float(cfg.probe_length))
+        R_map = NORMAL_AXES[cfg.normal_axis]
+        guess = np.asarray(cfg.guess, dtype=float)
+        if len(cfg.p0):
+            self.p0 = np.asarray(cfg.p0, dtype=float).reshape(2)
+            self.placement = placement_from_p0(self.p0, guess, R_map, cfg.base_height, cfg.yaw)
+        else:
+            rng = np.random.default_rng(int(cfg.seed))
+            err = cfg.initial_error if cfg.initial_error > 0 else None
+            self.placement, self.p0 = place_for_trial(rm, guess, R_map, cfg.base_height, cfg.yaw,
+                                                      rng, err)
+        self.grid = perturbed_grid(grid_from_map(rm), rm.labels, cfg.errors)
+        self.scene = build_scene(self.grid, self.placement, self.probe, cfg.scene)
+        self.robot = TouchRobot(self.scene, cfg.gains, cfg.motion, cfg.real_time_factor, hook)
+        self.displacement = DisplacementModel(cfg.errors)
+
+    # ---- ground truth (evaluation only) ---------------------------------------------------------
+    @property
+    def map_orientation_xyzw(self) -> np.ndarray:
+        """What the localizer is told: the map's orientation without the unknown yaw."""
+        w, x, y, z = quat_wxyz(self.placement.map_rotation)
+        return np.array([x, y, z, w])
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """True pose of the map frame in the robot frame: (t (3,), quaternion x, y, z, w)."""
+        w, x, y, z = quat_wxyz(self.placement.rotation)
+        return self.placement.translation.copy(), np.array([x, y, z, w])
+
+    def hole_position(self) -> np.ndarray:
+        """True hole opening (goal centroid at the goal's top-edge height), robot frame."""
+        return self.placement.to_robot(hole_opening_map(self.region_map))
+
+    def true_height(self, point_robot: np.ndarray) -> float:
+        """Bare height along the normal (robot frame coordinate) of the object under a point."""
+        pm = self.placement.to_map(np.asarray(point_robot, dtype=float))
+        h = self.grid.height_at(pm[:2])[0]
+        return float(self.placement.to_robot(np.array([pm[0], pm[1], h])) @ self.placement.normal)
+
+    # ---- requests ---------------------------------------------------------------------------------
+    def new_run(self) -> None:
+        """A new localizer run: the displacement knob re-anchors at the next first target."""
+        self.displacement.reset()
+
+    def touch(self, start, approach, max_travel, speed, force_threshold) -> TouchResult:
+        start = np.asarray(start, dtype=float).reshape(3)
+        a = np.asarray(approach, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0):
+            return self.robot.touch(start, approach, max_travel, speed, force_threshold)
+        a_unit = a / np.linalg.norm(a)
+        executed = self.displacement.command(start, a_unit)
+        res = self.robot.touch(executed, a, max_travel, speed, force_threshold)
+        if res.status != FAULT:
+            res.point = self.displacement.report(res.point, a_unit)
+        return res
+
+    def sweep(self, start, approach, max_travel, speed, force_threshold, waypoints, press_force,
+              sample_spacing, drop_depth) -> TouchResult:
+        start = np.asarray(start, dtype=float).reshape(3)
+        a = np.asarray(approach, dtype=float).reshape(3)
+        wps = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0
+                and np.all(np.isfinite(wps))):
+            return TouchResult(status=FAULT, reason="invalid target: non-finite value in start, "
+                               "approach or waypoints", stamp=self.robot.time)
+        a_unit = a / np.linalg.norm(a)
+        executed = self.displacement.command(start, a_unit)
+        wps_exec = np.array([self.displacement.command(w, a_unit) for w in wps]).reshape(-1, 3)
+        res = self.robot.sweep(executed, a, max_travel, speed, force_threshold, wps_exec,
+                               press_force, sample_spacing, drop_depth)
+        if res.status != FAULT:
+            res.point = self.displacement.report(res.point, a_unit)
+            if len(res.samples):
+                res.samples = np.array([self.displacement.report(p, a_unit) for p in res.samples])
+        return res
