@@ -43,7 +43,9 @@ class MotionConfig:
     max_travel_limit: float = 0.2  # m: refuse longer travels
     max_force_threshold: float = 50.0  # N
     sweep_speed: float = 0.01  # m/s along the sweep path
-    sweep_sample_every: float = 0.001  # s: the controller's sampling of the path
+    sweep_force_gain: float = 10.0  # 1/s: integral trim of the press force
+    sweep_drop_window: float = 0.002  # m of path: a drop is measured from the highest sample in it
+    sweep_max_lag: float = 0.0015  # m: a tip held back this far from the path ends the sweep
 
 
 @dataclass
@@ -319,19 +321,30 @@ class TouchRobot:
         return res
 
     def _touch(self, start, a, c0, R_goal, max_travel, speed, force_threshold) -> TouchResult:
-        ctrl, m, r = self.ctrl, self.motion, self.tip_radius
+        ctrl, m = self.ctrl, self.motion
         phases = {}
         t = self.time
-        if not np.allclose(a, self.approach, atol=1e-9):
-            self.approach = a
-            ctrl.set_axis_stiffness(a, ctrl.gains.k_normal_stiff)
         ctrl.update_inertia(self.data.qpos[:7])
         self._approach_path(c0, a, R_goal)
         self.idle(m.settle_time)
         self._do_tare()
         phases["approach"] = self.time - t
         t = self.time
-        # Descend: compliant along the approach, the integrator frozen along it.
+        result = self._descend(c0, a, R_goal, max_travel, speed, force_threshold)
+        phases["descend"] = self.time - t
+        t = self.time
+        self._retract(c0, a, R_goal)
+        phases["retract"] = self.time - t
+        result.phases = phases
+        return result
+
+    def _descend(self, c0, a, R_goal, max_travel, speed, force_threshold) -> TouchResult:
+        """Move compliant along the approach until the debounced force trigger or max_travel.
+
+        Leaves the tip where it stopped (compliant along the approach)."""
+        ctrl, m, r = self.ctrl, self.motion, self.tip_radius
+        if not np.allclose(a, self.approach, atol=1e-9):
+            self.approach = a
         ctrl.update_inertia(self.data.qpos[:7])
         ctrl.set_axis_stiffness(a, ctrl.gains.k_normal_touch)
         ctrl.freeze_integrator_along_axis(True)
@@ -356,13 +369,11 @@ class TouchRobot:
             above = above + 1 if f > force_threshold else 0
             if above >= n_debounce:
                 p_tip, _ = self.tip_pose()
-                point = p_tip + r * a
-                result = TouchResult(status=CONTACT, point=point, force=float(f),
+                result = TouchResult(status=CONTACT, point=p_tip + r * a, force=float(f),
                                      travel=float((p_tip - c0) @ a), stamp=self.time,
                                      lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
                 break
-            p_tip = ctrl.p
-            if k > n_travel and (p_tip - c0) @ a >= max_travel - 1e-5:
+            if k > n_travel and (ctrl.p - c0) @ a >= max_travel - 1e-5:
                 break
             if k % 50 == 0:
                 self._check_tracking_touch(a)
@@ -372,11 +383,6 @@ class TouchRobot:
                                  force=float(self.wrench()[:3] @ a),
                                  travel=float(min((p_tip - c0) @ a, max_travel)), stamp=self.time,
                                  lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
-        phases["descend"] = self.time - t
-        t = self.time
-        self._retract(c0, a, R_goal)
-        phases["retract"] = self.time - t
-        result.phases = phases
         result.diagnostics = diag
         return result
 

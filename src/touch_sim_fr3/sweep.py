@@ -1,0 +1,149 @@
+"""The continuous sweep of the spiral method (paper, Sec. 3.4 "continuous spiral + registration").
+
+Touch down at the start like a discrete touch, then keep the tip pressed with a set force,
+compliant along the approach, while the lateral setpoint slides through the waypoints at a
+constant speed. The tip's lowest point is sampled every ``sample_spacing`` of lateral motion;
+the sweep ends when the tip falls ``drop_depth`` below the last sample (into the hole).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import check_reachable
+from .touch_robot import CONTACT, FAULT, NO_CONTACT, TouchFault, TouchResult
+
+MAX_WAYPOINTS = 20000
+MAX_PATH = 0.3  # m
+
+
+def _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0):
+    wps = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+    if len(wps) == 0:
+        raise TouchFault("invalid sweep: no waypoints")
+    if len(wps) > MAX_WAYPOINTS:
+        raise TouchFault(f"invalid sweep: {len(wps)} waypoints (limit {MAX_WAYPOINTS})")
+    for name, v, hi in (("press_force", press_force, robot.motion.max_force_threshold),
+                        ("sample_spacing", sample_spacing, 0.05), ("drop_depth", drop_depth, 0.05)):
+        if not (np.isfinite(v) and 0 < v <= hi):
+            raise TouchFault(f"invalid sweep: {name} {v!r} not in (0, {hi}]")
+    # Lateral path: the waypoints projected onto the plane through c0 normal to the approach.
+    lat = wps - np.outer((wps - c0) @ a, a)
+    path = np.vstack([c0, lat])
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    if length > MAX_PATH:
+        raise TouchFault(f"invalid sweep: path {length:.3f} m long (limit {MAX_PATH} m)")
+    idx = np.unique(np.linspace(0, len(lat) - 1, min(len(lat), 8)).astype(int))
+    q_seed = robot.data.qpos[:7].copy()
+    for i in idx:
+        ok, why, q_seed = check_reachable(robot.pm, lat[i], R_goal, q_seed, robot.scene.probe.length)
+        if not ok:
+            raise TouchFault(f"{why} (waypoint {i})")
+    return path, length
+
+
+def run_sweep(robot, start, approach, max_travel, speed, force_threshold, waypoints, press_force,
+              sample_spacing, drop_depth) -> TouchResult:
+    t_begin = robot.time
+    try:
+        start, a, c0, R_goal = robot._validate(start, approach, max_travel, speed, force_threshold)
+        path, length = _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a,
+                                 R_goal, c0)
+    except TouchFault as exc:
+        return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time)
+    try:
+        res = _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press_force,
+                     sample_spacing, drop_depth)
+    except TouchFault as exc:
+        robot._recover()
+        return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time,
+                           sim_time=robot.time - t_begin)
+    res.sim_time = robot.time - t_begin
+    robot._last_good_q = robot.data.qpos[:7].copy()
+    return res
+
+
+def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press_force,
+           sample_spacing, drop_depth) -> TouchResult:
+    ctrl, m, r, dt = robot.ctrl, robot.motion, robot.tip_radius, robot.dt
+    phases = {}
+    t = robot.time
+    ctrl.update_inertia(robot.data.qpos[:7])
+    robot._approach_path(c0, a, R_goal)
+    robot.idle(m.settle_time)
+    robot._do_tare()
+    phases["approach"] = robot.time - t
+    t = robot.time
+    down = robot._descend(c0, a, R_goal, max_travel, speed, force_threshold)
+    phases["descend"] = robot.time - t
+    if down.status != CONTACT:
+        t = robot.time
+        robot._retract(c0, a, R_goal)
+        phases["retract"] = robot.time - t
+        down.phases = phases
+        return down
+    t = robot.time
+    # Pressing: the setpoint along the approach rides `offset` ahead of the tip, so the
+    # spring pushes with K * offset; an integral loop on the measured force trims the offset
+    # (joint stiction otherwise carries part of the press force). A virtual floor at
+    # max_travel from the start caps the setpoint.
+    k_n = ctrl.k_normal
+    offset = press_force / k_n
+    offset_max = 3.0 * press_force / k_n
+    k_force = m.sweep_force_gain / k_n  # m of offset per N of force error per second
+    P = np.eye(3) - np.outer(a, a)
+    seg = np.diff(path, axis=0)
+    seg_len = np.linalg.norm(seg, axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg_len)])
+    total = cum[-1]
+    v = m.sweep_speed
+    n = int(np.ceil(total / v / dt))
+    p_tip, _ = robot.tip_pose()
+    samples = [p_tip + r * a]
+    # The surface level a drop is measured from: the highest of the recent samples, so that
+    # a fall spread over several sample spacings still counts as one drop.
+    n_recent = max(3, int(np.ceil(m.sweep_drop_window / sample_spacing)))
+    last_lat = P @ p_tip
+    dropped = False
+    forces = []
+    for k in range(1, n + 1):
+        s = min(k * v * dt, total)
+        i = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
+        u = seg[i] / seg_len[i] if seg_len[i] > 0 else np.zeros(3)
+        lat = path[i] + u * (s - cum[i])
+        tip = ctrl.p
+        depth = min(float((tip - c0) @ a) + offset, max_travel)
+        ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
+        robot._step()
+        p_tip, _ = robot.tip_pose()
+        low = p_tip + r * a
+        f = float(robot.wrench()[:3] @ a)
+        forces.append(f)
+        offset = min(max(offset + k_force * (press_force - f) * dt, 0.0), offset_max)
+        level = min(float(q @ a) for q in samples[-n_recent:])
+        if float(low @ a) - level > drop_depth:
+            samples.append(low)
+            dropped = True
+            break
+        if np.linalg.norm(P @ p_tip - last_lat) >= sample_spacing:
+            samples.append(low)
+            last_lat = P @ p_tip
+        # Held back by a wall (the tip is caught in a step or hole): stop sliding.
+        if float(np.linalg.norm(P @ (p_tip - ctrl.p_d))) > m.sweep_max_lag:
+            samples.append(low)
+            dropped = float(low @ a) - level > drop_depth
+            break
+        if k % 50 == 0:
+            robot._check_tracking_touch(a)
+    phases["sweep"] = robot.time - t
+    p_end = samples[-1]
+    t = robot.time
+    # Retract along the approach to the start's level above where the sweep ended.
+    robot._retract(P @ (p_end - r * a) + a * (a @ c0), a, R_goal)
+    phases["retract"] = robot.time - t
+    return TouchResult(status=CONTACT, point=p_end, force=float(np.mean(forces)) if forces else 0.0,
+                       travel=down.travel, stamp=down.stamp, samples=np.array(samples),
+                       dropped=dropped, phases=phases, lateral_error=down.lateral_error)
+
+
+__all__ = ["run_sweep", "CONTACT", "NO_CONTACT", "FAULT"]
