@@ -122,7 +122,7 @@ class TouchRobot:
                                                     top + 0.03]))
         seed = READY_Q.copy()
         if abs(self.approach[2]) < 0.5:  # sideways approach: wrist pitched up
-            seed = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 3.4, np.pi / 4])
+            seed = np.array([0.0, -0.14, 0.0, -2.6, 0.0, 4.03, -3 * np.pi / 4])
         q, ok, why = solve_ik(self.pm, centre, self.R_tool, seed, iters=500)
         if not ok:
             raise ValueError(f"object placed out of reach: {why} (tip above it at {centre})")
