@@ -1,0 +1,64 @@
+# sim_node settings (a ROS 2 params file; touch-sim-bench reads it too).
+# Units: m, s, N, rad. Grouped settings are nested (gains.k_lateral, ...).
+# Defaults in code match this file; see src/touch_sim_fr3/{controller,touch_robot,scene,error_knobs}.py.
+sim_node:
+  ros__parameters:
+    map_name: "audio_socket"
+    tip_radius: 0.0
+    probe_length: 0.1
+    normal_axis: "+z"
+    guess: [0.5, 0.0, 0.0]
+    base_height: 0.05
+    yaw: 0.0
+    seed: 0
+    initial_error: 0.0
+    real_time_factor: 0.0
+    render: false
+    render_dir: "sim_render"
+    render_every: 1
+    gains:
+      k_lateral: 10000.0
+      k_normal_stiff: 6000.0
+      k_normal_touch: 400.0
+      k_rot: 300.0
+      damping_ratio: 1.0
+      k_i_per_s: 5.0
+      i_force_max: 6.0
+      i_torque_max: 1.0
+      k_null: 20.0
+      null_lambda: 1.0e-08
+      friction_ff: 0.9
+      friction_eps: 0.2
+      friction_vel_eps: 0.002
+      friction_vel_source: "measured"
+    motion:
+      move_speed: 0.15
+      min_move_time: 0.2
+      settle_time: 0.12
+      tare_time: 0.01
+      debounce_time: 0.01
+      contact_onset_force: 1.0
+      stiffen_time: 0.05
+      retract_speed: 0.1
+      end_of_travel_wait: 0.2
+      max_tracking_error: 0.02
+      max_speed: 0.1
+      max_travel_limit: 0.2
+      max_force_threshold: 50.0
+      sweep_speed: 0.01
+      sweep_force_gain: 10.0
+      sweep_drop_window: 0.002
+      sweep_max_lag: 0.0015
+    scene:
+      dt: 0.001
+      object_depth: 0.03
+      outside_margin: 0.01
+      plate_half: 0.15
+      tip_friction: 0.4
+    errors:
+      displacement_scale: 1.0
+      lateral_noise: 0.0
+      height_noise: 0.0
+      object_scale: 1.0
+      region_height_noise: 0.0
+      seed: 0
