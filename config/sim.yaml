@@ -27,6 +27,7 @@ sim_node:
       i_torque_max: 1.0
       k_null: 20.0
       null_lambda: 1.0e-08
+      null_every: 5
       friction_ff: 0.9
       friction_eps: 0.2
       friction_vel_eps: 0.002

@@ -24,6 +24,9 @@ import pinocchio as pin
 from .robot_model import TORQUE_LIMITS, TORQUE_RATE_LIMIT, PinocchioModel
 
 
+_NEG_TORQUE_LIMITS = -TORQUE_LIMITS
+
+
 @dataclass
 class ImpedanceGains:
     k_lateral: float = 10000.0  # N/m
@@ -36,6 +39,7 @@ class ImpedanceGains:
     i_torque_max: float = 1.0  # Nm: clamp of the integral torque per axis
     k_null: float = 20.0  # Nm/rad nullspace posture stiffness
     null_lambda: float = 1e-8  # damping of (J J^T + lambda I)^-1 (1e-4 leaks, sim-facts)
+    null_every: int = 5  # control cycles between refreshes of the nullspace projector
     friction_ff: float = 0.9  # fraction of the joint friction fed forward
     friction_eps: float = 0.2  # Nm: tanh width (stays under the 1 Nm/ms rate limit)
     friction_vel_eps: float = 0.002  # rad/s: tanh width of the desired-motion friction term
@@ -75,6 +79,10 @@ class CartesianImpedance:
         self.e = np.zeros(6)
         self.k_normal = gains.k_normal_stiff
         self._eye7 = np.eye(7)
+        self._X = None
+        self._N = None
+        self._null_count = 0
+        self._d_null = 2.0 * np.sqrt(gains.k_null)
         self._lam_eye = gains.null_lambda * np.eye(6)
 
     # ---- model queries -------------------------------------------------------------------
@@ -138,6 +146,7 @@ class CartesianImpedance:
         kd = np.diag(Ki).copy()
         kd[kd <= 0] = 1.0
         self.i_limit = np.concatenate([np.full(3, g.i_force_max), np.full(3, g.i_torque_max)]) / kd
+        self._neg_i_limit = -self.i_limit
 
     def set_target(self, p_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray | None = None,
                    a_d: np.ndarray | None = None) -> None:
@@ -174,15 +183,22 @@ class CartesianImpedance:
         e[3:] = pin.log3(R @ self.R_d.T)
         if integrate:
             ie = self.integral + self.i_mask @ e * self.dt
-            np.clip(ie, -self.i_limit, self.i_limit, out=ie)
+            # (np.minimum/np.maximum: np.clip costs ~4 us a call on 6-vectors)
+            np.minimum(np.maximum(ie, self._neg_i_limit, out=ie), self.i_limit, out=ie)
             self.integral = ie
-        F = -(self.K @ e) - self.D @ (J @ dq - self.v_d) - self.Ki @ self.integral + self.f_ff
+        F = self.f_ff - self.K @ e - self.D @ (J @ dq - self.v_d) - self.Ki @ self.integral
         if extra_force is not None:
             F[:3] += extra_force
         # Nullspace projector N = I - J^T (J J^T + lambda I)^-1 J (sim-facts: lambda ~ 1e-8).
-        X = np.linalg.solve(J @ J.T + self._lam_eye, J)
-        N = self._eye7 - J.T @ X
-        tau_c = J.T @ F + N @ (g.k_null * (self.q_null - q) - 2.0 * np.sqrt(g.k_null) * dq)
+        # The 6x6 solve is the costliest line of the law; J changes little in a few ms, so
+        # the projector is refreshed every `null_every` cycles.
+        self._null_count -= 1
+        if self._null_count <= 0 or self._X is None:
+            self._X = np.linalg.solve(J @ J.T + self._lam_eye, J)
+            self._N = self._eye7 - J.T @ self._X
+            self._null_count = g.null_every
+        X, N = self._X, self._N
+        tau_c = J.T @ F + N @ (g.k_null * (self.q_null - q) - self._d_null * dq)
         # Friction feed-forward: in the direction of the commanded torque, and, while the
         # setpoint moves, of the desired joint motion dq_d = J^+ v_d (otherwise a compliant
         # axis lags by f_c / K, millimetres at 400 N/m).
@@ -196,7 +212,8 @@ class CartesianImpedance:
         tau += pin.nonLinearEffects(model, data, q, dq)
         prev = self.tau_prev
         if prev is not None:
-            np.clip(tau, prev - TORQUE_RATE_LIMIT, prev + TORQUE_RATE_LIMIT, out=tau)
-        np.clip(tau, -TORQUE_LIMITS, TORQUE_LIMITS, out=tau)
+            np.minimum(np.maximum(tau, prev - TORQUE_RATE_LIMIT, out=tau),
+                       prev + TORQUE_RATE_LIMIT, out=tau)
+        np.minimum(np.maximum(tau, _NEG_TORQUE_LIMITS, out=tau), TORQUE_LIMITS, out=tau)
         self.tau_prev = tau
         return tau
