@@ -43,6 +43,7 @@ sim_node:
       retract_speed: 0.1
       end_of_travel_wait: 0.2
       max_tracking_error: 0.02
+      max_move_force: 30.0
       max_speed: 0.1
       max_travel_limit: 0.2
       max_force_threshold: 50.0
@@ -53,7 +54,7 @@ sim_node:
     scene:
       dt: 0.001
       object_depth: 0.03
-      outside_margin: 0.01
+      outside_margin: 0.05
       plate_half: 0.15
       tip_friction: 0.4
     errors:

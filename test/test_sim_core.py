@@ -81,7 +81,7 @@ def test_target_over_hole_reaches_its_bottom(sim):
 def test_off_the_object_is_no_contact(sim):
     rm = sim.region_map
     xmin, xmax, _, _ = rm.extent()
-    off = np.array([xmax + 0.03, 0.0])  # beyond the grid and its outside margin
+    off = np.array([xmax + sim.cfg.scene.outside_margin + 0.01, 0.0])  # beyond the outside surface
     res = sim.touch(_above(sim, off), DOWN, 0.012, 0.02, 4.0)
     assert res.status == NO_CONTACT, res.reason
     assert res.travel == pytest.approx(0.012, abs=2e-4)
@@ -157,3 +157,90 @@ def test_hole_opening_is_at_the_rim_height():
 def test_normal_axes_are_proper_rotations():
     for R in NORMAL_AXES.values():
         assert np.allclose(R @ R.T, np.eye(3)) and np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_start_inside_the_object_is_a_collision_fault(sim):
+    inside = sim.placement.to_robot(np.array([0.0, 0.0, -0.01]))  # below the panel surface
+    res = sim.touch(inside, DOWN, 0.02, 0.02, 4.0)
+    assert res.status == FAULT and "collision" in res.reason
+    ok = sim.touch(_above(sim, sim.region_map.goal_centroid() + [0.015, 0.0]), DOWN, 0.02, 0.02,
+                   4.0)
+    assert ok.status == CONTACT
+
+
+def test_torques_respect_fr3_limits_and_rate_limit(sim):
+    from touch_sim_fr3.robot_model import TORQUE_LIMITS
+
+    ctrl = sim.robot.ctrl
+    taus = []
+    original = ctrl.torque
+
+    def recording(*args, **kwargs):
+        tau = original(*args, **kwargs)
+        taus.append(tau.copy())
+        return tau
+
+    ctrl.torque = recording
+    try:
+        res = sim.touch(_above(sim, sim.region_map.goal_centroid() + [0.0, 0.005]), DOWN, 0.02,
+                        0.02, 4.0)
+    finally:
+        del ctrl.torque
+    assert res.status == CONTACT
+    taus = np.array(taus)
+    assert len(taus) > 500
+    assert np.all(np.abs(taus) <= TORQUE_LIMITS + 1e-9)
+    assert np.max(np.abs(np.diff(taus, axis=0))) <= 1.0 + 1e-9  # 1 Nm per 1 ms sample
+
+
+def test_renderer_writes_pngs_or_says_why(tmp_path):
+    from touch_sim_fr3.render import SnapshotRenderer
+    from touch_sim_fr3.surface import step_test_grid
+    import mujoco
+
+    scene = build_scene(step_test_grid(0.0005), Placement(np.eye(3), 0.0, np.array([0.5, 0, BASE])),
+                        ProbeGeometry())
+    data = mujoco.MjData(scene.model)
+    mujoco.mj_forward(scene.model, data)
+    messages = []
+    r = SnapshotRenderer(scene.model, tmp_path, width=160, height=120, log=messages.append)
+    if not r.ok:
+        assert messages and "OpenGL" in messages[0]
+        pytest.skip(f"no usable OpenGL here: {r.reason}")
+    paths = r.snapshot(data, "t")
+    r.add_frame(data)
+    gif = r.write_gif("run")
+    r.close()
+    from PIL import Image
+
+    assert len(paths) == 2 and all(p.is_file() for p in paths)
+    img = np.asarray(Image.open(paths[0]))
+    assert img.shape == (120, 160, 3) and img.std() > 5  # not a blank frame
+    assert gif is not None and gif.is_file()
+
+
+def test_yawed_object_hole_found_where_ground_truth_says():
+    sim = Simulation(SimConfig(map_name="stepped_block", seed=4, yaw=0.5, base_height=BASE))
+    rm = sim.region_map
+    hole = sim.hole_position()
+    # The yaw is about the normal: the hole moves off where a yaw-free placement puts it.
+    from touch_sim_fr3.placement import placement_from_p0
+    p_no_yaw = placement_from_p0(sim.p0, np.asarray(sim.cfg.guess), np.eye(3), BASE, 0.0)
+    assert np.linalg.norm(p_no_yaw.to_robot(hole_opening_map(rm))[:2] - hole[:2]) > 1e-3
+    res = sim.touch([hole[0], hole[1], BASE + 0.012], DOWN, 0.02, 0.02, 4.0)
+    assert res.status == CONTACT
+    assert res.point[2] == pytest.approx(BASE + rm.region_heights[rm.goal_label], abs=10e-6)
+
+
+def test_perturbed_object_differs_from_its_map():
+    knobs = ErrorKnobs(region_height_noise=0.0005, object_scale=1.05, seed=2)
+    sim = Simulation(SimConfig(map_name="audio_socket", seed=3, base_height=BASE, errors=knobs))
+    rm = sim.region_map
+    assert sim.grid.resolution == pytest.approx(rm.resolution * 1.05)
+    # The housing top is no longer at its map height (same face, offset height).
+    xy = rm.goal_centroid() + [0.0, 0.005]
+    res = sim.touch(_above(sim, xy), DOWN, 0.02, 0.02, 4.0)
+    assert res.status == CONTACT
+    built = float(sim.grid.height_at(sim.placement.to_map(res.point)[None, :2])[0])
+    assert res.point[2] - BASE == pytest.approx(built, abs=10e-6)
+    assert abs(built - 0.008) > 1e-5

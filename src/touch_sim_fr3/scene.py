@@ -75,7 +75,9 @@ class Placement:
 class SceneOptions:
     dt: float = 0.001
     object_depth: float = 0.03  # m: object thickness below its lowest face
-    outside_margin: float = 0.01  # m: the surrounding (outside-region) surface around the grid
+    # m: the surrounding (outside-region) surface around the grid. The map promises that
+    # surface beyond the grid, and a touch at p0 + d can land up to a grid width outside it.
+    outside_margin: float = 0.05
     plate_half: float = 0.15  # m: half size of the backing plate (the table for a socket)
     tip_friction: float = 0.4  # steel tip on plastic/anodised metal; holds the tip on impact
 

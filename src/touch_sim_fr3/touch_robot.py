@@ -39,6 +39,7 @@ class MotionConfig:
     retract_speed: float = 0.1  # m/s peak of the retract move
     end_of_travel_wait: float = 0.2  # s to wait at max_travel for the tip to catch up
     max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
+    max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
     max_speed: float = 0.1  # m/s: refuse faster approach speeds
     max_travel_limit: float = 0.2  # m: refuse longer travels
     max_force_threshold: float = 50.0  # N
@@ -209,10 +210,21 @@ class TouchRobot:
         for _ in range(int(round(duration / self.dt))):
             self._step()
 
+    def _check_collision(self) -> None:
+        """A free-space move that meets a force is a collision (the FR3 would reflex-stop)."""
+        f = float(np.linalg.norm(self.wrench()[:3]))
+        if f > self.motion.max_move_force:
+            raise TouchFault(f"collision: {f:.0f} N on the probe while moving to/from the start "
+                             f"point (limit {self.motion.max_move_force:.0f} N); is the start "
+                             f"clear of the object?")
+
     def _check_tracking(self) -> None:
         err = float(np.linalg.norm(self.ctrl.e[:3]))
         if err > self.motion.max_tracking_error:
-            raise TouchFault(f"controller fault: tracking error {err * 1e3:.1f} mm "
+            f = float(np.linalg.norm(self.wrench()[:3]))
+            why = (f"the probe is blocked (force {f:.0f} N): the path to the start point runs "
+                   f"into the object?" if f > 5.0 else "controller fault")
+            raise TouchFault(f"{why}: tracking error {err * 1e3:.1f} mm "
                              f"(limit {self.motion.max_tracking_error * 1e3:.0f} mm)")
 
     def _move_to(self, p_goal: np.ndarray, R_goal: np.ndarray, speed: float) -> float:
@@ -233,6 +245,8 @@ class TouchRobot:
             R = R0 @ pin.exp3(w * s) if ang > 1e-9 else R_goal
             ctrl.set_target(p0 + s * dp, R, dp * ds / T, dp * dds / (T * T))
             self._step(integrate=False)
+            if k % 10 == 0:
+                self._check_collision()
             if k % 50 == 0:
                 self._check_tracking()
         ctrl.set_target(p_goal.copy(), R_goal)
