@@ -79,6 +79,15 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         c = ask(_target(4, hole.x + 0.006, hole.y, BASE + 0.011))  # housing top, still serving
         assert c.status == Contact.CONTACT, c.reason
         assert c.point.z == pytest.approx(BASE + 0.008, abs=10e-6)
+        sweep = _target(5, hole.x - 0.004, hole.y, BASE + 0.011, ProbeTarget.MODE_SWEEP)
+        end = PointStamped().point
+        end.x, end.y, end.z = hole.x + 0.004, hole.y, BASE + 0.011
+        sweep.waypoints = [end]
+        sweep.press_force, sweep.sample_spacing, sweep.drop_depth = 3.0, 0.0005, 0.001
+        c = ask(sweep)
+        assert c.status == Contact.CONTACT, c.reason
+        assert c.dropped and len(c.samples) >= 3
+        assert c.samples[0].z == pytest.approx(BASE + 0.008, abs=0.1e-3)  # on the housing
         assert joints and len(joints[-1].position) == 7
     finally:
         proc.terminate()
