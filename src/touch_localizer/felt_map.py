@@ -139,6 +139,17 @@ class FeltMap:
                 self.labels[max(0, di):h - max(0, -di), max(0, dj):w - max(0, -dj)]
         return out
 
+    def shifted_heights(self, shift) -> np.ndarray:
+        """(H, W) array A with ``A[p] = felt height at p + shift`` (outside height off the grid)."""
+        di, dj = (int(v) for v in shift)
+        h, w = self.shape
+        m = self.region_map
+        out = np.full((h, w), m.region_heights[m.outside_label], dtype=float)
+        if abs(di) < h and abs(dj) < w:
+            out[max(0, -di):h - max(0, di), max(0, -dj):w - max(0, dj)] = \
+                self.heights[max(0, di):h - max(0, -di), max(0, dj):w - max(0, -dj)]
+        return out
+
     # -------------------------------------------------------------- goal
     def goal_mask(self) -> np.ndarray:
         return self.labels == self.goal_label

@@ -94,6 +94,25 @@ class CandidateSet:
             self._idx = self._idx[keep]
             self._n = int(self._idx.size)
 
+    def keep_where(self, grid: np.ndarray) -> None:
+        """S <- S intersected with a dense (H, W) boolean grid."""
+        grid = np.asarray(grid, dtype=bool)
+        if self._mask is not None:
+            self._set_mask(self._mask & grid)
+        else:
+            self._idx = self._idx[grid.ravel()[self._idx]]
+            self._n = int(self._idx.size)
+
+    def keep_members(self, keep: np.ndarray) -> None:
+        """Keep the members where ``keep`` (N,) bool, in :meth:`flat_indices` order, is True."""
+        idx = self.flat_indices()[np.asarray(keep, dtype=bool)]
+        if self._mask is not None:
+            m = np.zeros(self._h * self._w, dtype=bool)
+            m[idx] = True
+            self._set_mask(m.reshape(self._h, self._w))
+        else:
+            self._idx, self._n = idx, int(idx.size)
+
     def estimate_cell(self) -> np.ndarray:
         """p_e: the member nearest the centroid of S (paper, Alg. 1 step 2). Needs N > 0."""
         if self._n == 0:

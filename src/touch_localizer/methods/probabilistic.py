@@ -1,0 +1,97 @@
+"""Probabilistic map registration (paper, Sec. 3.3): robust to position and map errors.
+
+A belief P over first-touch cells replaces the set S. The next touch is aimed from the mode
+p_e of P at the goal (d = p_g - p_e, as Alg. 1). The executed displacement's length is
+uncertain: N(mu_d = |d|, sigma_d) over N_d bins; the update marginalises over them,
+P'(p) = P(p) (sum_n w_n [label(p + d_n) = t] + floor), then normalises. The floor likelihood
+keeps one wrong reading from wiping out the truth (the extracted formula in the paper is
+garbled; this is the marginalisation its text describes, see ../shared/notes/paper.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from touch_localizer.belief import Belief, length_bins
+from touch_localizer.methods.base import Method, TouchRequest
+
+
+class Probabilistic(Method):
+    name = "probabilistic"
+
+    def __init__(self, region_map, *, n_d: int = 20, sigma_d: float | None = None,
+                 sigma_rel: float = 0.1, floor: float = 1e-3, epsilon: float = 0.01, **kw):
+        if not isinstance(n_d, (int, np.integer)) or isinstance(n_d, bool) or n_d < 1:
+            raise ValueError(f"n_d must be a positive integer (number of length bins), got {n_d!r}")
+        if sigma_d is not None and not (np.isfinite(sigma_d) and sigma_d >= 0):
+            raise ValueError(f"sigma_d must be >= 0 m (or None: sigma_rel * |d|), got {sigma_d!r}")
+        if not (np.isfinite(sigma_rel) and sigma_rel >= 0):
+            raise ValueError(f"sigma_rel must be >= 0, got {sigma_rel!r}")
+        if not (np.isfinite(floor) and 0 <= floor < 1):
+            raise ValueError(f"floor must be in [0, 1), got {floor!r}")
+        if not 0 < epsilon < 1:
+            raise ValueError(f"epsilon must be in (0, 1), got {epsilon!r}")
+        super().__init__(region_map, **kw)
+        self.n_d = int(n_d)
+        self.sigma_d = sigma_d
+        self.sigma_rel = float(sigma_rel)
+        self.floor = float(floor)
+        self.epsilon = float(epsilon)
+        self.posterior = Belief(self.felt)
+        # Hypotheses whose aim point was already touched (see _propose); the felt goal's
+        # equivalent radius / 2, in cells
+        self._tried = np.zeros(self.felt.shape, dtype=bool)
+        r = 0.5 * np.sqrt(self.felt.goal_area() / np.pi) / region_map.resolution
+        k = int(np.floor(r))
+        ii, jj = np.mgrid[-k:k + 1, -k:k + 1]
+        self._tried_disk = np.argwhere(ii ** 2 + jj ** 2 <= max(r * r, 0.25)) - k
+
+    def displacement_model(self, d: np.ndarray):
+        """Cell shifts (K, 2) and weights (K,) for a commanded displacement d (2,) m."""
+        mu = float(np.hypot(*d))
+        if mu == 0:
+            return self.shift_of(d)[None, :], np.array([1.0])
+        sigma = self.sigma_d if self.sigma_d is not None else self.sigma_rel * mu
+        lengths, w = length_bins(mu, sigma, self.n_d)
+        pts = lengths[:, None] * (np.asarray(d) / mu)[None, :]
+        return self.shift_of(pts), w
+
+    def _propose(self) -> TouchRequest:
+        # Deviation from the paper (which takes p_e = argmax P): hypotheses whose aim point
+        # lies within half the goal's radius of a touch already made are skipped. With an
+        # uncertain displacement a miss barely lowers P(p_e) relative to its neighbours, so
+        # plain argmax can propose the same touch forever (observed in about 1 % of trials).
+        p_e = self.posterior.mode_cell(exclude=self._tried)
+        d = self._goal_shift_from(p_e)
+        self._mark_tried(d)
+        return TouchRequest.touch(self.displacement_of(d))
+
+    def _mark_tried(self, shift) -> None:
+        cells = self.felt.goal_target_cell() - np.asarray(shift) + self._tried_disk
+        ok = ((cells[:, 0] >= 0) & (cells[:, 0] < self._tried.shape[0])
+              & (cells[:, 1] >= 0) & (cells[:, 1] < self._tried.shape[1]))
+        self._tried[cells[ok, 0], cells[ok, 1]] = True
+
+    def observe_at(self, d, label: int) -> bool:
+        """Belief update for one reading ``label`` at commanded displacement d (2,) m."""
+        shifts, w = self.displacement_model(np.asarray(d, dtype=float))
+        return self.posterior.update(self.posterior.likelihood(shifts, w, label), self.floor)
+
+    def _observe(self, request, outcome, label):
+        if not self.observe_at(request.point, label):
+            self._finish("inconsistent")
+        elif label == self.felt.goal_label:
+            self._finish("found", found_at=request.point)
+        return label
+
+    def _estimate(self) -> np.ndarray:
+        return self.displacement_of(self._goal_shift_from(self.posterior.mode_cell()))
+
+    def candidate_area(self) -> float:
+        return self.posterior.mass_area(self.epsilon)
+
+    def candidate_mask(self) -> np.ndarray:
+        return self.posterior.support_mask(self.epsilon)
+
+    def belief(self) -> np.ndarray:
+        return self.posterior.p.copy()
