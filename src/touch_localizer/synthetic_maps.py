@@ -60,4 +60,35 @@ def stepped_block(resolution: float = 1e-4, size: float = 0.04) -> RegionMap:
         goal_label=4, outside_label=0, tip_radius=0.0005, height_tolerance=0.0003)
 
 
-BUILDERS = {"audio_socket": audio_socket, "stepped_block": stepped_block}
+def taskboard_connector(resolution: float = 2e-4, size: float = 0.08) -> RegionMap:
+    """A Task Board style connector socket, plug modelled as a point (paper, Sec. 4.3).
+
+    The goal is the 4 mm socket bore grown by the plug radius (4 mm) plus the insertion
+    tolerance (2 mm): the plug's centre anywhere within 8 mm of the socket axis slides in.
+    """
+    x, y, origin = _grid(size, resolution)
+    labels = np.zeros(x.shape, dtype=np.uint8)                           # 0 panel
+    labels[y >= 0.022] = 1                                               # board edge strip +1.5 mm
+    labels[np.hypot(x + 0.025, y + 0.012) <= 0.00625] = 2                # neighbouring port cap +3 mm
+    labels[np.hypot(x - 0.006, y - 0.004) <= 0.014] = 3                  # socket collar +5 mm
+    grow = 0.004 + 0.002
+    labels[np.hypot(x - 0.006, y - 0.004) <= 0.002 + grow] = 4           # socket (grown goal)
+    return RegionMap(
+        name="taskboard_connector",
+        description="connector socket for the continuous spiral: 28 mm collar (+5 mm) around a "
+                    "4 mm socket whose goal is grown by plug radius 4 mm + tolerance 2 mm; a "
+                    "12.5 mm port cap (+3 mm) and a board strip (+1.5 mm) nearby",
+        source="Synthetic, after the paper's Task Board connector experiment (Sec. 4.3, Fig. 14): "
+               "plug = point, goal radius = 2 mm bore + 4 mm plug radius + 2 mm tolerance "
+               "(goal_grown_by). Collar, cap (12.5 mm, as the Task Board's port holes) and strip "
+               "dimensions are assumptions; the real connector's CAD is not available. "
+               "80 x 80 mm at 0.2 mm = 400 x 400; tip_radius 0 (point plug).",
+        labels=labels, resolution=resolution, origin=origin,
+        region_names=("panel", "strip", "cap", "collar", "socket"),
+        region_heights=(0.0, 0.0015, 0.003, 0.005, -0.004),
+        goal_label=4, outside_label=0, tip_radius=0.0, height_tolerance=0.0003,
+        goal_grown_by=grow)
+
+
+BUILDERS = {"audio_socket": audio_socket, "stepped_block": stepped_block,
+            "taskboard_connector": taskboard_connector}
