@@ -22,6 +22,8 @@ from touch_localizer.methods.base import Method, TouchRequest
 class Alg2(Method):
     name = "alg2"
     works_without_base_height = True
+    #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
+    bench_base_height_known = False
 
     def __init__(self, region_map, *, explore: str = "random", **kw):
         super().__init__(region_map, **kw)
