@@ -71,13 +71,13 @@ class FeltMap:
     def classify(self, height) -> int:
         """Region label of one measured height (m, map datum), :data:`EDGE` if none matches.
 
-        ``None`` (no contact within the travel) reads as the goal when the goal is the
-        lowest region (the tip fell into the hole), else as :data:`EDGE`.
+        ``None`` (no contact within the travel) reads as the lowest region: the tip went
+        deeper than every face (into a through hole, or past the part's edge).
         Raises ValueError for NaN or infinite heights.
         """
         m = self.region_map
         if height is None:
-            return m.goal_label if np.argmin(m.region_heights) == m.goal_label else EDGE
+            return int(np.argmin(m.region_heights))
         h = float(height)
         if not np.isfinite(h):
             raise ValueError(f"contact height must be a finite number of metres, got {height}")
@@ -178,19 +178,29 @@ class FeltMap:
 
 def felt_heights(surface: np.ndarray, resolution: float, tip_radius: float,
                  outside_height: float) -> np.ndarray:
-    """Dilate a (H, W) bare height grid by a spherical tip; off-grid reads ``outside_height``."""
-    r = tip_radius / resolution          # tip radius in cells
+    """Dilate a (H, W) bare height grid by a spherical tip; off-grid reads ``outside_height``.
+
+    The surface is piecewise flat, so the max over the tip's disk of
+    ``h(q) + sqrt(r^2 - rho^2) - r`` is, for every height level z, attained at the nearest
+    cell of that level: felt(x) = max_z [z + sqrt(r^2 - d_z(x)^2) - r] over the levels with
+    d_z(x) <= r, d_z the Euclidean distance transform to the level's cells. That is exact on
+    the grid and costs one EDT per level (a brute-force disk dilation costs (r / cell)^2 per
+    cell: 22 000 for the 4.25 mm probe tip at 0.1 mm).
+    """
+    surface = np.asarray(surface, dtype=float)
+    r = tip_radius / resolution                       # tip radius in cells
     n = int(np.floor(r))
     if n < 1:
-        return surface.astype(float, copy=True)
-    k = np.arange(-n, n + 1)
-    rho2 = (k[:, None] ** 2 + k[None, :] ** 2).astype(float)
-    footprint = rho2 <= r * r
-    # sqrt(r^2 - rho^2) - r in metres: how far above the contact the tip's lowest point sits
-    bump = (np.sqrt(np.maximum(r * r - rho2, 0.0)) - r) * resolution
-    return ndimage.grey_dilation(surface.astype(float), footprint=footprint,
-                                 structure=np.where(footprint, bump, 0.0),
-                                 mode="constant", cval=outside_height)
+        return surface.copy()
+    # pad with the outside surface so that the tip feels it beyond the grid edge
+    padded = np.pad(surface, n, mode="constant", constant_values=outside_height)
+    felt = np.full(padded.shape, -np.inf)
+    for z in np.unique(padded):
+        d = ndimage.distance_transform_edt(padded != z)          # cells
+        ok = d <= r
+        cand = z + (np.sqrt(np.maximum(r * r - d * d, 0.0)) - r) * resolution
+        felt = np.where(ok & (cand > felt), cand, felt)
+    return felt[n:-n, n:-n]
 
 
 def classify_heights(heights: np.ndarray, region_heights: np.ndarray,
