@@ -42,7 +42,11 @@ def cast_heights(mesh, R: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndar
     X, Y = np.meshgrid(xs, ys)
     origins = (X.ravel()[:, None] * R[:, 0] + Y.ravel()[:, None] * R[:, 1] + top * z)
     dirs = np.broadcast_to(-z, origins.shape).copy()
-    loc, ray, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    try:
+        loc, ray, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=True)
+    except ModuleNotFoundError as e:     # trimesh's ray engine needs rtree (or embree)
+        raise ValueError(f"ray casting needs the Python package {e.name!r} "
+                         f"(pip install {e.name})") from None
     h = np.full(X.size, -np.inf)
     np.maximum.at(h, ray, loc @ z)                   # the first hit = the highest one
     h[np.isinf(h)] = np.nan

@@ -115,7 +115,7 @@ def perturbed_map(m: RegionMap, rng: np.random.Generator, *, edge_cells: int = 0
     cells, and each region height moves by N(0, height_sigma) m (clipped to half the
     tolerance gap so the map stays valid).
     """
-    labels = m.labels.copy()
+    labels = m.labels.astype(np.int64)
     for lab in rng.permutation(m.n_regions):
         if lab == m.outside_label or edge_cells <= 0:
             continue
@@ -138,7 +138,7 @@ def perturbed_map(m: RegionMap, rng: np.random.Generator, *, edge_cells: int = 0
     if height_sigma > 0:
         heights += np.clip(rng.normal(0.0, height_sigma, size=heights.shape),
                            -0.5 * m.height_tolerance, 0.5 * m.height_tolerance)
-    return RegionMap(name=f"{m.name}~perturbed", labels=labels, resolution=m.resolution,
+    return RegionMap(name=f"{m.name}~perturbed", labels=labels.astype(m.labels.dtype), resolution=m.resolution,
                      origin=m.origin, region_names=m.region_names, region_heights=heights,
                      goal_label=m.goal_label, outside_label=m.outside_label,
                      tip_radius=m.tip_radius, height_tolerance=m.height_tolerance,

@@ -90,5 +90,27 @@ def taskboard_connector(resolution: float = 2e-4, size: float = 0.08) -> RegionM
         goal_grown_by=grow)
 
 
+def random_map(seed: int, tip_cells: float = 0.0, resolution: float = 1e-3) -> RegionMap:
+    """A small random map for property tests: 2-4 regions drawn as random rectangles on a
+    10..31 x 10..31 grid, the goal (last label) at least a 3 x 3 block, distinct heights."""
+    rng = np.random.default_rng(seed)
+    h, w = (int(v) for v in rng.integers(10, 32, size=2))
+    n = int(rng.integers(2, 5))
+    labels = np.zeros((h, w), np.uint8)
+    for lab in range(1, n):
+        for _ in range(int(rng.integers(1, 4))):
+            i0, j0 = rng.integers(0, [h - 2, w - 2])
+            di, dj = rng.integers(2, [max(3, h // 2), max(3, w // 2)])
+            labels[i0:i0 + di, j0:j0 + dj] = lab
+    gi, gj = rng.integers(0, [h - 3, w - 3])
+    labels[gi:gi + 3, gj:gj + 3] = n - 1
+    heights = rng.permutation(np.cumsum(rng.uniform(0.002, 0.006, size=n)) - 0.006)
+    return RegionMap(name=f"random{seed}", labels=labels, resolution=resolution,
+                     origin=[0.0, 0.0], region_names=[f"r{k}" for k in range(n)],
+                     region_heights=heights, goal_label=n - 1, outside_label=0,
+                     tip_radius=tip_cells * resolution, height_tolerance=3e-4,
+                     description="random test map", source="synthetic_maps.random_map")
+
+
 BUILDERS = {"audio_socket": audio_socket, "stepped_block": stepped_block,
             "taskboard_connector": taskboard_connector}
