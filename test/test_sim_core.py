@@ -39,7 +39,7 @@ def test_scene_compiles_for_every_shipped_map(name):
     assert area == pytest.approx((xmax - xmin) * (ymax - ymin), rel=1e-9)
     assert np.allclose(grid.height_at(boxes.center), boxes.top)
     placement = Placement(np.eye(3), 0.0, np.array([0.5, 0.0, BASE]))
-    scene = build_scene(grid, placement, ProbeGeometry(tip_radius=rm.tip_radius))
+    scene = build_scene(grid, placement, ProbeGeometry(tip_radius=max(rm.tip_radius, 0.0005)))
     assert scene.model.nu == 7 and scene.model.nq == 7
     assert scene.info["n_boxes"] == len(boxes.top)
 

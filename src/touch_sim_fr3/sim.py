@@ -16,6 +16,9 @@ from .surface import grid_from_map
 from .touch_robot import FAULT, TouchResult, TouchRobot
 
 
+POINT_TIP_RADIUS = 0.0005  # m: the sim's tip for maps that assume a point contact
+
+
 class Simulation:
     """One placed object and the arm that touches it."""
 
@@ -29,7 +32,10 @@ class Simulation:
         self.cfg = cfg
         self.region_map = region_map if region_map is not None else load_map(cfg.map_name)
         rm = self.region_map
-        tip = cfg.tip_radius if cfg.tip_radius > 0 else rm.tip_radius
+        # A map made for a point contact (tip_radius 0, e.g. a plug modelled as a point with
+        # the goal grown by its radius) is touched with a small sphere.
+        tip = cfg.tip_radius if cfg.tip_radius > 0 else (rm.tip_radius if rm.tip_radius > 0
+                                                          else POINT_TIP_RADIUS)
         self.probe = ProbeGeometry(tip_radius=float(tip), length=float(cfg.probe_length))
         R_map = NORMAL_AXES[cfg.normal_axis]
         guess = np.asarray(cfg.guess, dtype=float)
