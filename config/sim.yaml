@@ -56,6 +56,7 @@ sim_node:
       object_depth: 0.03
       outside_margin: 0.05
       plate_half: 0.15
+      visual_meshes: false
       tip_friction: 0.4
     errors:
       displacement_scale: 1.0

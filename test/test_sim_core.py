@@ -244,3 +244,28 @@ def test_perturbed_object_differs_from_its_map():
     built = float(sim.grid.height_at(sim.placement.to_map(res.point)[None, :2])[0])
     assert res.point[2] - BASE == pytest.approx(built, abs=10e-6)
     assert abs(built - 0.008) > 1e-5
+
+
+def test_controller_model_matches_the_plant():
+    """Pinocchio (the controller's model) and MuJoCo (the plant) are the same rigid bodies."""
+    import mujoco
+    import pinocchio as pin
+
+    from touch_sim_fr3.kinematics import READY_Q
+    from touch_sim_fr3.robot_model import TIP_SITE, pinocchio_model, robot_spec
+
+    probe = ProbeGeometry(tip_radius=0.001)
+    model = robot_spec(probe).compile()
+    data = mujoco.MjData(model)
+    pm = pinocchio_model(probe)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q = READY_Q + rng.uniform(-0.3, 0.3, 7)
+        dq = rng.uniform(-0.5, 0.5, 7)
+        data.qpos[:], data.qvel[:] = q, dq
+        mujoco.mj_forward(model, data)
+        nle = pin.nonLinearEffects(pm.model, pm.data, q, dq)
+        assert np.allclose(nle, data.qfrc_bias, atol=1e-8)
+        pin.framesForwardKinematics(pm.model, pm.data, q)
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
+        assert np.allclose(pm.data.oMf[pm.tip_frame].translation, data.site_xpos[site], atol=1e-9)

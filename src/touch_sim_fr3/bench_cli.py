@@ -54,7 +54,7 @@ def _config(args):
     cfg.map_name = args.map
     cfg.seed = args.seed
     cfg.real_time_factor = 0.0
-    cfg.render = False
+    cfg.render = bool(args.render)  # (the bench renders itself; this loads the arm's meshes)
     if args.tip_radius > 0:
         cfg.tip_radius = args.tip_radius
     if args.normal_axis is not None:

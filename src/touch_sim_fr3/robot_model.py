@@ -172,13 +172,32 @@ def _robot_collisions_off(spec: mujoco.MjSpec) -> None:
             geom.conaffinity = 0
 
 
-def robot_spec(probe: ProbeGeometry, dt: float = 0.001) -> mujoco.MjSpec:
-    """The FR3 + probe as an editable MjSpec (robot base = world origin, frame fr3_link0)."""
+def _drop_meshes(spec: mujoco.MjSpec, keep_visual: bool) -> None:
+    """Remove mesh geoms: always the (non-colliding) collision meshes, the visual ones too
+    unless pictures are wanted. Decoding the visual meshes peaks at ~250 MB of memory; every
+    link carries an explicit inertial, so the dynamics do not change (link0 is fixed)."""
+    for geom in list(spec.geoms):
+        if geom.type != mujoco.mjtGeom.mjGEOM_MESH:
+            continue
+        if not keep_visual or geom.meshname.endswith("_coll"):
+            spec.delete(geom)
+    used = {g.meshname for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_MESH}
+    for mesh in list(spec.meshes):
+        if mesh.name not in used:
+            spec.delete(mesh)
+
+
+def robot_spec(probe: ProbeGeometry, dt: float = 0.001, visual: bool = False) -> mujoco.MjSpec:
+    """The FR3 + probe as an editable MjSpec (robot base = world origin, frame fr3_link0).
+
+    visual: keep the FR3's visual meshes (for pictures; costs memory and start-up time).
+    """
     probe.validate()
     assets = fr3_assets_dir()
     spec = mujoco.MjSpec.from_file(os.path.join(assets, "fr3.xml"))
     spec.meshdir = os.path.join(assets, "meshes")
     _strip_hand(spec)
+    _drop_meshes(spec, keep_visual=visual)
     _add_torque_motors(spec)
     _add_probe(spec, probe, dt)
     _robot_collisions_off(spec)
@@ -222,14 +241,7 @@ def pinocchio_model(probe: ProbeGeometry, dt: float = 0.001) -> PinocchioModel:
     """Pinocchio model of the same arm + probe, from the robot-only MJCF of ``robot_spec``."""
     import pinocchio as pin
 
-    spec = robot_spec(probe, dt)
-    # Pinocchio has no use for the meshes; drop every geom except the probe's so that the
-    # export does not need the mesh files, then make the inertials explicit.
-    for geom in list(spec.geoms):
-        if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
-            spec.delete(geom)
-    for mesh in list(spec.meshes):
-        spec.delete(mesh)
+    spec = robot_spec(probe, dt, visual=False)  # no meshes: Pinocchio needs only the bodies
     _explicit_inertials(spec)
     xml = spec.to_xml()
     with tempfile.NamedTemporaryFile("w", suffix=".xml", delete=False) as fh:

@@ -79,6 +79,7 @@ class SceneOptions:
     # surface beyond the grid, and a touch at p0 + d can land up to a grid width outside it.
     outside_margin: float = 0.05
     plate_half: float = 0.15  # m: half size of the backing plate (the table for a socket)
+    visual_meshes: bool = False  # the FR3's visual meshes (pictures only; ~250 MB to load)
     tip_friction: float = 0.4  # steel tip on plastic/anodised metal; holds the tip on impact
 
 
@@ -120,8 +121,7 @@ def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
         raise ValueError("placement rotation must be a proper rotation")
     if not np.all(np.isfinite(placement.translation)):
         raise ValueError("placement translation must be finite")
-    spec = robot_spec(probe, options.dt)
-    spec.body("probe").geoms  # noqa: B018 - ensure exists
+    spec = robot_spec(probe, options.dt, visual=options.visual_meshes)
     spec.geom("probe_tip").friction = [options.tip_friction, 0.005, 0.0001]
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960

@@ -5,6 +5,8 @@ ROS-free. Positions in the robot base frame (fr3_link0), metres, newtons, second
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .config import SimConfig
@@ -48,7 +50,10 @@ class Simulation:
             self.placement, self.p0 = place_for_trial(rm, guess, R_map, cfg.base_height, cfg.yaw,
                                                       rng, err)
         self.grid = perturbed_grid(grid_from_map(rm), rm.labels, cfg.errors)
-        self.scene = build_scene(self.grid, self.placement, self.probe, cfg.scene)
+        scene_options = cfg.scene
+        if cfg.render and not scene_options.visual_meshes:  # pictures show the arm
+            scene_options = dataclasses.replace(scene_options, visual_meshes=True)
+        self.scene = build_scene(self.grid, self.placement, self.probe, scene_options)
         self.robot = TouchRobot(self.scene, cfg.gains, cfg.motion, cfg.real_time_factor, hook)
         self.displacement = DisplacementModel(cfg.errors)
 
