@@ -16,11 +16,12 @@ import numpy as np
 class SnapshotRenderer:
     """Renders the scene's cameras into PNG files (and collects frames for a GIF)."""
 
-    def __init__(self, model, out_dir, width: int = 640, height: int = 480,
+    def __init__(self, model, out_dir, width: int = 480, height: int = 360,
                  max_frames: int = 300, log=print):
         self.out_dir = Path(out_dir)
         self.log = log
         self.frames: list[np.ndarray] = []
+        self.last: dict[str, np.ndarray] = {}
         self.max_frames = max_frames
         self.ok = False
         self.reason = ""
@@ -58,16 +59,19 @@ class SnapshotRenderer:
             img = self._render(data, cam)
             if img is None:
                 break
+            self.last[cam] = img
             p = self.out_dir / f"{name}_{cam}.png"
             Image.fromarray(img).save(p)
             paths.append(p)
         return paths
 
-    def add_frame(self, data, camera: str = "closeup") -> None:
-        if len(self.frames) < self.max_frames:
-            img = self._render(data, camera)
-            if img is not None:
-                self.frames.append(img[::2, ::2])
+    def add_frame(self, data=None, camera: str = "closeup") -> None:
+        """Append a GIF frame: a fresh render, or (data None) the last snapshot's picture."""
+        if len(self.frames) >= self.max_frames:
+            return
+        img = self.last.get(camera) if data is None else self._render(data, camera)
+        if img is not None:
+            self.frames.append(img[::2, ::2])
 
     def write_gif(self, name: str = "run", fps: int = 10) -> Path | None:
         if not self.frames:

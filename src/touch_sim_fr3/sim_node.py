@@ -113,12 +113,7 @@ class SimNode(Node):
         from .sim import Simulation  # MuJoCo/Pinocchio load here, after the node exists
 
         self.sim = Simulation(self.cfg, hook=self._hook)
-        self.renderer = None
-        if self.cfg.render:
-            from .render import SnapshotRenderer
-
-            self.renderer = SnapshotRenderer(self.sim.scene.model, self.cfg.render_dir,
-                                             log=self.get_logger().warning)
+        self.renderer = None  # made on the worker thread: a GL context belongs to one thread
         self._publish_ground_truth()
         self._publish_state(force=True)
         self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
@@ -219,15 +214,36 @@ class SimNode(Node):
         if self.stop.is_set():
             raise TouchFault("sim_node is shutting down")
         self._publish_state()
-        if self.renderer is not None and self._n_requests % max(1, self.cfg.render_every) == 0:
-            if robot._steps % 50 == 0:  # 20 frames per sim second
-                self.renderer.add_frame(robot.data)
+
+    def _picture(self, robot) -> None:
+        """At a touch's trigger: PNG snapshots and one GIF frame (software GL takes ~0.1-0.5 s
+        a picture, so pictures are taken once per request, not during the motion)."""
+        if self.renderer is None or self._n_requests % max(1, self.cfg.render_every) != 0:
+            return
+        self.renderer.snapshot(robot.data, f"target_{self._last_target_id:04d}")
+        self.renderer.add_frame()  # the close-up just rendered
 
     # ---- requests -----------------------------------------------------------------------------
     def _on_target(self, msg: ProbeTarget) -> None:
         self._requests.put(msg)
 
     def _work(self) -> None:
+        if self.cfg.render:
+            from .render import SnapshotRenderer
+
+            self.renderer = SnapshotRenderer(self.sim.scene.model, self.cfg.render_dir,
+                                             log=self.get_logger().warning)
+            self.sim.robot.on_trigger = self._picture
+        try:
+            self._serve_forever()
+        finally:
+            if self.renderer is not None:
+                gif = self.renderer.write_gif("sim_run")
+                if gif is not None:
+                    self.get_logger().info(f"wrote {gif}")
+                self.renderer.close()
+
+    def _serve_forever(self) -> None:
         last_idle_pub = 0.0
         while not self.stop.is_set():
             try:
@@ -275,8 +291,6 @@ class SimNode(Node):
             return
         self._publish_contact(msg, res)
         self._publish_state(force=True)
-        if self.renderer is not None and self._n_requests % max(1, self.cfg.render_every) == 0:
-            self.renderer.snapshot(self.sim.robot.data, f"target_{msg.target_id:04d}")
         level = self.get_logger().warning if res.status == FAULT else self.get_logger().info
         level(f"target {msg.target_id}: {res.status_name} "
               f"point {np.round(res.point, 5).tolist()} force {res.force:.2f} N "
@@ -300,12 +314,7 @@ class SimNode(Node):
     def close(self) -> None:
         self.stop.set()
         if self.worker.is_alive():
-            self.worker.join(timeout=5.0)
-        if self.renderer is not None:
-            gif = self.renderer.write_gif("sim_run")
-            if gif is not None:
-                self.get_logger().info(f"wrote {gif}")
-            self.renderer.close()
+            self.worker.join(timeout=10.0)
 
 
 def main(args=None):

@@ -97,6 +97,7 @@ class TouchRobot:
         self.tip_radius = scene.probe.tip_radius
         self.real_time_factor = float(real_time_factor)
         self.hook = hook
+        self.on_trigger = None  # called with the robot at each touch's trigger / end of travel
         self.hook_every = max(1, int(round(hook_period / self.dt)))
         self._steps = 0
         self._wall0 = None
@@ -398,6 +399,8 @@ class TouchRobot:
                                  travel=float(min((p_tip - c0) @ a, max_travel)), stamp=self.time,
                                  lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
         result.diagnostics = diag
+        if self.on_trigger is not None:
+            self.on_trigger(self)
         return result
 
     def _check_tracking_touch(self, a: np.ndarray) -> None:
