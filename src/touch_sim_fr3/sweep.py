@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import check_reachable
-from .touch_robot import CONTACT, FAULT, NO_CONTACT, TouchFault, TouchResult
+from .touch_robot import CONTACT, FAULT, TouchFault, TouchResult
 
 MAX_WAYPOINTS = 20000
 MAX_PATH = 0.3  # m
@@ -145,5 +145,3 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
                        travel=down.travel, stamp=down.stamp, samples=np.array(samples),
                        dropped=dropped, phases=phases, lateral_error=down.lateral_error)
 
-
-__all__ = ["run_sweep", "CONTACT", "NO_CONTACT", "FAULT"]

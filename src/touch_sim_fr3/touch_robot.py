@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from .controller import CartesianImpedance, ImpedanceGains
 from .kinematics import READY_Q, check_reachable, solve_ik, tool_rotation
-from .robot_model import FT_SITE, JOINT_NAMES, pinocchio_model
+from .robot_model import FT_SITE, pinocchio_model
 from .scene import Scene
 
 CONTACT, NO_CONTACT, FAULT = 0, 1, 2  # = touch_msgs/Contact status values
