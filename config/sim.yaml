@@ -44,6 +44,8 @@ sim_node:
       end_of_travel_wait: 0.2
       max_tracking_error: 0.02
       max_move_force: 30.0
+      retract_tolerance: 0.0005
+      retract_check_time: 0.3
       max_speed: 0.1
       max_travel_limit: 0.2
       max_force_threshold: 50.0

@@ -203,7 +203,7 @@ def run(args) -> dict:
         "physics_share": physics / wall, "controller_share": control / wall,
         "other_share": max(0.0, 1.0 - (physics + control) / wall),
         "physics_us_per_step": physics / steps * 1e6, "controller_us_per_step": control / steps * 1e6,
-        "hole_touch_status": res_hole.status_name,
+        "hole_touch_status": res_hole.status_name, "hole_touch_reason": res_hole.reason,
         "hole_bottom_error_um": hole_err if res_hole.status == CONTACT else None,
         "hole_reached_bottom": bool(res_hole.status == CONTACT and abs(hole_err) < 10.0),
         "off_object_status": res_off.status_name,

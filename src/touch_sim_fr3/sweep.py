@@ -59,7 +59,6 @@ def run_sweep(robot, start, approach, max_travel, speed, force_threshold, waypoi
         return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time,
                            sim_time=robot.time - t_begin)
     res.sim_time = robot.time - t_begin
-    robot._last_good_q = robot.data.qpos[:7].copy()
     return res
 
 

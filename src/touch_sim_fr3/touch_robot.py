@@ -40,6 +40,8 @@ class MotionConfig:
     end_of_travel_wait: float = 0.2  # s to wait at max_travel for the tip to catch up
     max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
     max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
+    retract_tolerance: float = 0.0005  # m: the tip must be this close to the start after a retract
+    retract_check_time: float = 0.3  # s allowed for that (a jam released late swings)
     max_speed: float = 0.1  # m/s: refuse faster approach speeds
     max_travel_limit: float = 0.2  # m: refuse longer travels
     max_force_threshold: float = 50.0  # N
@@ -146,7 +148,6 @@ class TouchRobot:
         p, _ = self.ctrl.tip_pose(d.qpos[:7])
         self.ctrl.set_target(p, self.R_tool)
         self.ctrl.start(d.qpos[:7], d.qvel[:7])
-        self._last_good_q = q.copy()
 
     @property
     def time(self) -> float:
@@ -211,13 +212,16 @@ class TouchRobot:
         for _ in range(int(round(duration / self.dt))):
             self._step()
 
-    def _check_collision(self) -> None:
+    def _check_collision(self, retracting: bool) -> None:
         """A free-space move that meets a force is a collision (the FR3 would reflex-stop)."""
         f = float(np.linalg.norm(self.wrench()[:3]))
         if f > self.motion.max_move_force:
-            raise TouchFault(f"collision: {f:.0f} N on the probe while moving to/from the start "
-                             f"point (limit {self.motion.max_move_force:.0f} N); is the start "
-                             f"clear of the object?")
+            limit = f"(limit {self.motion.max_move_force:.0f} N)"
+            if retracting:
+                raise TouchFault(f"probe stuck: {f:.0f} N pulling it back to the start {limit}; "
+                                 f"jammed in a hole narrower than the tip?")
+            raise TouchFault(f"collision: {f:.0f} N on the probe while moving to the start point "
+                             f"{limit}; is the start clear of the object?")
 
     def _check_tracking(self) -> None:
         err = float(np.linalg.norm(self.ctrl.e[:3]))
@@ -228,7 +232,8 @@ class TouchRobot:
             raise TouchFault(f"{why}: tracking error {err * 1e3:.1f} mm "
                              f"(limit {self.motion.max_tracking_error * 1e3:.0f} mm)")
 
-    def _move_to(self, p_goal: np.ndarray, R_goal: np.ndarray, speed: float) -> float:
+    def _move_to(self, p_goal: np.ndarray, R_goal: np.ndarray, speed: float,
+                 retracting: bool = False) -> float:
         """Min-jerk move of the tip setpoint, stiff on every axis; returns the sim time used."""
         ctrl, m = self.ctrl, self.motion
         p0 = ctrl.p_d.copy()
@@ -247,7 +252,7 @@ class TouchRobot:
             ctrl.set_target(p0 + s * dp, R, dp * ds / T, dp * dds / (T * T))
             self._step(integrate=False)
             if k % 10 == 0:
-                self._check_collision()
+                self._check_collision(retracting)
             if k % 50 == 0:
                 self._check_tracking()
         ctrl.set_target(p_goal.copy(), R_goal)
@@ -310,10 +315,11 @@ class TouchRobot:
         return start, a, c0, R_goal
 
     def _recover(self) -> None:
+        """After a fault mid-motion: back to the home posture above the object, at rest (a
+        real FR3 stops; the operator clears the error, frees the probe and moves it back).
+        Home, not the last posture: that one may be the fault's cause (a jammed probe)."""
         self.ctrl.velocity_friction = True
-        """After a fault mid-motion: return to the last good resting state (a real FR3 would
-        stop, the operator would clear the error and move it back)."""
-        self.reset_state(self._last_good_q)
+        self.reset_state(self.q_home)
 
     # ---- the discrete touch -----------------------------------------------------------------------
     def touch(self, start, approach, max_travel: float, speed: float,
@@ -332,7 +338,6 @@ class TouchRobot:
             return TouchResult(status=FAULT, reason=str(exc), stamp=self.time,
                                sim_time=self.time - t_begin)
         res.sim_time = self.time - t_begin
-        self._last_good_q = self.data.qpos[:7].copy()
         return res
 
     def _touch(self, start, a, c0, R_goal, max_travel, speed, force_threshold) -> TouchResult:
@@ -421,7 +426,23 @@ class TouchRobot:
             self._step(integrate=False)
         ctrl.freeze_integrator_along_axis(False)
         ctrl.velocity_friction = True
-        self._move_to(c0, R_goal, m.retract_speed)
+        self._move_to(c0, R_goal, m.retract_speed, retracting=True)
+        # The probe must be free again: a tip jammed in a hole stays behind its setpoint.
+        n_check = max(1, int(round(m.retract_check_time / self.dt)))
+        n_hold = max(1, int(round(0.02 / self.dt)))
+        held = 0
+        for _ in range(n_check):
+            if np.linalg.norm(ctrl.e[:3]) < m.retract_tolerance:
+                held += 1
+                if held >= n_hold:  # 20 ms at the start: free and at rest
+                    return
+            else:
+                held = 0
+            self._step()
+        err = float(np.linalg.norm(ctrl.e[:3]))
+        raise TouchFault(f"probe stuck: {err * 1e3:.2f} mm short of the start point after the "
+                         f"retract (force {np.linalg.norm(self.wrench()[:3]):.1f} N); jammed in a "
+                         f"hole?")
 
     # ---- the sweep --------------------------------------------------------------------------------
     def sweep(self, start, approach, max_travel: float, speed: float, force_threshold: float,
