@@ -7,7 +7,7 @@ sim_node:
     tip_radius: 0.0
     probe_length: 0.1
     normal_axis: "+z"
-    guess: [0.5, 0.0, 0.0]
+    guess: [0.5, 0.0, 0.07]
     base_height: 0.05
     yaw: 0.0
     seed: 0
@@ -17,7 +17,7 @@ sim_node:
     render_dir: "sim_render"
     render_every: 1
     gains:
-      k_lateral: 10000.0
+      k_lateral: 20000.0
       k_normal_stiff: 6000.0
       k_normal_touch: 400.0
       k_rot: 300.0
@@ -33,14 +33,14 @@ sim_node:
       friction_vel_eps: 0.002
       friction_vel_source: "measured"
     motion:
-      move_speed: 0.15
-      min_move_time: 0.2
-      settle_time: 0.12
+      move_speed: 0.25
+      min_move_time: 0.15
+      settle_time: 0.1
       tare_time: 0.01
       debounce_time: 0.01
       contact_onset_force: 1.0
       stiffen_time: 0.05
-      retract_speed: 0.1
+      retract_speed: 0.15
       end_of_travel_wait: 0.2
       max_tracking_error: 0.02
       max_move_force: 30.0

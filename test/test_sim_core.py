@@ -269,3 +269,15 @@ def test_controller_model_matches_the_plant():
         pin.framesForwardKinematics(pm.model, pm.data, q)
         site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
         assert np.allclose(pm.data.oMf[pm.tip_frame].translation, data.site_xpos[site], atol=1e-9)
+
+
+def test_shipped_params_file_names_only_known_settings():
+    from pathlib import Path
+
+    from touch_sim_fr3.config import from_flat, load_params_file
+
+    path = Path(__file__).resolve().parents[1] / "config" / "sim.yaml"
+    cfg = from_flat(load_params_file(path))  # raises on unknown or mistyped names
+    assert cfg.gains.k_normal_touch < cfg.gains.k_lateral
+    with pytest.raises(ValueError, match="unknown sim setting"):
+        from_flat({"gains.k_lateralx": 1.0})

@@ -30,7 +30,9 @@ class SimConfig:
     tip_radius: float = 0.0  # m; 0 = the map's tip_radius
     probe_length: float = 0.10  # m flange to tip centre
     normal_axis: str = "+z"  # the map normal in the robot frame: +z (socket up), -x, +x, -y, +y
-    guess: tuple = (0.5, 0.0, 0.0)  # m robot frame: where the localizer's first touch goes
+    # m robot frame: where the localizer's first touch goes (its z only matters to a localizer
+    # with an unknown base height, which starts its touches at the guess's height)
+    guess: tuple = (0.5, 0.0, 0.07)
     base_height: float = 0.05  # m: the map datum's coordinate along the normal, robot frame
     yaw: float = 0.0  # rad about the normal (unknown to the localizer)
     seed: int = 0  # draws p0 (the trial) unless p0 is given

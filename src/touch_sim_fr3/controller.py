@@ -29,7 +29,7 @@ _NEG_TORQUE_LIMITS = -TORQUE_LIMITS
 
 @dataclass
 class ImpedanceGains:
-    k_lateral: float = 10000.0  # N/m
+    k_lateral: float = 20000.0  # N/m: across the approach (holds the tip on impact, < 40 um)
     k_normal_stiff: float = 6000.0  # N/m: along the approach axis while moving
     k_normal_touch: float = 400.0  # N/m: along the approach axis while descending/pressing
     k_rot: float = 300.0  # Nm/rad

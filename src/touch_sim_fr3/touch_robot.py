@@ -29,14 +29,14 @@ STATUS_NAMES = {CONTACT: "CONTACT", NO_CONTACT: "NO_CONTACT", FAULT: "FAULT"}
 
 @dataclass
 class MotionConfig:
-    move_speed: float = 0.15  # m/s peak of the min-jerk approach moves
-    min_move_time: float = 0.2  # s
-    settle_time: float = 0.12  # s after each approach move (the integrator pulls in)
+    move_speed: float = 0.25  # m/s peak of the min-jerk approach moves
+    min_move_time: float = 0.15  # s
+    settle_time: float = 0.1  # s after each approach move (the integrator pulls in)
     tare_time: float = 0.01  # s of F/T samples averaged for the tare
     debounce_time: float = 0.01  # s the force must stay above the threshold
     contact_onset_force: float = 1.0  # N: from here on the descent treats the tip as in contact
     stiffen_time: float = 0.05  # s to ramp the approach-axis stiffness back up after contact
-    retract_speed: float = 0.1  # m/s peak of the retract move
+    retract_speed: float = 0.15  # m/s peak of the retract move
     end_of_travel_wait: float = 0.2  # s to wait at max_travel for the tip to catch up
     max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
     max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
