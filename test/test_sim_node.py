@@ -79,6 +79,10 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         c = ask(_target(4, hole.x + 0.006, hole.y, BASE + 0.011))  # housing top, still serving
         assert c.status == Contact.CONTACT, c.reason
         assert c.point.z == pytest.approx(BASE + 0.008, abs=10e-6)
+        # The same target re-sent is answered again with the same contact, not touched again.
+        del contacts[4]
+        again = ask(_target(4, hole.x + 0.006, hole.y, BASE + 0.011))
+        assert again.header.stamp == c.header.stamp and again.point == c.point
         sweep = _target(5, hole.x - 0.004, hole.y, BASE + 0.011, ProbeTarget.MODE_SWEEP)
         end = PointStamped().point
         end.x, end.y, end.z = hole.x + 0.004, hole.y, BASE + 0.011

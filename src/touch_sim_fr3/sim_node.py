@@ -99,6 +99,7 @@ class SimNode(Node):
         self._last_state_wall = 0.0
         self._requests: queue.Queue = queue.Queue()
         self._last_target_id: int | None = None
+        self._last_contact: Contact | None = None
         self._n_requests = 0
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -269,9 +270,16 @@ class SimNode(Node):
                                                        stamp=self.sim.robot.time))
 
     def _serve(self, msg: ProbeTarget) -> None:
-        if self._last_target_id is not None and msg.target_id <= self._last_target_id:
+        if msg.target_id == self._last_target_id and self._last_contact is not None:
+            # The same target again (a localizer re-sends a pending target to a robot it
+            # thinks restarted): answer it again, do not touch twice.
+            self.get_logger().info(f"target {msg.target_id} again: re-sending its contact")
+            self.pub_contact.publish(self._last_contact)
+            return
+        if self._last_target_id is not None and msg.target_id < self._last_target_id:
             self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
         self._last_target_id = msg.target_id
+        self._last_contact = None
         self._n_requests += 1
         start = [msg.start.x, msg.start.y, msg.start.z]
         a = [msg.approach.x, msg.approach.y, msg.approach.z]
@@ -310,6 +318,7 @@ class SimNode(Node):
         c.samples = [_point(p) for p in res.samples]
         c.dropped = bool(res.dropped)
         self.pub_contact.publish(c)
+        self._last_contact = c
 
     def close(self) -> None:
         self.stop.set()
