@@ -42,6 +42,7 @@ sim_node:
       stiffen_time: 0.05
       retract_speed: 0.15
       end_of_travel_wait: 0.2
+      travel_overshoot: 0.002
       max_tracking_error: 0.02
       max_move_force: 30.0
       retract_tolerance: 0.0005

@@ -117,6 +117,11 @@ class CartesianImpedance:
             self.integral[:3] -= a * (a @ self.integral[:3])
         self.i_mask = P
 
+    def hold_integrator(self) -> None:
+        """Freeze the integrator on every axis, keeping what it holds (the tip is in contact:
+        integrating a wall's push-back would wind it up and press the tip into the wall)."""
+        self.i_mask = np.zeros((6, 6))
+
     def reset_integrator(self) -> None:
         self.integral[:] = 0.0
 

@@ -113,7 +113,7 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
         tip = ctrl.p
         depth = min(float((tip - c0) @ a) + offset, max_travel)
         ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
-        robot._step()
+        robot._step(integrate=False)  # sliding against friction: no integral wind-up
         p_tip, _ = robot.tip_pose()
         low = p_tip + r * a
         f = float(robot.wrench()[:3] @ a)

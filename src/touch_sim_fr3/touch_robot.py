@@ -37,7 +37,8 @@ class MotionConfig:
     contact_onset_force: float = 1.0  # N: from here on the descent treats the tip as in contact
     stiffen_time: float = 0.05  # s to ramp the approach-axis stiffness back up after contact
     retract_speed: float = 0.15  # m/s peak of the retract move
-    end_of_travel_wait: float = 0.2  # s to wait at max_travel for the tip to catch up
+    end_of_travel_wait: float = 0.2  # s to wait at the setpoint's end for the tip to catch up
+    travel_overshoot: float = 0.002  # m: setpoint run beyond max_travel + 1.5 threshold / K
     max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
     max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
     retract_tolerance: float = 0.0005  # m: the tip must be this close to the start after a retract
@@ -102,6 +103,7 @@ class TouchRobot:
         self.on_trigger = None  # called with the robot at each touch's trigger / end of travel
         self.hook_every = max(1, int(round(hook_period / self.dt)))
         self._steps = 0
+        self._over_force = 0
         self._wall0 = None
         self._sim0 = 0.0
         ft = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, FT_SITE)
@@ -213,9 +215,13 @@ class TouchRobot:
             self._step()
 
     def _check_collision(self, retracting: bool) -> None:
-        """A free-space move that meets a force is a collision (the FR3 would reflex-stop)."""
+        """A free-space move that meets a lasting force is a collision (the FR3 would
+        reflex-stop). Called every 5 ms; a force above the limit on 3 calls in a row counts
+        (brushing a hole's wall on the way out gives 1-2 ms spikes of ~40 N)."""
         f = float(np.linalg.norm(self.wrench()[:3]))
-        if f > self.motion.max_move_force:
+        self._over_force = self._over_force + 1 if f > self.motion.max_move_force else 0
+        if self._over_force >= 3:
+            self._over_force = 0
             limit = f"(limit {self.motion.max_move_force:.0f} N)"
             if retracting:
                 raise TouchFault(f"probe stuck: {f:.0f} N pulling it back to the start {limit}; "
@@ -244,6 +250,7 @@ class TouchRobot:
         n = int(np.ceil(T / self.dt))
         dp = p_goal - p0
         w = pin.log3(R0.T @ R_goal)
+        self._over_force = 0
         # The integrator rests while the setpoint moves (integrating the lag winds it up and
         # the overshoot then unwinds slowly against stiction) and restarts from zero at the goal.
         for k in range(1, n + 1):
@@ -251,7 +258,7 @@ class TouchRobot:
             R = R0 @ pin.exp3(w * s) if ang > 1e-9 else R_goal
             ctrl.set_target(p0 + s * dp, R, dp * ds / T, dp * dds / (T * T))
             self._step(integrate=False)
-            if k % 10 == 0:
+            if k % 5 == 0:
                 self._check_collision(retracting)
             if k % 50 == 0:
                 self._check_tracking()
@@ -371,20 +378,29 @@ class TouchRobot:
         v = speed * a
         n_debounce = max(1, int(round(m.debounce_time / self.dt)))
         above = 0
-        n_travel = int(np.ceil(max_travel / speed / self.dt))
+        # max_travel limits the TIP. The compliant setpoint may run up to `overshoot` beyond it:
+        # a tip stopped by a face just before max_travel needs the spring to build the
+        # threshold force (threshold / K: 10 mm for 4 N at 400 N/m).
+        overshoot = 1.5 * force_threshold / ctrl.k_normal + m.travel_overshoot
+        s_end = max_travel + overshoot
+        n_travel = int(np.ceil(s_end / speed / self.dt))
         n_wait = int(np.ceil(m.end_of_travel_wait / self.dt))
         result = None
         lateral_P = np.eye(3) - np.outer(a, a)
         diag = {"lateral_at_tare": float(np.linalg.norm(lateral_P @ (ctrl.p - c0)))}
         for k in range(1, n_travel + n_wait + 1):
             if k <= n_travel:
-                ctrl.set_target(c0 + a * min(k * self.dt * speed, max_travel), R_goal, v)
+                ctrl.set_target(c0 + a * min(k * self.dt * speed, s_end), R_goal, v)
             else:
-                ctrl.set_target(c0 + a * max_travel, R_goal)
+                ctrl.set_target(c0 + a * s_end, R_goal)
             self._step()
-            f = self.wrench()[:3] @ a  # force against the approach (sensor: probe on flange)
-            if f > m.contact_onset_force and ctrl.velocity_friction:
+            w = self.wrench()[:3]
+            f = w @ a  # force against the approach (sensor: probe on flange)
+            if ctrl.velocity_friction and w @ w > m.contact_onset_force ** 2:
+                # Contact (face, edge or a hole's wall): from here on no velocity friction
+                # term (it chatters against a stiff contact) and no integration.
                 ctrl.velocity_friction = False
+                ctrl.hold_integrator()
                 diag["lateral_at_onset"] = float(np.linalg.norm(lateral_P @ (ctrl.p - c0)))
             above = above + 1 if f > force_threshold else 0
             if above >= n_debounce:
@@ -393,8 +409,8 @@ class TouchRobot:
                                      travel=float((p_tip - c0) @ a), stamp=self.time,
                                      lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
                 break
-            if k > n_travel and (ctrl.p - c0) @ a >= max_travel - 1e-5:
-                break
+            if (ctrl.p - c0) @ a >= max_travel:
+                break  # the tip used up max_travel: NO_CONTACT
             if k % 50 == 0:
                 self._check_tracking_touch(a)
         if result is None:
@@ -415,10 +431,12 @@ class TouchRobot:
             raise TouchFault(f"controller fault: lateral tracking error {err * 1e3:.1f} mm")
 
     def _retract(self, c0: np.ndarray, a: np.ndarray, R_goal: np.ndarray) -> None:
-        """Hold where the tip is, stiffen the approach axis, go back to the start point."""
+        """Hold where the tip is, stiffen the approach axis, back along the approach to the
+        start's level (straight out: a tip against a hole's wall is not dragged along it)."""
         ctrl, m = self.ctrl, self.motion
         p_tip, _ = self.tip_pose()
         ctrl.set_target(p_tip, R_goal)
+        c_out = p_tip + a * float((c0 - p_tip) @ a)
         n = max(1, int(round(m.stiffen_time / self.dt)))
         k_lo, k_hi = ctrl.gains.k_normal_touch, ctrl.gains.k_normal_stiff
         for i in range(1, n + 1):
@@ -426,7 +444,7 @@ class TouchRobot:
             self._step(integrate=False)
         ctrl.freeze_integrator_along_axis(False)
         ctrl.velocity_friction = True
-        self._move_to(c0, R_goal, m.retract_speed, retracting=True)
+        self._move_to(c_out, R_goal, m.retract_speed, retracting=True)
         # The probe must be free again: a tip jammed in a hole stays behind its setpoint.
         n_check = max(1, int(round(m.retract_check_time / self.dt)))
         n_hold = max(1, int(round(0.02 / self.dt)))
