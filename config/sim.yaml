@@ -11,6 +11,7 @@ sim_node:
     base_height: 0.05
     yaw: 0.0
     seed: 0
+    trial: 0
     initial_error: 0.0
     real_time_factor: 0.0
     render: false

@@ -45,9 +45,14 @@ def test_scene_compiles_for_every_shipped_map(name):
 
 
 def test_guess_lands_on_drawn_map_point(sim):
+    from touch_localizer.trials import draw_first_touch
+
     guess = np.asarray(sim.cfg.guess)
     in_map = sim.placement.to_map(guess)
     assert np.allclose(in_map[:2], sim.p0, atol=1e-12)
+    # The same p0 as the oracle benchmark's trial 0 of seed 3 (touch-bench).
+    expected_p0 = draw_first_touch(sim.region_map, np.random.default_rng([3, 0]))
+    assert np.allclose(sim.p0, expected_p0)
     t, _ = sim.object_pose()
     assert t @ sim.placement.normal == pytest.approx(BASE)
     # The hole is where the trial says: guess + R (goal - p0) in the plane.

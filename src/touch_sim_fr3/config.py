@@ -35,7 +35,8 @@ class SimConfig:
     guess: tuple = (0.5, 0.0, 0.07)
     base_height: float = 0.05  # m: the map datum's coordinate along the normal, robot frame
     yaw: float = 0.0  # rad about the normal (unknown to the localizer)
-    seed: int = 0  # draws p0 (the trial) unless p0 is given
+    seed: int = 0  # with trial: draws p0 like touch-bench's trial `trial` of seed `seed`
+    trial: int = 0
     initial_error: float = 0.0  # m half-width around the goal for the draw; 0 = whole grid
     p0: tuple = ()  # m map frame: the first touch's true map point, overrides the draw
     real_time_factor: float = 0.0  # 0 = as fast as possible

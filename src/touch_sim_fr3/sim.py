@@ -45,7 +45,9 @@ class Simulation:
             self.p0 = np.asarray(cfg.p0, dtype=float).reshape(2)
             self.placement = placement_from_p0(self.p0, guess, R_map, cfg.base_height, cfg.yaw)
         else:
-            rng = np.random.default_rng(int(cfg.seed))
+            # The oracle benchmark's trial k of seed S draws with default_rng([S, k]) (touch-bench):
+            # the same generator here makes a sim run reproduce that trial.
+            rng = np.random.default_rng([int(cfg.seed), int(cfg.trial)])
             err = cfg.initial_error if cfg.initial_error > 0 else None
             self.placement, self.p0 = place_for_trial(rm, guess, R_map, cfg.base_height, cfg.yaw,
                                                       rng, err)

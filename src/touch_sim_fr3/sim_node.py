@@ -56,6 +56,7 @@ DESCRIPTIONS = {
     "base_height": "m, the map datum's coordinate along the map normal, robot frame",
     "yaw": "rad, the object's yaw about its normal (unknown to the localizer)",
     "seed": "trial seed: draws the map point p0 under the guess (touch_localizer.trials)",
+    "trial": "trial index: with seed, draws p0 as touch-bench's trial (default_rng([seed, trial]))",
     "initial_error": "m, half-width around the goal for the draw; 0 = the whole grid",
     "p0": "m [x, y] map frame: the first touch's true map point (overrides the seeded draw); [] = draw",
     "real_time_factor": "sim seconds per wall second; 0 = as fast as possible",
