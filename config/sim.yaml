@@ -54,12 +54,15 @@ sim_node:
       sweep_speed: 0.01
       sweep_force_gain: 10.0
       sweep_drop_window: 0.002
-      sweep_max_lag: 0.0015
+      sweep_climb_lag: 0.0004
+      sweep_climb_done_lag: 0.0001
+      sweep_climb_speed: 0.01
+      sweep_climb_time_max: 5.0
     scene:
       dt: 0.001
       object_depth: 0.03
-      outside_margin: 0.05
-      plate_half: 0.15
+      outside_margin: 0.1
+      plate_half: 0.0
       visual_meshes: false
       tip_friction: 0.4
     errors:

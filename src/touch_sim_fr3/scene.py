@@ -76,9 +76,10 @@ class SceneOptions:
     dt: float = 0.001
     object_depth: float = 0.03  # m: object thickness below its lowest face
     # m: the surrounding (outside-region) surface around the grid. The map promises that
-    # surface beyond the grid, and a touch at p0 + d can land up to a grid width outside it.
-    outside_margin: float = 0.05
-    plate_half: float = 0.15  # m: half size of the backing plate (the table for a socket)
+    # surface beyond the grid: a touch at p0 + d can land a grid width outside it, a spiral
+    # search further.
+    outside_margin: float = 0.1
+    plate_half: float = 0.0  # m: half size of the backing plate (the table); 0 = margin + 2 cm
     visual_meshes: bool = False  # the FR3's visual meshes (pictures only; ~250 MB to load)
     tip_friction: float = 0.4  # steel tip on plastic/anodised metal; holds the tip on impact
 
@@ -156,8 +157,8 @@ def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
                  [(xmax - xmin) / 2, mg / 2, zh], gray)
     # Backing plate (the table under a socket; the wall behind a sideways object).
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    _add_box(obj, "plate", [cx, cy, bottom - 0.005], [options.plate_half, options.plate_half, 0.005],
-             [0.45, 0.35, 0.25, 1])
+    half = options.plate_half or max(xmax - xmin, ymax - ymin) / 2 + mg + 0.02
+    _add_box(obj, "plate", [cx, cy, bottom - 0.005], [half, half, 0.005], [0.45, 0.35, 0.25, 1])
 
     floor = spec.worldbody.add_geom()
     floor.name = "floor"

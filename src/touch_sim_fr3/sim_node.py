@@ -304,6 +304,8 @@ class SimNode(Node):
         level(f"target {msg.target_id}: {res.status_name} "
               f"point {np.round(res.point, 5).tolist()} force {res.force:.2f} N "
               f"travel {res.travel * 1e3:.2f} mm in {res.sim_time:.2f} s sim"
+              + (f", sweep: {len(res.samples)} samples, dropped {res.dropped}"
+                 if msg.mode == ProbeTarget.MODE_SWEEP else "")
               + (f": {res.reason}" if res.reason else ""))
 
     def _publish_contact(self, msg: ProbeTarget, res: TouchResult) -> None:

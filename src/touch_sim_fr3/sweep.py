@@ -86,17 +86,17 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
     # spring pushes with K * offset; an integral loop on the measured force trims the offset
     # (joint stiction otherwise carries part of the press force). A virtual floor at
     # max_travel from the start caps the setpoint.
-    k_n = ctrl.k_normal
-    offset = press_force / k_n
-    offset_max = 3.0 * press_force / k_n
-    k_force = m.sweep_force_gain / k_n  # m of offset per N of force error per second
+    k_press = ctrl.k_normal
+    offset = press_force / k_press
+    offset_max = 3.0 * press_force / k_press
+    k_force = m.sweep_force_gain / k_press  # m of offset per N of force error per second
+    k_stiff = ctrl.gains.k_normal_stiff
     P = np.eye(3) - np.outer(a, a)
     seg = np.diff(path, axis=0)
     seg_len = np.linalg.norm(seg, axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg_len)])
     total = cum[-1]
     v = m.sweep_speed
-    n = int(np.ceil(total / v / dt))
     p_tip, _ = robot.tip_pose()
     samples = [p_tip + r * a]
     # The surface level a drop is measured from: the highest of the recent samples, so that
@@ -105,20 +105,35 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
     last_lat = P @ p_tip
     dropped = False
     forces = []
-    for k in range(1, n + 1):
-        s = min(k * v * dt, total)
+    s = 0.0  # path length done (the lateral setpoint pauses while climbing)
+    climbing = False
+    lift = 0.0
+    n_max = int(np.ceil((total / v + m.sweep_climb_time_max) / dt))
+    for k in range(1, n_max + 1):
+        if not climbing:
+            s = min(s + v * dt, total)
         i = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
         u = seg[i] / seg_len[i] if seg_len[i] > 0 else np.zeros(3)
         lat = path[i] + u * (s - cum[i])
         tip = ctrl.p
-        depth = min(float((tip - c0) @ a) + offset, max_travel)
-        ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
+        if climbing:
+            # Stiff along the approach, the setpoint rising at climb speed from where the
+            # step stopped the tip; the lateral setpoint waits ahead of it.
+            lift += m.sweep_climb_speed * dt
+            depth = climb_from - lift
+            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal,
+                            -a * m.sweep_climb_speed)
+        else:
+            depth = min(float((tip - c0) @ a) + offset, max_travel)
+            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
         robot._step(integrate=False)  # sliding against friction: no integral wind-up
         p_tip, _ = robot.tip_pose()
         low = p_tip + r * a
         f = float(robot.wrench()[:3] @ a)
-        forces.append(f)
-        offset = min(max(offset + k_force * (press_force - f) * dt, 0.0), offset_max)
+        lag = float(np.linalg.norm(P @ (p_tip - ctrl.p_d)))
+        if not climbing:
+            forces.append(f)
+            offset = min(max(offset + k_force * (press_force - f) * dt, 0.0), offset_max)
         level = min(float(q @ a) for q in samples[-n_recent:])
         if float(low @ a) - level > drop_depth:
             samples.append(low)
@@ -127,13 +142,27 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
         if np.linalg.norm(P @ p_tip - last_lat) >= sample_spacing:
             samples.append(low)
             last_lat = P @ p_tip
-        # Held back by a wall (the tip is caught in a step or hole): stop sliding.
-        if float(np.linalg.norm(P @ (p_tip - ctrl.p_d))) > m.sweep_max_lag:
-            samples.append(low)
-            dropped = float(low @ a) - level > drop_depth
+        if climbing:
+            if lag < m.sweep_climb_done_lag:  # over the edge: press and slide again
+                climbing = False
+                ctrl.set_axis_stiffness(a, k_press)
+                offset = press_force / k_press
+            elif float((tip - c0) @ a) < 0.0:  # a step higher than the start: give up
+                samples.append(low)
+                break
+        elif lag > m.sweep_climb_lag:
+            # Held back by a step up: lift over it (a pressed sphere cannot climb a step
+            # higher than its radius) instead of dragging the arm against it.
+            climbing = True
+            climb_from = float((tip - c0) @ a)
+            lift = 0.0
+            ctrl.set_axis_stiffness(a, k_stiff)
+        if s >= total and not climbing:
             break
         if k % 50 == 0:
             robot._check_tracking_touch(a)
+    if climbing:
+        ctrl.set_axis_stiffness(a, k_press)
     phases["sweep"] = robot.time - t
     p_end = samples[-1]
     t = robot.time

@@ -49,7 +49,10 @@ class MotionConfig:
     sweep_speed: float = 0.01  # m/s along the sweep path
     sweep_force_gain: float = 10.0  # 1/s: integral trim of the press force
     sweep_drop_window: float = 0.002  # m of path: a drop is measured from the highest sample in it
-    sweep_max_lag: float = 0.0015  # m: a tip held back this far from the path ends the sweep
+    sweep_climb_lag: float = 0.0004  # m: a tip held back this far by a step lifts over it
+    sweep_climb_done_lag: float = 0.0001  # m: ... until it is back this close to the path
+    sweep_climb_speed: float = 0.01  # m/s of the lift
+    sweep_climb_time_max: float = 5.0  # s of climbing allowed per sweep
 
 
 @dataclass
