@@ -286,3 +286,17 @@ def test_shipped_params_file_names_only_known_settings():
     assert cfg.gains.k_normal_touch < cfg.gains.k_lateral
     with pytest.raises(ValueError, match="unknown sim setting"):
         from_flat({"gains.k_lateralx": 1.0})
+
+
+def test_sweep_climbs_a_step_and_falls_into_the_socket():
+    sim = Simulation(SimConfig(map_name="taskboard_connector", seed=3, base_height=BASE))
+    hole = sim.hole_position()
+    start = hole + [-0.02, 0.0, 0.0]
+    start[2] = BASE + 0.015
+    res = sim.sweep(start, DOWN, 0.02, 0.015, 4.0, [[hole[0], hole[1], start[2]]], 3.0, 0.0005,
+                    0.002)
+    assert res.status == CONTACT, res.reason
+    h = res.samples[:, 2] - BASE
+    assert np.any(np.abs(h) < 0.1e-3)  # slid on the panel
+    assert np.sum(np.abs(h - 0.005) < 0.1e-3) >= 5  # climbed the 5 mm collar and slid on it
+    assert res.dropped and h[-1] < 0.005 - 0.0018  # then fell into the (grown) socket
