@@ -175,8 +175,9 @@ class CartesianImpedance:
         self.tau_prev = pin.nonLinearEffects(self.model, self.data, q, dq).copy()
 
     # ---- the law ---------------------------------------------------------------------------
-    def torque(self, q: np.ndarray, dq: np.ndarray, integrate: bool = True,
-               extra_force: np.ndarray | None = None) -> np.ndarray:
+    def torque(self, q: np.ndarray, dq: np.ndarray, integrate: bool = True) -> np.ndarray:
+        """Joint torques (7,) Nm for joint positions q and velocities dq; integrate=False
+        holds the integrator (while a setpoint moves)."""
         model, data, g = self.model, self.data, self.gains
         J = pin.computeFrameJacobian(model, data, q, self.fid,
                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
@@ -192,8 +193,6 @@ class CartesianImpedance:
             np.minimum(np.maximum(ie, self._neg_i_limit, out=ie), self.i_limit, out=ie)
             self.integral = ie
         F = self.f_ff - self.K @ e - self.D @ (J @ dq - self.v_d) - self.Ki @ self.integral
-        if extra_force is not None:
-            F[:3] += extra_force
         # Nullspace projector N = I - J^T (J J^T + lambda I)^-1 J (sim-facts: lambda ~ 1e-8).
         # The 6x6 solve is the costliest line of the law; J changes little in a few ms, so
         # the projector is refreshed every `null_every` cycles.
@@ -204,9 +203,10 @@ class CartesianImpedance:
             self._null_count = g.null_every
         X, N = self._X, self._N
         tau_c = J.T @ F + N @ (g.k_null * (self.q_null - q) - self._d_null * dq)
-        # Friction feed-forward: in the direction of the commanded torque, and, while the
-        # setpoint moves, of the desired joint motion dq_d = J^+ v_d (otherwise a compliant
-        # axis lags by f_c / K, millimetres at 400 N/m).
+        # Friction feed-forward: in the direction of the commanded torque, plus (default
+        # "measured") of the joint's motion, else a compliant axis lags by f_c / K (mm at
+        # 400 N/m); the touch turns the motion term off in contact, where it chatters.
+        # ("desired", J^+ v_d, keeps pushing sideways once the tip is stopped: not used.)
         arg = tau_c / g.friction_eps
         if g.friction_vel_source == "desired":
             if self.moving:

@@ -181,10 +181,10 @@ class TouchRobot:
         return d.qpos[:7].copy(), d.qvel[:7].copy(), d.actuator_force[:7].copy()
 
     # ---- stepping -------------------------------------------------------------------------------
-    def _step(self, integrate: bool = True, extra_force=None) -> None:
+    def _step(self, integrate: bool = True) -> None:
         d = self.data
         t0 = time.perf_counter()
-        tau = self.ctrl.torque(d.qpos[:7], d.qvel[:7], integrate, extra_force)
+        tau = self.ctrl.torque(d.qpos[:7], d.qvel[:7], integrate)
         d.ctrl[:7] = tau
         t1 = time.perf_counter()
         mujoco.mj_step(self.model, d)
