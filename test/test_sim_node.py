@@ -104,3 +104,13 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         node.destroy_node()
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
+
+
+@pytest.mark.parametrize("param, words", [("map_name:=no_such_map", "no_such_map"),
+                                          ("tip_radius:=0.5", "tip_radius")])
+def test_node_bad_settings_exit_2_with_message(ros_env, param, words):
+    exe = os.path.join(BIN, "sim_node")
+    proc = subprocess.run([exe, "--ros-args", "-p", param], env=ros_env, capture_output=True,
+                          text=True, timeout=START_TIMEOUT)
+    assert proc.returncode == 2
+    assert words in proc.stderr and "Traceback" not in proc.stderr + proc.stdout

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import queue
 import signal
+import sys
 import threading
 import time
 
@@ -28,7 +29,8 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -64,6 +66,12 @@ DESCRIPTIONS = {
     "render_dir": "folder for the pictures",
     "render_every": "snapshot every n-th request",
 }
+RANGES = {  # float parameters with a natural range (others are checked by the core)
+    "real_time_factor": (0.0, 1000.0),
+    "tip_radius": (0.0, 0.01),
+    "probe_length": (0.02, 0.3),
+    "initial_error": (0.0, 1.0),
+}
 GROUP_DESCRIPTIONS = {
     "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
     "motion": "touch/sweep motion and detection (touch_sim_fr3.touch_robot.MotionConfig)",
@@ -86,6 +94,9 @@ def _descriptor(name: str, default) -> ParameterDescriptor:
     text = DESCRIPTIONS.get(name) or (f"{GROUP_DESCRIPTIONS[group]}: {name.split('.', 1)[1]}"
                                       if group else name)
     d = ParameterDescriptor(description=text, read_only=name != "real_time_factor")
+    if name in RANGES:
+        lo, hi = RANGES[name]
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     if isinstance(default, tuple):
         d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
         d.dynamic_typing = True  # an empty default array has no element type
@@ -344,8 +355,10 @@ def main(args=None):
             executor.spin_once(timeout_sec=SPIN_SLICE)
     except ExternalShutdownException:
         pass
-    except (ValueError, RuntimeError) as exc:  # bad settings: a clear message, no traceback
-        print(f"sim_node: error: {exc}", flush=True)
+    except (ValueError, RuntimeError, ParameterException) as exc:
+        # bad settings (a parameter out of range or of the wrong type, an unknown map, an
+        # object out of reach): a clear message, no traceback
+        print(f"sim_node: error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:
         stop.set()
