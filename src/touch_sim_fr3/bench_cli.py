@@ -140,6 +140,7 @@ def run(args) -> dict:
     stats0 = dict(robot.stats)
     sim_t0 = robot.time
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     try:
         from tqdm import tqdm
         it = tqdm(range(len(pts)), desc="touches", disable=args.quiet, file=sys.stderr)
@@ -157,6 +158,7 @@ def run(args) -> dict:
         if renderer is not None and renderer.ok:
             renderer.snapshot(robot.data, f"touch_{k:03d}")
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
     sim_time = robot.time - sim_t0
     physics = robot.stats["physics_s"] - stats0["physics_s"]
     control = robot.stats["control_s"] - stats0["control_s"]
@@ -198,6 +200,9 @@ def run(args) -> dict:
         "sim_s_per_phase": {kk: float(np.mean(v)) for kk, v in phases.items()},
         "force_at_trigger_n_mean": float(np.mean([r["force_n"] for r in ok])) if ok else None,
         "real_time_factor": sim_time / wall,
+        # sim seconds per CPU second of this process: what the code does on a free core
+        # (the wall figure drops when other processes share the cores)
+        "real_time_factor_cpu": sim_time / cpu if cpu > 0 else None,
         "wall_s_per_touch": wall / len(rows),
         "steps_per_wall_s": steps / wall,
         "physics_share": physics / wall, "controller_share": control / wall,
@@ -234,7 +239,8 @@ def _print(out: dict) -> None:
     ph = ", ".join(f"{k} {v:.2f}" for k, v in out["sim_s_per_phase"].items())
     print(f"  sim time/touch   {out['sim_s_per_touch']:.2f} s (max {out['sim_s_per_touch_max']:.2f};"
           f" {ph})")
-    print(f"  real-time factor {out['real_time_factor']:.1f} x ({out['steps_per_wall_s']:.0f} steps/s;"
+    print(f"  real-time factor {out['real_time_factor']:.1f} x wall, "
+          f"{out['real_time_factor_cpu']:.1f} x per CPU second ({out['steps_per_wall_s']:.0f} steps/s;"
           f" physics {out['physics_share'] * 100:.0f} %, controller {out['controller_share'] * 100:.0f} %,"
           f" other {out['other_share'] * 100:.0f} % of wall; {out['physics_us_per_step']:.1f} + "
           f"{out['controller_us_per_step']:.1f} us/step)")

@@ -56,11 +56,13 @@ class CartesianImpedance:
         self.gains = gains
         self.dt = dt
         self.friction = np.asarray(friction, dtype=float)
+        self._friction_ff = gains.friction_ff * self.friction
         self.q_null = np.zeros(7)
         self.p_d = np.zeros(3)
         self.R_d = np.eye(3)
         self.v_d = np.zeros(6)
         self.f_ff = np.zeros(6)
+        self.f_c = np.zeros(6)
         self.moving = False
         # The measured-velocity friction term chatters against a stiff contact: the touch
         # turns it off at contact onset (then only the torque-direction term remains).
@@ -152,6 +154,7 @@ class CartesianImpedance:
         kd[kd <= 0] = 1.0
         self.i_limit = np.concatenate([np.full(3, g.i_force_max), np.full(3, g.i_torque_max)]) / kd
         self._neg_i_limit = -self.i_limit
+        self.f_c = self.f_ff + self.D @ self.v_d  # the damping changed: refresh the feed-forward
 
     def set_target(self, p_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray | None = None,
                    a_d: np.ndarray | None = None) -> None:
@@ -169,6 +172,7 @@ class CartesianImpedance:
         else:
             # Inertial feed-forward Lambda a_d: without it a 1 m/s^2 move lags by mm.
             self.f_ff[:] = self.lam[:, :3] @ a_d
+        self.f_c = self.f_ff + self.D @ self.v_d
 
     def start(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Initialise the torque-rate limiter at the current gravity/bias torque."""
@@ -192,7 +196,8 @@ class CartesianImpedance:
             # (np.minimum/np.maximum: np.clip costs ~4 us a call on 6-vectors)
             np.minimum(np.maximum(ie, self._neg_i_limit, out=ie), self.i_limit, out=ie)
             self.integral = ie
-        F = self.f_ff - self.K @ e - self.D @ (J @ dq - self.v_d) - self.Ki @ self.integral
+        # f_c = Lambda a_d + D v_d (set with the target): F = f_c - K e - D J dq - K_i int(e)
+        F = self.f_c - self.K @ e - self.D @ (J @ dq) - self.Ki @ self.integral
         # Nullspace projector N = I - J^T (J J^T + lambda I)^-1 J (sim-facts: lambda ~ 1e-8).
         # The 6x6 solve is the costliest line of the law; J changes little in a few ms, so
         # the projector is refreshed every `null_every` cycles.
@@ -213,7 +218,7 @@ class CartesianImpedance:
                 arg = arg + (X.T @ self.v_d) / g.friction_vel_eps
         elif g.friction_vel_source == "measured" and self.velocity_friction:
             arg = arg + dq / g.friction_vel_eps
-        tau = tau_c + g.friction_ff * self.friction * np.tanh(arg)
+        tau = tau_c + self._friction_ff * np.tanh(arg)
         tau += pin.nonLinearEffects(model, data, q, dq)
         prev = self.tau_prev
         if prev is not None:

@@ -116,7 +116,9 @@ class TouchRobot:
         self._torque_adr = int(self.model.sensor_adr[mujoco.mj_name2id(
             self.model, mujoco.mjtObj.mjOBJ_SENSOR, "probe_torque")])
         self.tare = np.zeros(6)
-        self.stats = {"steps": 0, "physics_s": 0.0, "control_s": 0.0}
+        self._physics_s = 0.0
+        self._control_s = 0.0
+        self._tare_f = np.zeros(3)
         self.approach = -scene.placement.normal
         self.R_tool = tool_rotation(self.approach)
         self._home(scene)
@@ -181,21 +183,31 @@ class TouchRobot:
         return d.qpos[:7].copy(), d.qvel[:7].copy(), d.actuator_force[:7].copy()
 
     # ---- stepping -------------------------------------------------------------------------------
+    @property
+    def stats(self) -> dict:
+        """Steps taken and wall seconds spent in the controller and in MuJoCo."""
+        return {"steps": self._steps, "physics_s": self._physics_s, "control_s": self._control_s}
+
     def _step(self, integrate: bool = True) -> None:
         d = self.data
         t0 = time.perf_counter()
-        tau = self.ctrl.torque(d.qpos[:7], d.qvel[:7], integrate)
-        d.ctrl[:7] = tau
+        d.ctrl[:7] = self.ctrl.torque(d.qpos[:7], d.qvel[:7], integrate)
         t1 = time.perf_counter()
         mujoco.mj_step(self.model, d)
         t2 = time.perf_counter()
-        st = self.stats
-        st["control_s"] += t1 - t0
-        st["physics_s"] += t2 - t1
-        st["steps"] += 1
+        self._control_s += t1 - t0
+        self._physics_s += t2 - t1
         self._steps += 1
         if self._steps % self.hook_every == 0:
             self._pace_and_hook()
+
+    def force_along(self, a: np.ndarray) -> tuple[float, float]:
+        """Tared F/T force: (component along a, squared magnitude); the fast path of
+        wrench() for the per-step checks."""
+        sd = self.data.sensordata
+        f = self.data.site_xmat[self._ft_site].reshape(3, 3) @ sd[self._force_adr:self._force_adr + 3]
+        f -= self._tare_f
+        return float(f @ a), float(f @ f)
 
     def _pace_and_hook(self) -> None:
         if not np.all(np.isfinite(self.data.qpos[:7])) or not np.all(np.isfinite(self.data.qvel[:7])):
@@ -291,6 +303,7 @@ class TouchRobot:
             self._step()
             acc += self.raw_wrench()
         self.tare = acc / n
+        self._tare_f = self.tare[:3].copy()
 
     # ---- validation -------------------------------------------------------------------------
     def _validate(self, start, approach, max_travel, speed, force_threshold):
@@ -397,9 +410,8 @@ class TouchRobot:
             else:
                 ctrl.set_target(c0 + a * s_end, R_goal)
             self._step()
-            w = self.wrench()[:3]
-            f = w @ a  # force against the approach (sensor: probe on flange)
-            if ctrl.velocity_friction and w @ w > m.contact_onset_force ** 2:
+            f, f2 = self.force_along(a)  # f: against the approach (sensor: probe on flange)
+            if ctrl.velocity_friction and f2 > m.contact_onset_force ** 2:
                 # Contact (face, edge or a hole's wall): from here on no velocity friction
                 # term (it chatters against a stiff contact) and no integration.
                 ctrl.velocity_friction = False
