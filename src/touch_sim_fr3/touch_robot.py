@@ -146,7 +146,6 @@ class TouchRobot:
         d = self.data
         d.qpos[:7] = q
         d.qvel[:] = 0.0
-        d.act[:] = 0.0 if self.model.na else d.act
         mujoco.mj_forward(self.model, d)
         self.ctrl.update_inertia(d.qpos[:7])
         self.ctrl.set_axis_stiffness(self.approach, self.ctrl.gains.k_normal_stiff)
@@ -166,8 +165,9 @@ class TouchRobot:
         return self.ctrl.tip_pose(self.data.qpos[:7])
 
     def raw_wrench(self) -> np.ndarray:
-        """F/T sensor at the probe in the robot frame: the force/torque the probe exerts on the
-        flange side minus gravity is what a tared sensor reads (6,)."""
+        """Untared F/T reading at the probe, robot frame (6,): MuJoCo's force/torque sensor at
+        the probe origin (interaction with the flange, the probe's own weight included);
+        ``wrench()`` subtracts the tare taken in free space, leaving the contact wrench."""
         R = self.data.site_xmat[self._ft_site].reshape(3, 3)
         sd = self.data.sensordata
         f = R @ sd[self._force_adr:self._force_adr + 3]
