@@ -125,30 +125,20 @@ class FeltMap:
             return self.labels_at_cells(cells + shift)
         return self.labels_at_cells(cells[None, :, :] + shift[:, None, :])
 
-    def shifted_labels(self, shift) -> np.ndarray:
-        """(H, W) array A with ``A[p] = felt label at p + shift`` (outside label off the grid).
+    def shifted_labels(self, shift, window=None) -> np.ndarray:
+        """Array A with ``A[p] = felt label at p + shift`` (outside label off the grid).
 
         The whole-grid form of :meth:`predict`, for per-touch updates of dense masks and
-        beliefs: one copy of the label grid, no per-cell Python work.
+        beliefs: one copy of the label grid, no per-cell Python work. ``window`` =
+        (i0, i1, j0, j1) restricts it to rows i0..i1-1 and columns j0..j1-1 (shape of that
+        window); default: the whole grid, (H, W).
         """
-        di, dj = (int(v) for v in shift)
-        h, w = self.shape
-        out = np.full((h, w), self.outside_label, dtype=self.labels.dtype)
-        if abs(di) < h and abs(dj) < w:
-            out[max(0, -di):h - max(0, di), max(0, -dj):w - max(0, dj)] = \
-                self.labels[max(0, di):h - max(0, -di), max(0, dj):w - max(0, -dj)]
-        return out
+        return _shifted(self.labels, shift, window, self.outside_label)
 
-    def shifted_heights(self, shift) -> np.ndarray:
-        """(H, W) array A with ``A[p] = felt height at p + shift`` (outside height off the grid)."""
-        di, dj = (int(v) for v in shift)
-        h, w = self.shape
+    def shifted_heights(self, shift, window=None) -> np.ndarray:
+        """Like :meth:`shifted_labels` for the felt heights (outside height off the grid)."""
         m = self.region_map
-        out = np.full((h, w), m.region_heights[m.outside_label], dtype=float)
-        if abs(di) < h and abs(dj) < w:
-            out[max(0, -di):h - max(0, di), max(0, -dj):w - max(0, dj)] = \
-                self.heights[max(0, di):h - max(0, -di), max(0, dj):w - max(0, -dj)]
-        return out
+        return _shifted(self.heights, shift, window, float(m.region_heights[m.outside_label]))
 
     # -------------------------------------------------------------- goal
     def goal_mask(self) -> np.ndarray:
@@ -161,19 +151,38 @@ class FeltMap:
         the touch aimed by the estimate p_e land in the goal if p_e is the truth, which is
         what guarantees Algorithm 1's strict shrinking (paper, Appendix).
         """
-        ij = np.argwhere(self.goal_mask())
-        c = ij.mean(axis=0)
-        return ij[np.argmin(((ij - c) ** 2).sum(axis=1))]
+        if getattr(self, "_goal_cell", None) is None:
+            ij = np.argwhere(self.goal_mask())
+            c = ij.mean(axis=0)
+            self._goal_cell = ij[np.argmin(((ij - c) ** 2).sum(axis=1))]
+            self._goal_cell.flags.writeable = False
+        return self._goal_cell
 
     def goal_area(self) -> float:
         """m^2 of the felt goal region."""
-        return float(self.goal_mask().sum()) * self.resolution ** 2
+        if getattr(self, "_goal_area", None) is None:
+            self._goal_area = float(self.goal_mask().sum()) * self.resolution ** 2
+        return self._goal_area
 
     def n_outcomes(self) -> int:
         """Distinct touch outcomes: the regions that occur in the felt map (+ outside)."""
         lab = set(np.unique(self.labels).tolist()) | {self.outside_label}
         lab.discard(EDGE)
         return len(lab)
+
+
+def _shifted(grid: np.ndarray, shift, window, fill) -> np.ndarray:
+    """``out[p] = grid[p + shift]`` for p in ``window`` (i0, i1, j0, j1); ``fill`` off the grid."""
+    h, w = grid.shape
+    i0, i1, j0, j1 = (0, h, 0, w) if window is None else window
+    di, dj = (int(v) for v in shift)
+    out = np.full((i1 - i0, j1 - j0), fill, dtype=grid.dtype)
+    # rows r in [i0, i1) with 0 <= r + di < h, likewise columns
+    r0, r1 = max(i0, -di), min(i1, h - di)
+    c0, c1 = max(j0, -dj), min(j1, w - dj)
+    if r1 > r0 and c1 > c0:
+        out[r0 - i0:r1 - i0, c0 - j0:c1 - j0] = grid[r0 + di:r1 + di, c0 + dj:c1 + dj]
+    return out
 
 
 def felt_heights(surface: np.ndarray, resolution: float, tip_radius: float,

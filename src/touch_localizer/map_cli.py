@@ -69,6 +69,9 @@ def parse_args(argv=None):
     r.add_argument("--felt", action="store_true", help="draw the felt map (tip-dilated) too")
     s = sub.add_parser("synth", help="write one of the analytic maps")
     s.add_argument("name")
+    s.add_argument("--resolution", type=float, default=None,
+                   help="m per cell (default: the shipped map's); e.g. 0.00002 gives the "
+                        "2000 x 2000 audio socket used for scaling tests")
     s.add_argument("--out", type=Path, required=True)
     return p.parse_args(argv)
 
@@ -179,7 +182,11 @@ def cmd_synth(args) -> int:
     from touch_localizer.synthetic_maps import BUILDERS
     if args.name not in BUILDERS:
         raise ValueError(f"unknown analytic map {args.name!r}; valid: {', '.join(BUILDERS)}")
-    path = save_map(BUILDERS[args.name](), args.out)
+    kw = {} if args.resolution is None else {"resolution": args.resolution}
+    m = BUILDERS[args.name](**kw)
+    if args.resolution is not None:
+        m.name = args.out.name.split(".")[0]
+    path = save_map(m, args.out)
     print(f"wrote {path}")
     return 0
 

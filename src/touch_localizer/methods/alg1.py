@@ -21,11 +21,6 @@ class Alg1(Method):
         super().__init__(region_map, **kw)
         self.candidates: CandidateSet | None = None
 
-    # handing over from Algorithm 2 starts here with a given set
-    def start_from(self, candidates: CandidateSet, touches: int) -> None:
-        self.candidates = candidates
-        self.touches = touches
-
     def _propose(self) -> TouchRequest:
         d = self._goal_shift_from(self.candidates.estimate_cell())
         return TouchRequest.touch(self.displacement_of(d))

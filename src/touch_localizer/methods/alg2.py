@@ -1,21 +1,28 @@
-"""Algorithm 2: unknown base height, handing over to Algorithm 1 (paper, Sec. 3.2).
+"""Algorithm 2: unknown base height, then Algorithm 1 (paper, Sec. 3.2).
 
 Only height differences are known. The paper keeps one candidate set per region ("the first
 touch was on region i"); we keep the finer, equivalent form: every cell p is a hypothesis that
 fixes the base offset b(p) = z0 - felt(p), and a touch displaced by d reading z_t is
 consistent when |felt(p + d) - felt(p) - (z_t - z0)| <= height_tolerance. For cells on a
-face this is exactly the paper's per-region test; it also keeps a first touch that landed on
-an edge. Touches are drawn at random within the search area (as the paper does) until all
-remaining hypotheses agree on the base height (offsets within 2 x tolerance); Algorithm 1
-then continues with that set and that base height.
+face this is the paper's per-region test; it also keeps a first touch that landed on an edge
+or a tip-rounded border, where a single region height would misplace the base by up to the
+tolerance.
+
+Phase A: touches drawn at random within the search area (as the paper does) until all
+remaining hypotheses agree on the base height (offsets within 2 x tolerance). Phase B:
+Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
+exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
+(the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
+with the resolved base reads as the goal. Noise-free the truth is never removed, and a touch
+that is not the goal removes p_e, so the set shrinks strictly in phase B.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.felt_map import EDGE
 from touch_localizer.hypotheses import CandidateSet
-from touch_localizer.methods.alg1 import Alg1
 from touch_localizer.methods.base import Method, TouchRequest
 
 
@@ -33,7 +40,7 @@ class Alg2(Method):
         self.z0 = None
         self.base = None              # resolved base offset (m): map height = raw - base
         self.candidates: CandidateSet | None = None
-        self.alg1: Alg1 | None = None
+        self._aimed_from = None       # p_e of the pending phase-B touch
 
     @property
     def base_height_resolved(self) -> bool:
@@ -41,33 +48,23 @@ class Alg2(Method):
 
     # -------------------------------------------------------------- propose
     def _propose(self) -> TouchRequest:
-        if self.alg1 is not None:
-            return self.alg1._propose()
+        self._aimed_from = None
+        if self.base is not None or self.explore == "centroid":
+            p_e = self.candidates.estimate_cell()
+            self._aimed_from = p_e
+            return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
+        # a random point of the search area (the grid), seen from a random hypothesis
         cells = self.candidates.cells()
-        if self.explore == "centroid":
-            hyp = self.candidates.estimate_cell()
+        hyp = cells[self.rng.integers(len(cells))]
+        d = self.rng.integers([0, 0], self.felt.shape) - hyp
+        if not d.any():
             d = self._goal_shift_from(hyp)
-        else:
-            # a random point of the search area (the grid), seen from a random hypothesis
-            hyp = cells[self.rng.integers(len(cells))]
-            target = self.rng.integers([0, 0], self.felt.shape)
-            d = target - hyp
-            if not d.any():
-                d = self._goal_shift_from(hyp)
         return TouchRequest.touch(self.displacement_of(d))
 
     # -------------------------------------------------------------- observe
     def _observe(self, request, outcome, label):
-        if self.alg1 is not None:
-            lab = self._classify(outcome.height)
-            self.alg1.touches = self.touches - 1
-            self.alg1._pending = request
-            self.alg1.update(request, _shifted(outcome, self.base))
-            if self.alg1.done:
-                self._finish(self.alg1.status, self.alg1._found_at)
-            return lab
         if outcome.height is None:
-            # no contact: deeper than any face we could compare with; no height difference
+            # no contact: no height difference to compare; the base tells what it was
             return self.felt.classify(None)
         z = float(outcome.height)
         shift = self.shift_of(request.point)
@@ -75,33 +72,29 @@ class Alg2(Method):
             self.z0 = z
             self.candidates = CandidateSet(self.felt, np.ones(self.felt.shape, dtype=bool))
         else:
-            dz = z - self.z0
             pred = self.felt.shifted_heights(shift) - self.felt.heights
-            self.candidates.keep_where(np.abs(pred - dz) <= self.map.height_tolerance)
+            self.candidates.keep_where(np.abs(pred - (z - self.z0)) <= self.map.height_tolerance)
         if len(self.candidates) == 0:
             self._finish("inconsistent")
-            return -1
-        idx = self.candidates.flat_indices()
-        offsets = self.z0 - self.felt.heights.ravel()[idx]
-        # found: every remaining hypothesis says this touch is in the goal
-        labels_here = self.candidates.predict(shift)
-        if np.all(labels_here == self.felt.goal_label):
+            return EDGE
+        offsets = self.z0 - self.felt.heights.ravel()[self.candidates.flat_indices()]
+        if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
+        goal = self.felt.goal_label
+        here = self.candidates.predict(shift)
+        lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
+        p_e = self._aimed_from
+        aimed_hit = (p_e is not None and self.candidates.mask()[p_e[0], p_e[1]]
+                     and self.felt.labels_at_cells(p_e + shift) == goal)
+        if np.all(here == goal) or aimed_hit or lab == goal:
+            if self.base is None:
+                self.base = float(np.mean(offsets))
             self._finish("found", found_at=request.point)
-            return self.felt.goal_label
-        if offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
-            self.base = float(np.mean(offsets))
-            self.alg1 = Alg1(self.map, max_touches=self.max_touches)
-            self.alg1.start_from(self.candidates, self.touches)
-        return self._classify(z) if self.base is not None else _common(labels_here)
-
-    def _classify(self, z):
-        return self.felt.classify(None if z is None else z - self.base)
+            return goal
+        return lab
 
     # -------------------------------------------------------------- reporting
     def _estimate(self) -> np.ndarray:
-        if self.alg1 is not None:
-            return self.alg1._estimate()
         if self.candidates is None or len(self.candidates) == 0:
             return np.zeros(2)
         return self.displacement_of(self._goal_shift_from(self.candidates.estimate_cell()))
@@ -115,14 +108,6 @@ class Alg2(Method):
         return self.candidates.mask()
 
 
-def _shifted(outcome, base):
-    from dataclasses import replace
-    if outcome.height is None:
-        return outcome
-    hs = None if outcome.heights is None else outcome.heights - base
-    return replace(outcome, height=outcome.height - base, heights=hs)
-
-
 def _common(labels: np.ndarray) -> int:
-    """The label all hypotheses agree on, else -1 (unknown before the base is resolved)."""
-    return int(labels[0]) if labels.size and np.all(labels == labels[0]) else -1
+    """The label all hypotheses agree on, else EDGE (unknown before the base is resolved)."""
+    return int(labels[0]) if labels.size and np.all(labels == labels[0]) else EDGE

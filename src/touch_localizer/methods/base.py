@@ -15,7 +15,7 @@ is done when a touch landed in the goal (``found``), when no hypothesis is left,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -81,7 +81,6 @@ class TouchRecord:
     request: TouchRequest
     outcome: TouchOutcome
     label: int
-    candidate_area: float = field(default=np.nan)
 
 
 class Method:
@@ -132,7 +131,7 @@ class Method:
         self._pending = None
         self.touches += 1
         label = self._observe(request, outcome, label)
-        self.history.append(TouchRecord(request, outcome, label, self.candidate_area()))
+        self.history.append(TouchRecord(request, outcome, label))
         if not self.done and self.touches >= self.max_touches:
             self._finish("max_touches")
 

@@ -75,7 +75,7 @@ class Probabilistic(Method):
     def observe_at(self, d, label: int) -> bool:
         """Belief update for one reading ``label`` at commanded displacement d (2,) m."""
         shifts, w = self.displacement_model(np.asarray(d, dtype=float))
-        return self.posterior.update(self.posterior.likelihood(shifts, w, label), self.floor)
+        return self.posterior.observe(shifts, w, label, self.floor)
 
     def _observe(self, request, outcome, label):
         if not self.observe_at(request.point, label):
