@@ -32,7 +32,24 @@ def _floats(n):
     return parse
 
 
+#: Options whose values may start with '-' (an axis like -z, negative coordinates).
+_DASH_VALUES = ("--axis", "--goal-point", "--window")
+
+
+def _join_dash_values(argv):
+    """``--axis -z`` -> ``--axis=-z``: argparse would read ``-z`` as an option."""
+    out, it = [], iter(argv)
+    for a in it:
+        if a in _DASH_VALUES:
+            nxt = next(it, None)
+            out.append(a if nxt is None else f"{a}={nxt}")
+        else:
+            out.append(a)
+    return out
+
+
 def parse_args(argv=None):
+    argv = _join_dash_values(sys.argv[1:] if argv is None else list(argv))
     p = argparse.ArgumentParser(prog="touch-map", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=__doc__.split("\n\n", 1)[1])
@@ -42,7 +59,7 @@ def parse_args(argv=None):
     b.add_argument("--axis", required=True, help="insertion direction in the mesh frame: +x..-z")
     b.add_argument("--resolution", type=float, required=True, help="m per cell")
     b.add_argument("--goal-point", type=_floats(3), required=True, metavar="X,Y,Z",
-                   help="m, mesh frame (after --units): a point over the goal face (write --goal-point=-1,2,3 when it starts with a minus)")
+                   help="m, mesh frame (after --units): a point over the goal face")
     b.add_argument("--units", default="m", help="units of the mesh file: m, mm, cm, in")
     b.add_argument("--window", type=_floats(4), default=None, metavar="XMIN,XMAX,YMIN,YMAX",
                    help="m, map frame; default: the whole mesh")

@@ -48,7 +48,8 @@ def cast_heights(mesh, R: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndar
         raise ValueError(f"ray casting needs the Python package {e.name!r} "
                          f"(pip install {e.name})") from None
     h = np.full(X.size, -np.inf)
-    np.maximum.at(h, ray, loc @ z)                   # the first hit = the highest one
+    if len(ray):
+        np.maximum.at(h, ray, np.asarray(loc).reshape(-1, 3) @ z)   # first hit = highest
     h[np.isinf(h)] = np.nan
     return h.reshape(X.shape)
 
