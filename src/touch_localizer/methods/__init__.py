@@ -4,6 +4,24 @@ To add a method, add ONE line to :data:`REGISTRY`: ``"name": "module.path:ClassN
 Its class subclasses :class:`~touch_localizer.methods.base.Method`; ``make_method`` passes the
 map and the keyword parameters to its constructor. ``touch-bench`` and the localizer node
 pick it up by name.
+
+Parameters (keyword arguments; lengths in m). All: ``max_touches`` (100), ``base_height_known``
+(True; only alg2 works without), ``seed`` (None).
+
+=====================  ==================================================================
+alg1                   (none)
+alg2                   ``explore``: "random" (paper: random touches until the base height
+                       is resolved) or "centroid"
+probabilistic          ``n_d`` (20) length bins, ``sigma_d`` (None: ``sigma_rel`` x |d|),
+                       ``sigma_rel`` (0.1), ``floor`` (1e-3) likelihood of an inconsistent
+                       touch, ``epsilon`` (0.01): candidate area holds 1 - epsilon
+spiral_registration    ``pitch`` (goal width), ``delta_min`` (0.001) path between belief
+                       updates, ``chunk`` (0.02) path per sweep, ``sample_spacing`` (0.0005),
+                       ``n_d`` (5), ``sigma_d``, ``sigma_rel``, ``floor``, ``epsilon``
+random                 ``spacing`` (0.0002) grid over the search area
+spiral                 ``pitch`` and ``step`` (goal width / sqrt 2), ``sweep`` (False: discrete
+                       touches; True: one continuous sweep), ``sample_spacing`` (0.0005)
+=====================  ==================================================================
 """
 
 from __future__ import annotations
