@@ -16,26 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.hypotheses import nearest_to_centroid
+from touch_localizer.hypotheses import nearest_in_mask
 
-def nearest_in_mask(mask: np.ndarray) -> np.ndarray:
-    """[row, col] of the True cell of a 2-D mask nearest the centroid of the True cells.
-
-    The dense form of :func:`nearest_to_centroid`, without listing the cells (tie sets can
-    hold millions of cells on a 2000 x 2000 map).
-    """
-    rows = mask.sum(axis=1, dtype=np.int64)
-    cols = mask.sum(axis=0, dtype=np.int64)
-    n = rows.sum()
-    ci = (rows * np.arange(mask.shape[0])).sum() / n
-    cj = (cols * np.arange(mask.shape[1])).sum() / n
-    ri, rj = int(round(ci)), int(round(cj))
-    if 0 <= ri < mask.shape[0] and 0 <= rj < mask.shape[1] and mask[ri, rj] and \
-            (ri - ci) ** 2 + (rj - cj) ** 2 <= 0.5:
-        return np.array([ri, rj])
-    d2 = ((np.arange(mask.shape[0]) - ci) ** 2)[:, None] + ((np.arange(mask.shape[1]) - cj) ** 2)[None, :]
-    d2[~mask] = np.inf
-    return np.array(np.unravel_index(int(np.argmin(d2)), mask.shape))
+def _ring_sum(a: np.ndarray, outer, inner) -> float:
+    """Sum of ``a`` over box ``outer`` minus box ``inner`` (inner inside outer), by strips:
+    no subtraction of large sums, so small frozen masses keep their precision."""
+    o0, o1, p0, p1 = outer
+    i0, i1, j0, j1 = inner
+    return float(a[o0:i0, p0:p1].sum() + a[i1:o1, p0:p1].sum()
+                 + a[i0:i1, p0:j0].sum() + a[i0:i1, j1:p1].sum())
 
 
 #: Relative probability below which a cell is frozen (see module docstring).
@@ -66,9 +55,10 @@ class Belief:
             raise ValueError("prior must be a finite, non-negative (H, W) grid with mass")
         self._raw = p / p.max()          # unnormalised; max kept near 1
         self._box = (0, felt.shape[0], 0, felt.shape[1])
+        self._max = 1.0                  # max of the live cells
         self._frozen = 0.0               # sum of the frozen cells (outside the live box)
+        self._total = float(self._raw.sum())
         self._refresh_box(full=True)
-        self._total = self._frozen + float(self._raw[self._sl()].sum())
 
     # ---------------------------------------------------------------- access
     @property
@@ -86,20 +76,26 @@ class Belief:
         return slice(i0, i1), slice(j0, j1)
 
     def _refresh_box(self, full: bool) -> None:
-        """Shrink the live box to the cells above FROZEN x max (``full``: search the grid)."""
-        i0, i1, j0, j1 = (0, self._raw.shape[0], 0, self._raw.shape[1]) if full else self._box
+        """Shrink the live box to the cells above FROZEN x max (``full``: search the grid).
+
+        Sets ``_frozen`` (the mass outside the box) and ``_total``; ``_max`` must be current.
+        """
+        if full:
+            i0, i1, j0, j1 = 0, self._raw.shape[0], 0, self._raw.shape[1]
+            self._max = float(self._raw.max())
+        else:
+            i0, i1, j0, j1 = self._box
         sub = self._raw[i0:i1, j0:j1]
-        live = sub > sub.max() * FROZEN
+        live = sub > self._max * FROZEN
         rows = np.flatnonzero(live.any(axis=1))
         cols = np.flatnonzero(live.any(axis=0))
         box = (int(i0 + rows[0]), int(i0 + rows[-1] + 1), int(j0 + cols[0]), int(j0 + cols[-1] + 1))
-        if box != self._box or full:
-            inside = float(self._raw[box[0]:box[1], box[2]:box[3]].sum())
-            if full:
-                self._frozen = float(self._raw.sum()) - inside
-            else:   # cells that left the box join the frozen mass
-                self._frozen += float(sub.sum()) - inside
-            self._box = box
+        if full:
+            self._frozen = _ring_sum(self._raw, (0, self._raw.shape[0], 0, self._raw.shape[1]), box)
+        elif box != self._box:      # the cells between the old and the new box freeze
+            self._frozen += _ring_sum(self._raw, self._box, box)
+        self._box = box
+        self._total = self._frozen + float(self._raw[box[0]:box[1], box[2]:box[3]].sum())
 
     # ---------------------------------------------------------------- update
     def likelihood(self, shifts: np.ndarray, weights: np.ndarray, label: int,
@@ -115,7 +111,8 @@ class Belief:
         """The likelihood as uint16 counts (weights quantised to 1/65000) and the scale.
 
         Integer adds of one boolean grid, sliced per shift, are several times faster than
-        float multiply-adds and allocate nothing per shift.
+        float multiply-adds and allocate nothing per shift; shifts of equal weight (the
+        Gaussian's symmetric pairs) are summed before one multiply.
         """
         shifts = np.asarray(shifts, dtype=np.int64).reshape(-1, 2)
         uniq, inv = np.unique(shifts, axis=0, return_inverse=True)
@@ -129,12 +126,18 @@ class Belief:
               == label).view(np.uint8)
         bh, bw = i1 - i0, j1 - j0
         acc = np.zeros((bh, bw), dtype=np.uint16)
+        cnt = np.empty((bh, bw), dtype=np.uint8)
         tmp = np.empty((bh, bw), dtype=np.uint16)
-        for s, qn in zip(uniq - lo, q):
-            if qn == 0:
-                continue
-            view = eq[s[0]:s[0] + bh, s[1]:s[1] + bw]
-            np.multiply(view, qn, out=tmp, dtype=np.uint16)
+        offs = uniq - lo
+        for qn in np.unique(q[q > 0]):
+            group = offs[q == qn]
+            if len(group) > 255:                   # uint8 counts; never for N_d <= 255
+                group = group[:255]
+            s0 = group[0]
+            cnt[...] = eq[s0[0]:s0[0] + bh, s0[1]:s0[1] + bw]
+            for s in group[1:]:
+                np.add(cnt, eq[s[0]:s[0] + bh, s[1]:s[1] + bw], out=cnt)
+            np.multiply(cnt, qn, out=tmp, dtype=np.uint16)
             np.add(acc, tmp, out=acc)
         return acc, 1.0 / 65000
 
@@ -142,8 +145,7 @@ class Belief:
         """P <- P (likelihood + floor), normalised, on the live cells. False: no mass left
         (P unchanged)."""
         acc, scale = self._likelihood_counts(shifts, weights, label, self._box)
-        factor = acc.astype(np.float64)
-        factor *= scale
+        factor = np.multiply(acc, scale, dtype=np.float64)
         factor += floor
         return self._commit(self._sl(), factor)
 
@@ -153,22 +155,20 @@ class Belief:
         return self._commit(sl, np.asarray(likelihood, dtype=float)[sl] + floor)
 
     def _commit(self, sl, factor) -> bool:
-        sub = self._raw[sl]
-        old_max = float(sub.max())
-        factor *= sub                          # the new values of the live cells
-        new_sum = float(factor.sum())
+        sub = self._raw[sl]                      # a view: updated in place
+        new_sum = float(np.einsum("ij,ij->", sub, factor))
         if not (new_sum > 0 and np.isfinite(new_sum)):
             return False
-        self._raw[sl] = factor
-        new_max = float(factor.max())
+        sub *= factor
+        old_max, new_max = self._max, float(sub.max())
         if new_max < 1e-100:                     # keep clear of underflow (rare, O(N))
             self._raw /= new_max
             self._frozen /= new_max
             old_max /= new_max
             new_max = 1.0
+        self._max = new_max
         # frozen cells may deserve to come back when the live maximum drops a lot
         self._refresh_box(full=new_max < old_max * 1e-3)
-        self._total = self._frozen + float(self._raw[self._sl()].sum())
         return True
 
     # ---------------------------------------------------------------- queries
@@ -186,7 +186,7 @@ class Belief:
             keep = ~exclude[sl]
             if not keep.any():
                 keep = None
-        top = sub.max() if keep is None else np.max(sub, where=keep, initial=-1.0)
+        top = self._max if keep is None else np.max(sub, where=keep, initial=-1.0)
         near = sub >= top * (1 - rel)
         if keep is not None:
             near &= keep

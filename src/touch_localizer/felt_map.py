@@ -100,15 +100,19 @@ class FeltMap:
         """(..., 2) map-frame [x, y] m -> (...) felt labels at the nearest cells."""
         return self.labels_at_cells(self.region_map.cells_of_xy(xy))
 
-    def heights_at_xy(self, xy) -> np.ndarray:
-        """(..., 2) map-frame [x, y] m -> (...) felt heights, m (outside height off the grid)."""
-        ij = self.region_map.cells_of_xy(xy)
+    def heights_at_cells(self, ij) -> np.ndarray:
+        """(..., 2) int [row, col] -> (...) felt heights, m (outside height off the grid)."""
+        ij = np.asarray(ij, dtype=np.int64)
         h, w = self.shape
         ok = (ij[..., 0] >= 0) & (ij[..., 0] < h) & (ij[..., 1] >= 0) & (ij[..., 1] < w)
         m = self.region_map
         out = np.full(ij.shape[:-1], m.region_heights[m.outside_label], dtype=float)
         out[ok] = self.heights[ij[..., 0][ok], ij[..., 1][ok]]
         return out
+
+    def heights_at_xy(self, xy) -> np.ndarray:
+        """(..., 2) map-frame [x, y] m -> (...) felt heights, m (outside height off the grid)."""
+        return self.heights_at_cells(self.region_map.cells_of_xy(xy))
 
     def predict(self, cells, shift) -> np.ndarray:
         """Predicted felt labels for hypotheses ``cells`` and one cell displacement.

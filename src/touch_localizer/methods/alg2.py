@@ -72,19 +72,20 @@ class Alg2(Method):
             self.z0 = z
             self.candidates = CandidateSet(self.felt, np.ones(self.felt.shape, dtype=bool))
         else:
-            pred = self.felt.shifted_heights(shift) - self.felt.heights
-            self.candidates.keep_where(np.abs(pred - (z - self.z0)) <= self.map.height_tolerance)
+            c = self.candidates
+            diff = c.predict_heights(shift) - c.own_heights()
+            c.keep_members(np.abs(diff - (z - self.z0)) <= self.map.height_tolerance)
         if len(self.candidates) == 0:
             self._finish("inconsistent")
             return EDGE
-        offsets = self.z0 - self.felt.heights.ravel()[self.candidates.flat_indices()]
+        offsets = self.z0 - self.candidates.own_heights()
         if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
         goal = self.felt.goal_label
         here = self.candidates.predict(shift)
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
         p_e = self._aimed_from
-        aimed_hit = (p_e is not None and self.candidates.mask()[p_e[0], p_e[1]]
+        aimed_hit = (p_e is not None and self.candidates.contains(p_e)
                      and self.felt.labels_at_cells(p_e + shift) == goal)
         if np.all(here == goal) or aimed_hit or lab == goal:
             if self.base is None:
