@@ -51,8 +51,12 @@ def test_bad_outcome_changes_nothing(socket):
     with pytest.raises(ValueError, match="finite"):
         m.update(r, TouchOutcome(height=float("nan")))
     with pytest.raises(ValueError, match="last propose"):
-        m.update(TouchRequest.touch((0, 0)), TouchOutcome(height=0.0))
+        m.update(TouchRequest.touch((0.001, 0)), TouchOutcome(height=0.0))
+    with pytest.raises(ValueError, match="last propose"):
+        m.update(TouchRequest.sweep([(0, 0)]), TouchOutcome(height=0.0))
     assert m.touches == 0 and not m.done and m.propose() is r
+    m.update(TouchRequest.touch((0.0, 0.0)), TouchOutcome(height=0.0))   # an equal request
+    assert m.touches == 1
 
 
 @pytest.mark.parametrize("seed", range(12))

@@ -124,8 +124,9 @@ class Method:
         """Take the outcome of ``request`` (the last proposal). Bad input changes nothing."""
         if self.done:
             raise RuntimeError(f"method '{self.name}' is done ({self.status})")
-        if request is not self._pending:
+        if not _same_request(request, self._pending):
             raise ValueError("update() must be given the request returned by the last propose()")
+        request = self._pending
         outcome = _checked(request, outcome)
         label = self.felt.classify(outcome.height) if self.base_height_known else EDGE
         self._pending = None
@@ -200,6 +201,14 @@ class Method:
     def _goal_shift_from(self, cell) -> np.ndarray:
         """Cell shift from hypothesis ``cell`` to the goal target p_g (Alg. 1 step 3)."""
         return self.felt.goal_target_cell() - np.asarray(cell)
+
+
+def _same_request(a, b) -> bool:
+    """The pending request itself, or an equal one (e.g. rebuilt when replaying a log)."""
+    if b is None or not isinstance(a, TouchRequest):
+        return False
+    return a is b or (a.kind == b.kind and np.shape(a.points) == np.shape(b.points)
+                      and np.allclose(a.points, b.points, rtol=0, atol=1e-12))
 
 
 def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
