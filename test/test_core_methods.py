@@ -165,3 +165,33 @@ def test_update_after_done_and_nan_sweep_refused(connector):
     with pytest.raises(ValueError, match="finite"):
         m.update(r, TouchOutcome(height=0.0, points=r.points[:2], heights=np.array([0.0, np.nan])))
     assert m.touches == 1 and m.propose() is r
+
+
+def test_belief_mass_area_is_a_small_superset_of_the_exact_set(socket):
+    from touch_localizer.belief import Belief
+    rng = np.random.default_rng(0)
+    prior = rng.random(socket.shape) ** 8
+    b = Belief(socket.felt(), prior)
+    p = np.sort(b.p.ravel())[::-1]
+    exact = (np.searchsorted(np.cumsum(p), 0.99) + 1) * socket.resolution ** 2
+    approx = b.mass_area(0.01)
+    assert exact <= approx <= 1.25 * exact
+    mask = b.support_mask(0.01)
+    assert b.p[mask].sum() >= 0.99
+    assert mask.sum() * socket.resolution ** 2 == pytest.approx(approx)
+
+
+def test_belief_frozen_cells_keep_mass_and_can_return(socket):
+    from touch_localizer.belief import Belief
+    felt = socket.felt()
+    b = Belief(felt)
+    shifts, w = np.zeros((1, 2), int), np.ones(1)
+    for _ in range(6):            # housing readings: panel and hole cells fall to 1e-18
+        assert b.observe(shifts, w, 1, 1e-3)
+    i0, i1, j0, j1 = b.live_box
+    assert (i1 - i0) < socket.shape[0]             # the live box shrank to the housing
+    assert b.p.sum() == pytest.approx(1.0, abs=1e-12)
+    for _ in range(8):            # now panel readings: the frozen panel cells come back
+        assert b.observe(shifts, w, 0, 1e-3)
+    assert b.p[felt.labels == 0].sum() > 0.99
+    assert b.p.sum() == pytest.approx(1.0, abs=1e-12)
