@@ -72,6 +72,17 @@ def test_grow_goal_and_other_axis():
     assert 30e-6 < area < 36.5e-6
 
 
+def test_goal_by_region_equals_goal_by_point():
+    mesh = heightfield_mesh()
+    mesh.apply_scale(1e-3)
+    kw = dict(insertion="-z", resolution=2e-4, window=(-0.014, 0.014, -0.009, 0.009))
+    a = build_map_from_mesh(mesh, goal_point=(-0.006, 0, 0.008), **kw)
+    b = build_map_from_mesh(mesh, goal_region=(-0.009, -0.003, -0.003, 0.003), **kw)
+    assert np.array_equal(a.labels, b.labels) and a.goal_label == b.goal_label
+    with pytest.raises(ValueError, match="exactly one"):
+        build_map_from_mesh(mesh, **kw)
+
+
 def test_build_errors(tmp_path):
     mesh = heightfield_mesh()
     mesh.apply_scale(1e-3)

@@ -1,6 +1,7 @@
 """``touch-map``: build a map from a CAD mesh, print a map's summary, draw it.
 
-    touch-map build MESH --axis -z --resolution 0.0001 --goal-point X,Y,Z --units mm \\
+    touch-map build MESH --axis -z --resolution 0.0001 (--goal-point X,Y,Z | --goal-region
+        XMIN,XMAX,YMIN,YMAX) --units mm \\
         [--window XMIN,XMAX,YMIN,YMAX] [--grow-goal R] [--tip-radius R] --out FILE.yaml
     touch-map info FILE_OR_NAME
     touch-map render FILE_OR_NAME --out PNG [--felt]
@@ -33,7 +34,7 @@ def _floats(n):
 
 
 #: Options whose values may start with '-' (an axis like -z, negative coordinates).
-_DASH_VALUES = ("--axis", "--goal-point", "--window")
+_DASH_VALUES = ("--axis", "--goal-point", "--goal-region", "--window")
 
 
 def _join_dash_values(argv):
@@ -58,8 +59,11 @@ def parse_args(argv=None):
     b.add_argument("mesh", type=Path)
     b.add_argument("--axis", required=True, help="insertion direction in the mesh frame: +x..-z")
     b.add_argument("--resolution", type=float, required=True, help="m per cell")
-    b.add_argument("--goal-point", type=_floats(3), required=True, metavar="X,Y,Z",
-                   help="m, mesh frame (after --units): a point over the goal face")
+    goal = b.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--goal-point", type=_floats(3), metavar="X,Y,Z",
+                      help="m, mesh frame (after --units): a point over the goal face")
+    goal.add_argument("--goal-region", type=_floats(4), metavar="XMIN,XMAX,YMIN,YMAX",
+                      help="m, map frame: the goal is the lowest face inside this rectangle")
     b.add_argument("--units", default="m", help="units of the mesh file: m, mm, cm, in")
     b.add_argument("--window", type=_floats(4), default=None, metavar="XMIN,XMAX,YMIN,YMAX",
                    help="m, map frame; default: the whole mesh")
@@ -111,14 +115,16 @@ def cmd_build(args) -> int:
         raise ValueError(f"{args.mesh}: no such mesh file")
     mesh = load_mesh(args.mesh, args.units)
     name = args.name or args.out.name.split(".")[0]
+    goal_opt = (f"--goal-point {','.join(map(str, args.goal_point))}" if args.goal_point
+                else f"--goal-region {','.join(map(str, args.goal_region))}")
     source = args.source or (f"touch-map build {args.mesh.name} --axis {args.axis} --units "
-                             f"{args.units} --resolution {args.resolution} --goal-point "
-                             f"{','.join(map(str, args.goal_point))}"
+                             f"{args.units} --resolution {args.resolution} {goal_opt}"
                              + (f" --window {','.join(map(str, args.window))}" if args.window else "")
                              + (f" --grow-goal {args.grow_goal}" if args.grow_goal else "")
                              + f" --tip-radius {args.tip_radius}")
     m = build_map_from_mesh(mesh, insertion=args.axis, resolution=args.resolution,
-                            goal_point=args.goal_point, window=args.window, name=name,
+                            goal_point=args.goal_point, goal_region=args.goal_region,
+                            window=args.window, name=name,
                             tip_radius=args.tip_radius, height_tolerance=args.height_tolerance,
                             cluster_tol=args.cluster_tol, min_face_area=args.min_face_area,
                             grow_goal=args.grow_goal, outside_height=args.outside_height,

@@ -75,8 +75,8 @@ def cluster_faces(heights: np.ndarray, cell_area: float, cluster_tol: float,
     return np.round(np.array([z for z, _ in merged]), 7)   # 0.1 um: drop float noise
 
 
-def build_map_from_mesh(mesh, *, insertion: str, resolution: float, goal_point,
-                        window=None, name: str = "mesh_map", tip_radius: float = 0.0005,
+def build_map_from_mesh(mesh, *, insertion: str, resolution: float, goal_point=None,
+                        goal_region=None, window=None, name: str = "mesh_map", tip_radius: float = 0.0005,
                         height_tolerance: float = 0.0003, cluster_tol: float | None = None,
                         min_face_area: float = 1e-6, grow_goal: float = 0.0,
                         outside_height: float | None = None, source: str = "",
@@ -87,6 +87,8 @@ def build_map_from_mesh(mesh, *, insertion: str, resolution: float, goal_point,
         insertion: direction of the probe's motion into the part, mesh frame ('-z', '+x', ...).
         resolution: m per cell.
         goal_point: (3,) m, mesh frame: a point on or above the goal face (the hole).
+        goal_region: alternatively (xmin, xmax, ymin, ymax) m, map frame: the goal is the
+            lowest face inside this rectangle (e.g. around a hole).
         window: (xmin, xmax, ymin, ymax) m in the map frame (projected mesh coordinates);
             default: the mesh's projected bounds.
         grow_goal: m, grow the goal by this (plug radius + insertion tolerance).
@@ -122,16 +124,27 @@ def build_map_from_mesh(mesh, *, insertion: str, resolution: float, goal_point,
     face_of = np.zeros(h.shape, dtype=np.int64)
     face_of[valid] = np.argmin(np.abs(h[valid][:, None] - faces[None, :]), axis=1)
 
-    gp = np.asarray(goal_point, dtype=float).reshape(3) @ R
-    gi = int(np.floor((gp[1] - ymin) / resolution))
-    gj = int(np.floor((gp[0] - xmin) / resolution))
-    if not (0 <= gi < ny and 0 <= gj < nx):
-        raise ValueError(f"goal point projects to map ({gp[0]:.4f}, {gp[1]:.4f}) m, outside the "
-                         f"window {window}")
-    if not valid[gi, gj]:
-        raise ValueError("no mesh surface under the goal point (a through hole? give a point "
-                         "over the hole's bottom)")
-    goal_face = int(face_of[gi, gj])
+    if (goal_point is None) == (goal_region is None):
+        raise ValueError("give exactly one of goal_point (--goal-point) and goal_region "
+                         "(--goal-region)")
+    if goal_point is not None:
+        gp = np.asarray(goal_point, dtype=float).reshape(3) @ R
+        gi = int(np.floor((gp[1] - ymin) / resolution))
+        gj = int(np.floor((gp[0] - xmin) / resolution))
+        if not (0 <= gi < ny and 0 <= gj < nx):
+            raise ValueError(f"goal point projects to map ({gp[0]:.4f}, {gp[1]:.4f}) m, outside "
+                             f"the window {window}")
+        if not valid[gi, gj]:
+            raise ValueError("no mesh surface under the goal point (a through hole? give a "
+                             "point over the hole's bottom)")
+        goal_face = int(face_of[gi, gj])
+    else:
+        gx0, gx1, gy0, gy1 = (float(v) for v in goal_region)
+        inside = ((xs[None, :] >= gx0) & (xs[None, :] <= gx1)
+                  & (ys[:, None] >= gy0) & (ys[:, None] <= gy1) & valid)
+        if not inside.any():
+            raise ValueError(f"no mesh surface inside the goal region {tuple(goal_region)}")
+        goal_face = int(face_of[inside].min())      # faces are numbered by height
 
     # labels: 0 = outside (no hit), faces 1..F in ascending height
     labels = np.where(valid, face_of + 1, 0)
