@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from touch_localizer import map_cli
-from touch_localizer.frames import frame_for_insertion
 from touch_localizer.mesh_map import build_map_from_mesh, cluster_faces
 from touch_localizer.region_map import load_map
 

@@ -63,7 +63,6 @@ def make_method(name: str, region_map, **params) -> Method:
         return cls(region_map, **params)
     except TypeError as e:
         if "unexpected keyword" in str(e):
-            import inspect
             valid = sorted(_params_of(cls))
             raise ValueError(f"method {name!r}: {e}; valid parameters: {', '.join(valid)}") \
                 from None
