@@ -31,6 +31,9 @@ def test_names_and_unknown_method(socket):
         make_method("alg1", socket, bogus=1)
     with pytest.raises(ValueError, match="max_touches"):
         make_method("alg1", socket, max_touches=0)
+    assert make_method("alg1", socket, yaw_min=0.0, yaw_max=0.0, yaw_bins=1).name == "alg1"
+    with pytest.raises(ValueError, match="known yaw"):
+        make_method("alg1", socket, yaw_min=-0.1, yaw_max=0.1, yaw_bins=5)
     with pytest.raises(ValueError, match="needs the base height"):
         make_method("alg1", socket, base_height_known=False)
 

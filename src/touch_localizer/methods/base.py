@@ -91,7 +91,13 @@ class Method:
     works_without_base_height = False
 
     def __init__(self, region_map, *, max_touches: int = 100, base_height_known: bool = True,
-                 seed: int | None = None):
+                 seed: int | None = None, yaw_min: float = 0.0, yaw_max: float = 0.0,
+                 yaw_bins: int = 0):
+        # A known yaw (the action goal's defaults) is accepted by every method; an unknown
+        # yaw range is for methods that model it (issue 6), which route around this class.
+        if yaw_min != 0 or yaw_max != 0 or yaw_bins not in (0, 1):
+            raise ValueError(f"method '{self.name}' assumes a known yaw (yaw_min = yaw_max = 0, "
+                             f"yaw_bins 0 or 1), got [{yaw_min}, {yaw_max}] in {yaw_bins} bins")
         if not isinstance(max_touches, (int, np.integer)) or max_touches < 1:
             raise ValueError(f"max_touches must be a positive integer, got {max_touches!r}")
         if not base_height_known and not self.works_without_base_height:
