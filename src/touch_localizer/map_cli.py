@@ -1,6 +1,7 @@
 """``touch-map``: build a map from a CAD mesh, print a map's summary, draw it.
 
-    touch-map build MESH --axis -z --resolution 0.0001 --goal-point X,Y,Z --units mm \\
+    touch-map build MESH --axis -z --resolution 0.0001 (--goal-point X,Y,Z | --goal-region
+        XMIN,XMAX,YMIN,YMAX) --units mm \\
         [--window XMIN,XMAX,YMIN,YMAX] [--grow-goal R] [--tip-radius R] --out FILE.yaml
     touch-map info FILE_OR_NAME
     touch-map render FILE_OR_NAME --out PNG [--felt]
@@ -32,7 +33,24 @@ def _floats(n):
     return parse
 
 
+#: Options whose values may start with '-' (an axis like -z, negative coordinates).
+_DASH_VALUES = ("--axis", "--goal-point", "--goal-region", "--window")
+
+
+def _join_dash_values(argv):
+    """``--axis -z`` -> ``--axis=-z``: argparse would read ``-z`` as an option."""
+    out, it = [], iter(argv)
+    for a in it:
+        if a in _DASH_VALUES:
+            nxt = next(it, None)
+            out.append(a if nxt is None else f"{a}={nxt}")
+        else:
+            out.append(a)
+    return out
+
+
 def parse_args(argv=None):
+    argv = _join_dash_values(sys.argv[1:] if argv is None else list(argv))
     p = argparse.ArgumentParser(prog="touch-map", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=__doc__.split("\n\n", 1)[1])
@@ -41,8 +59,11 @@ def parse_args(argv=None):
     b.add_argument("mesh", type=Path)
     b.add_argument("--axis", required=True, help="insertion direction in the mesh frame: +x..-z")
     b.add_argument("--resolution", type=float, required=True, help="m per cell")
-    b.add_argument("--goal-point", type=_floats(3), required=True, metavar="X,Y,Z",
-                   help="m, mesh frame (after --units): a point over the goal face (write --goal-point=-1,2,3 when it starts with a minus)")
+    goal = b.add_mutually_exclusive_group(required=True)
+    goal.add_argument("--goal-point", type=_floats(3), metavar="X,Y,Z",
+                      help="m, mesh frame (after --units): a point over the goal face")
+    goal.add_argument("--goal-region", type=_floats(4), metavar="XMIN,XMAX,YMIN,YMAX",
+                      help="m, map frame: the goal is the lowest face inside this rectangle")
     b.add_argument("--units", default="m", help="units of the mesh file: m, mm, cm, in")
     b.add_argument("--window", type=_floats(4), default=None, metavar="XMIN,XMAX,YMIN,YMAX",
                    help="m, map frame; default: the whole mesh")
@@ -69,6 +90,9 @@ def parse_args(argv=None):
     r.add_argument("--felt", action="store_true", help="draw the felt map (tip-dilated) too")
     s = sub.add_parser("synth", help="write one of the analytic maps")
     s.add_argument("name")
+    s.add_argument("--resolution", type=float, default=None,
+                   help="m per cell (default: the shipped map's); e.g. 0.00002 gives the "
+                        "2000 x 2000 audio socket used for scaling tests")
     s.add_argument("--out", type=Path, required=True)
     return p.parse_args(argv)
 
@@ -91,14 +115,16 @@ def cmd_build(args) -> int:
         raise ValueError(f"{args.mesh}: no such mesh file")
     mesh = load_mesh(args.mesh, args.units)
     name = args.name or args.out.name.split(".")[0]
+    goal_opt = (f"--goal-point {','.join(map(str, args.goal_point))}" if args.goal_point
+                else f"--goal-region {','.join(map(str, args.goal_region))}")
     source = args.source or (f"touch-map build {args.mesh.name} --axis {args.axis} --units "
-                             f"{args.units} --resolution {args.resolution} --goal-point "
-                             f"{','.join(map(str, args.goal_point))}"
+                             f"{args.units} --resolution {args.resolution} {goal_opt}"
                              + (f" --window {','.join(map(str, args.window))}" if args.window else "")
                              + (f" --grow-goal {args.grow_goal}" if args.grow_goal else "")
                              + f" --tip-radius {args.tip_radius}")
     m = build_map_from_mesh(mesh, insertion=args.axis, resolution=args.resolution,
-                            goal_point=args.goal_point, window=args.window, name=name,
+                            goal_point=args.goal_point, goal_region=args.goal_region,
+                            window=args.window, name=name,
                             tip_radius=args.tip_radius, height_tolerance=args.height_tolerance,
                             cluster_tol=args.cluster_tol, min_face_area=args.min_face_area,
                             grow_goal=args.grow_goal, outside_height=args.outside_height,
@@ -179,7 +205,11 @@ def cmd_synth(args) -> int:
     from touch_localizer.synthetic_maps import BUILDERS
     if args.name not in BUILDERS:
         raise ValueError(f"unknown analytic map {args.name!r}; valid: {', '.join(BUILDERS)}")
-    path = save_map(BUILDERS[args.name](), args.out)
+    kw = {} if args.resolution is None else {"resolution": args.resolution}
+    m = BUILDERS[args.name](**kw)
+    if args.resolution is not None:
+        m.name = args.out.name.split(".")[0]
+    path = save_map(m, args.out)
     print(f"wrote {path}")
     return 0
 

@@ -15,7 +15,7 @@ is done when a touch landed in the goal (``found``), when no hypothesis is left,
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -81,7 +81,6 @@ class TouchRecord:
     request: TouchRequest
     outcome: TouchOutcome
     label: int
-    candidate_area: float = field(default=np.nan)
 
 
 class Method:
@@ -92,7 +91,13 @@ class Method:
     works_without_base_height = False
 
     def __init__(self, region_map, *, max_touches: int = 100, base_height_known: bool = True,
-                 seed: int | None = None):
+                 seed: int | None = None, yaw_min: float = 0.0, yaw_max: float = 0.0,
+                 yaw_bins: int = 0):
+        # A known yaw (the action goal's defaults) is accepted by every method; an unknown
+        # yaw range is for methods that model it (issue 6), which route around this class.
+        if yaw_min != 0 or yaw_max != 0 or yaw_bins not in (0, 1):
+            raise ValueError(f"method '{self.name}' assumes a known yaw (yaw_min = yaw_max = 0, "
+                             f"yaw_bins 0 or 1), got [{yaw_min}, {yaw_max}] in {yaw_bins} bins")
         if not isinstance(max_touches, (int, np.integer)) or max_touches < 1:
             raise ValueError(f"max_touches must be a positive integer, got {max_touches!r}")
         if not base_height_known and not self.works_without_base_height:
@@ -125,14 +130,15 @@ class Method:
         """Take the outcome of ``request`` (the last proposal). Bad input changes nothing."""
         if self.done:
             raise RuntimeError(f"method '{self.name}' is done ({self.status})")
-        if request is not self._pending:
+        if not _same_request(request, self._pending):
             raise ValueError("update() must be given the request returned by the last propose()")
+        request = self._pending
         outcome = _checked(request, outcome)
         label = self.felt.classify(outcome.height) if self.base_height_known else EDGE
         self._pending = None
         self.touches += 1
         label = self._observe(request, outcome, label)
-        self.history.append(TouchRecord(request, outcome, label, self.candidate_area()))
+        self.history.append(TouchRecord(request, outcome, label))
         if not self.done and self.touches >= self.max_touches:
             self._finish("max_touches")
 
@@ -201,6 +207,14 @@ class Method:
     def _goal_shift_from(self, cell) -> np.ndarray:
         """Cell shift from hypothesis ``cell`` to the goal target p_g (Alg. 1 step 3)."""
         return self.felt.goal_target_cell() - np.asarray(cell)
+
+
+def _same_request(a, b) -> bool:
+    """The pending request itself, or an equal one (e.g. rebuilt when replaying a log)."""
+    if b is None or not isinstance(a, TouchRequest):
+        return False
+    return a is b or (a.kind == b.kind and np.shape(a.points) == np.shape(b.points)
+                      and np.allclose(a.points, b.points, rtol=0, atol=1e-12))
 
 
 def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
