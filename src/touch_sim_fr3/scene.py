@@ -15,15 +15,18 @@ import numpy as np
 from .robot_model import ProbeGeometry, robot_spec
 from .surface import Boxes, SurfaceGrid, merge_boxes
 
-# Named map orientations (columns = robot-frame images of map x, y, z). "-x": the map normal
-# points along the robot's -x (the object faces the robot, the probe moves along +x).
-NORMAL_AXES = {
-    "+z": np.eye(3),
-    "-x": np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
-    "+x": np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
-    "-y": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
-    "+y": np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]]),
-}
+def _normal_axes() -> dict:
+    """Map orientations by the direction of the map normal in the robot frame, the same
+    matrices as the core's ``touch_localizer.frames.frame_for_insertion(-normal)`` (so a
+    localizer told that frame agrees with the sim). "-x": the object faces the robot, the
+    probe moves along +x (the Task Board probe holder as its map was made)."""
+    from touch_localizer.frames import frame_for_insertion
+
+    return {n: frame_for_insertion(i) for n, i in
+            (("+z", "-z"), ("-x", "+x"), ("+x", "-x"), ("-y", "+y"), ("+y", "-y"))}
+
+
+NORMAL_AXES = _normal_axes()
 
 
 def rot_z(yaw: float) -> np.ndarray:
