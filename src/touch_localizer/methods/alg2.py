@@ -1,0 +1,114 @@
+"""Algorithm 2: unknown base height, then Algorithm 1 (paper, Sec. 3.2).
+
+Only height differences are known. The paper keeps one candidate set per region ("the first
+touch was on region i"); we keep the finer, equivalent form: every cell p is a hypothesis that
+fixes the base offset b(p) = z0 - felt(p), and a touch displaced by d reading z_t is
+consistent when |felt(p + d) - felt(p) - (z_t - z0)| <= height_tolerance. For cells on a
+face this is the paper's per-region test; it also keeps a first touch that landed on an edge
+or a tip-rounded border, where a single region height would misplace the base by up to the
+tolerance.
+
+Phase A: touches drawn at random within the search area (as the paper does) until all
+remaining hypotheses agree on the base height (offsets within 2 x tolerance). Phase B:
+Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
+exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
+(the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
+with the resolved base reads as the goal. Noise-free the truth is never removed, and a touch
+that is not the goal removes p_e, so the set shrinks strictly in phase B.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from touch_localizer.felt_map import EDGE
+from touch_localizer.hypotheses import CandidateSet
+from touch_localizer.methods.base import Method, TouchRequest
+
+
+class Alg2(Method):
+    name = "alg2"
+    works_without_base_height = True
+    #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
+    bench_base_height_known = False
+
+    def __init__(self, region_map, *, explore: str = "random", **kw):
+        super().__init__(region_map, **kw)
+        if explore not in ("random", "centroid"):
+            raise ValueError(f"explore must be 'random' or 'centroid', got {explore!r}")
+        self.explore = explore
+        self.z0 = None
+        self.base = None              # resolved base offset (m): map height = raw - base
+        self.candidates: CandidateSet | None = None
+        self._aimed_from = None       # p_e of the pending phase-B touch
+
+    @property
+    def base_height_resolved(self) -> bool:
+        return self.base is not None
+
+    # -------------------------------------------------------------- propose
+    def _propose(self) -> TouchRequest:
+        self._aimed_from = None
+        if self.base is not None or self.explore == "centroid":
+            p_e = self.candidates.estimate_cell()
+            self._aimed_from = p_e
+            return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
+        # a random point of the search area (the grid), seen from a random hypothesis
+        cells = self.candidates.cells()
+        hyp = cells[self.rng.integers(len(cells))]
+        d = self.rng.integers([0, 0], self.felt.shape) - hyp
+        if not d.any():
+            d = self._goal_shift_from(hyp)
+        return TouchRequest.touch(self.displacement_of(d))
+
+    # -------------------------------------------------------------- observe
+    def _observe(self, request, outcome, label):
+        if outcome.height is None:
+            # no contact: no height difference to compare; the base tells what it was
+            return self.felt.classify(None)
+        z = float(outcome.height)
+        shift = self.shift_of(request.point)
+        if self.z0 is None:
+            self.z0 = z
+            self.candidates = CandidateSet(self.felt, np.ones(self.felt.shape, dtype=bool))
+        else:
+            c = self.candidates
+            diff = c.predict_heights(shift) - c.own_heights()
+            c.keep_members(np.abs(diff - (z - self.z0)) <= self.map.height_tolerance)
+        if len(self.candidates) == 0:
+            self._finish("inconsistent")
+            return EDGE
+        offsets = self.z0 - self.candidates.own_heights()
+        if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
+            self.base = float(np.mean(offsets))
+        goal = self.felt.goal_label
+        here = self.candidates.predict(shift)
+        lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
+        p_e = self._aimed_from
+        aimed_hit = (p_e is not None and self.candidates.contains(p_e)
+                     and self.felt.labels_at_cells(p_e + shift) == goal)
+        if np.all(here == goal) or aimed_hit or lab == goal:
+            if self.base is None:
+                self.base = float(np.mean(offsets))
+            self._finish("found", found_at=request.point)
+            return goal
+        return lab
+
+    # -------------------------------------------------------------- reporting
+    def _estimate(self) -> np.ndarray:
+        if self.candidates is None or len(self.candidates) == 0:
+            return np.zeros(2)
+        return self.displacement_of(self._goal_shift_from(self.candidates.estimate_cell()))
+
+    def candidate_area(self) -> float:
+        return 0.0 if self.candidates is None else self.candidates.area()
+
+    def candidate_mask(self) -> np.ndarray:
+        if self.candidates is None:
+            return np.ones(self.felt.shape, dtype=bool)
+        return self.candidates.mask()
+
+
+def _common(labels: np.ndarray) -> int:
+    """The label all hypotheses agree on, else EDGE (unknown before the base is resolved)."""
+    return int(labels[0]) if labels.size and np.all(labels == labels[0]) else EDGE
