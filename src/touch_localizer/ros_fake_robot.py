@@ -1,0 +1,122 @@
+"""A stand-in robot: answers touch_msgs/ProbeTarget with touch_msgs/Contact from a surface function.
+
+Used by the tests (and by users who want to exercise the localizer without the sim). The
+surface is a callable `surface(start (3,), approach (3,)) -> contact point (3,) or None`
+(None: no contact within travel); `surface_of_map` builds one from the core's touch oracle.
+Misbehaviours for fault tests: `mute` (never answer), `duplicate` (answer twice), `stale_first`
+(first repeat the previous answer's id), `unknown_first` (first answer an id never issued).
+"""
+from __future__ import annotations
+
+import threading
+from typing import Callable
+
+import numpy as np
+
+from touch_localizer.ros_convert import fill_point, point_array
+
+
+def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = "fake_robot",
+                           frame_id: str = "fr3_link0"):
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from touch_msgs.msg import Contact, ProbeTarget
+
+    class _FakeRobot(Node):
+        def __init__(self):
+            super().__init__(node_name, context=context)
+            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+            self.pub = self.create_publisher(Contact, "/touch/contact", qos)
+            self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, qos)
+            self.mute = False
+            self.duplicate = False
+            self.stale_first = False
+            self.unknown_first = False
+            self.targets: list = []
+            self.answered: list[int] = []
+            self.lock = threading.Lock()
+            self.sent_at: dict[int, float] = {}
+
+        def _contact_for(self, t) -> "Contact":
+            c = Contact()
+            c.header.stamp = self.get_clock().now().to_msg()
+            c.header.frame_id = frame_id
+            c.target_id = t.target_id
+            start, approach = point_array(t.start), point_array(t.approach)
+            hit = surface(start, approach)
+            if hit is None:
+                c.status = Contact.NO_CONTACT
+                end = start + t.max_travel * approach
+                fill_point(c.point, end)
+                c.travel = float(t.max_travel)
+            else:
+                hit = np.asarray(hit, dtype=float)
+                travel = float(approach @ (hit - start))
+                if travel > t.max_travel:
+                    c.status = Contact.NO_CONTACT
+                    fill_point(c.point, start + t.max_travel * approach)
+                    c.travel = float(t.max_travel)
+                else:
+                    c.status = Contact.CONTACT
+                    fill_point(c.point, hit)
+                    c.travel = travel
+                    c.force = float(t.force_threshold)
+            if t.mode == ProbeTarget.MODE_SWEEP:
+                c.samples = [c.point]
+            return c
+
+        def _on_target(self, t):
+            with self.lock:
+                self.targets.append(t)
+                mute = self.mute
+            if mute:
+                return
+            if self.unknown_first:
+                bogus = self._contact_for(t)
+                bogus.target_id = (t.target_id + 1000003) % (2**32)
+                self.pub.publish(bogus)
+            if self.stale_first and self.answered:
+                stale = self._contact_for(t)
+                stale.target_id = self.answered[-1]
+                self.pub.publish(stale)
+            c = self._contact_for(t)
+            self.pub.publish(c)
+            if self.duplicate:
+                self.pub.publish(c)
+            with self.lock:
+                self.answered.append(t.target_id)
+
+    return _FakeRobot()
+
+
+def surface_of_map(region_map, first_touch_map, guess_robot, R, base_height: float,
+                   height_at: Callable | None = None):
+    """Surface function for an object whose map frame puts the initial guess at first_touch_map.
+
+    The true object pose: p_robot = R p_map + t with t chosen so that the guess's lateral
+    position corresponds to map point first_touch_map (docs/ARCHITECTURE.md, "Trials").
+    `height_at(xy (N,2)) -> (N,)` felt heights in the map frame (the core's oracle); by default
+    the map's bare surface heights of the cell under the point (outside: the outside region).
+    """
+    R = np.asarray(R, dtype=float)
+    guess = np.asarray(guess_robot, dtype=float)
+    p0 = np.asarray(first_touch_map, dtype=float)
+    if height_at is None:
+        heights = region_map.surface_heights()
+
+        def height_at(xy):
+            ij = region_map.cells_of_xy(np.atleast_2d(xy))
+            H, W = heights.shape
+            inside = (ij[:, 0] >= 0) & (ij[:, 0] < H) & (ij[:, 1] >= 0) & (ij[:, 1] < W)
+            out = np.full(len(ij), float(region_map.region_heights[region_map.outside_label]))
+            out[inside] = heights[ij[inside, 0], ij[inside, 1]]
+            return out
+
+    n = R[:, 2]
+
+    def surface(start, approach):
+        d = R[:, :2].T @ (np.asarray(start) - guess)      # displacement from the guess, map frame
+        h = float(height_at((p0 + d)[None, :])[0])
+        return start + ((base_height + h) - n @ start) * n
+
+    return surface
