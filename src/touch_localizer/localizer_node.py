@@ -359,13 +359,14 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                     hole = point_array(contact.point)
                     return self._end(goal_handle, run, t0, Result.ERROR_NONE,
                                      f"hole found after {n_touches} touches", hole=hole, state=state)
+                status = str(getattr(run.method, "status", ""))
+                if next_target is None and (status == "max_touches" or not done):
+                    raise _Stop(Result.ERROR_MAX_TOUCHES,
+                                f"max_touches ({run.max_touches}) used without reaching the hole")
                 if done:
                     raise _Stop(Result.ERROR_INCONSISTENT,
                                 f"no hypothesis is consistent with the {n_touches} touches "
-                                "(map or robot error)")
-                if next_target is None:
-                    raise _Stop(Result.ERROR_MAX_TOUCHES,
-                                f"max_touches ({run.max_touches}) used without reaching the hole")
+                                f"(method status {status or 'done'}: map or robot error)")
                 target = next_target
 
         def _robot_point(self, run: _Run, d) -> np.ndarray:
@@ -484,7 +485,14 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             return i, str(rm.region_names[i])
 
         def _record_touch(self, run: _Run, contact, outcome):
-            label, name = self._region_of(run, outcome)
+            # the method's own reading of the touch (felt map, core) when it offers one
+            name_fn = getattr(run.method, "last_region", None)
+            if callable(name_fn):
+                label = getattr(run.method, "last_label", None)
+                label = None if label is None or label < 0 else int(label)
+                name = name_fn()
+            else:
+                label, name = self._region_of(run, outcome)
             run.touches.append((point_array(contact.point), label, name))
 
         def _header(self):

@@ -9,6 +9,7 @@ Misbehaviours for fault tests: `mute` (never answer), `duplicate` (answer twice)
 from __future__ import annotations
 
 import threading
+import time
 from typing import Callable
 
 import numpy as np
@@ -35,7 +36,10 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
             self.targets: list = []
             self.answered: list[int] = []
             self.lock = threading.Lock()
-            self.sent_at: dict[int, float] = {}
+            # s: from publishing a Contact to receiving the next ProbeTarget (the robot's idle
+            # time the localizer causes, transport both ways included)
+            self.latencies: list[float] = []
+            self.last_contact_time: float | None = None
 
         def _contact_for(self, t) -> "Contact":
             c = Contact()
@@ -66,7 +70,11 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
             return c
 
         def _on_target(self, t):
+            now = time.monotonic()
             with self.lock:
+                if self.last_contact_time is not None:
+                    self.latencies.append(now - self.last_contact_time)
+                    self.last_contact_time = None
                 self.targets.append(t)
                 mute = self.mute
             if mute:
@@ -80,6 +88,8 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
                 stale.target_id = self.answered[-1]
                 self.pub.publish(stale)
             c = self._contact_for(t)
+            with self.lock:
+                self.last_contact_time = time.monotonic()
             self.pub.publish(c)
             if self.duplicate:
                 self.pub.publish(c)
