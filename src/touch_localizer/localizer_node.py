@@ -93,6 +93,7 @@ class _Run:
     start_height: float         # along the map normal, robot frame
     max_travel: float
     touches: list = field(default_factory=list)   # (contact point (3,), label or None, name)
+    lock: threading.Lock = field(default_factory=threading.Lock)   # method state
 
 
 def _default_core():
@@ -162,6 +163,12 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             self.latencies: deque[float] = deque(maxlen=10000)   # s: contact in -> next target out
             self._contact_arrival = None
             self.ignored_contacts = {"duplicate": 0, "stale": 0, "unknown": 0}
+            self._vis_cond = threading.Condition()
+            self._vis_job = None
+            self._vis_stop = False
+            self._vis_thread = threading.Thread(target=self._visuals_loop, name="localizer-visuals",
+                                                daemon=True)
+            self._vis_thread.start()
 
             reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -179,6 +186,38 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                 callback_group=self._group)
             self.get_logger().info(f"serving /localize (maps in {maps_dir()}, one goal at a time: "
                                    f"{GOAL_POLICY} while busy)")
+
+        # ---------------- visuals (belief grid, markers) on their own thread ----------------
+        def _visuals_loop(self):
+            while True:
+                with self._vis_cond:
+                    self._vis_cond.wait_for(lambda: self._vis_job is not None or self._vis_stop)
+                    if self._vis_stop:
+                        return
+                    job, self._vis_job = self._vis_job, None
+                try:
+                    self._publish_visuals(*job)
+                except Exception as e:   # visuals must never end a search
+                    self.get_logger().warn(f"belief/markers not published: {e!r}")
+
+        def _publish_visuals(self, run, header, estimate, nxt, touches):
+            belief_fn = getattr(run.method, "belief", None)
+            if self.p("publish_belief") and callable(belief_fn):
+                with run.lock:    # not while the search thread updates the method
+                    b = belief_fn()
+                if b is not None:
+                    n = run.R[:, 2]
+                    self._belief_pub.publish(belief_grid(b, run.region_map, run.first_touch, run.R,
+                                                         float(n @ estimate), header))
+            self._marker_pub.publish(search_markers(header, touches, estimate, nxt,
+                                                    float(run.region_map.tip_radius), -run.R[:, 2]))
+
+        def destroy_node(self):
+            with self._vis_cond:
+                self._vis_stop = True
+                self._vis_cond.notify()
+            self._vis_thread.join(timeout=2.0)
+            return super().destroy_node()
 
         # ---------------- parameters ----------------
         def _declare_parameters(self):
@@ -336,24 +375,26 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
 
         # ---------------- the touch loop ----------------
         def _run(self, goal_handle, run: _Run, t0: float):
-            request = run.method.propose()
+            with run.lock:
+                request = run.method.propose()
             target = self._issue(run, request)
             while True:
                 contact = self._wait_for_contact(goal_handle, run, target)
                 outcome = self._outcome(run, request, target, contact)
-                run.method.update(request, outcome)
-                self._record_touch(run, contact, outcome)
-                found = bool(getattr(run.method, "found", False))
-                done = bool(getattr(run.method, "done", False)) or found
+                with run.lock:
+                    run.method.update(request, outcome)
+                    self._record_touch(run, contact, outcome)
+                    found = bool(getattr(run.method, "found", False))
+                    done = bool(getattr(run.method, "done", False)) or found
+                    more = not done and len(run.touches) < run.max_touches
+                    if more and goal_handle.is_cancel_requested:
+                        raise _Stop(Result.ERROR_CANCELED,
+                                    f"canceled after {len(run.touches)} touches")
+                    request = run.method.propose() if more else None
                 n_touches = len(run.touches)
-                next_target = None
-                if not done and n_touches < run.max_touches:
-                    if goal_handle.is_cancel_requested:
-                        raise _Stop(Result.ERROR_CANCELED, f"canceled after {n_touches} touches")
-                    # The next target leaves before feedback and visuals: they must not add to
-                    # the robot's idle time between touches.
-                    request = run.method.propose()
-                    next_target = self._issue(run, request)
+                # The next target leaves before feedback and visuals: they must not add to the
+                # robot's idle time between touches.
+                next_target = self._issue(run, request) if request is not None else None
                 state = self._publish_state(goal_handle, run, next_target)
                 if found:
                     hole = point_array(contact.point)
@@ -520,16 +561,10 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             feedback = Localize.Feedback(state=st)
             goal_handle.publish_feedback(feedback)
             self._state_pub.publish(st)
-            belief_fn = getattr(run.method, "belief", None)
-            if self.p("publish_belief") and callable(belief_fn):
-                b = belief_fn()
-                if b is not None:
-                    n = run.R[:, 2]
-                    self._belief_pub.publish(belief_grid(b, run.region_map, run.first_touch, run.R,
-                                                         float(n @ estimate), header))
             nxt = point_array(next_target.start) if next_target is not None else None
-            self._marker_pub.publish(search_markers(header, run.touches, estimate, nxt,
-                                                    float(run.region_map.tip_radius), -run.R[:, 2]))
+            with self._vis_cond:   # the latest state only: a slow viewer never slows the search
+                self._vis_job = (run, header, estimate, nxt, list(run.touches))
+                self._vis_cond.notify()
             return st
 
         def _end(self, goal_handle, run, t0, code, message, hole=None, state=None):

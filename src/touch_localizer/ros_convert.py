@@ -7,7 +7,7 @@ p0_robot + R[:, :2] @ d.
 """
 from __future__ import annotations
 
-import array
+import struct
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -46,16 +46,22 @@ def region_colour(label_index: int) -> np.ndarray:
 
 
 def belief_grid(belief: np.ndarray, region_map, first_touch_robot: np.ndarray, R: np.ndarray,
-                plane_height: float, header, yaw_axis_first: bool = True):
-    """Candidate HOLE positions as a nav_msgs/OccupancyGrid in the robot frame.
+                plane_height: float, header) -> bytes:
+    """Candidate HOLE positions as a serialized (CDR) nav_msgs/OccupancyGrid, robot frame.
 
     The methods hold a belief over cells p = where the first touch landed (map frame). The hole
     then lies at first_touch + R (p_g - p) in the robot frame: the belief grid mirrored through
     the goal centroid p_g. `belief` is (H, W) (or (Y, H, W) with a yaw axis, summed over yaw);
-    values are scaled so that the most likely cell reads 100 and impossible ones 0. The grid's
+    values are scaled so that the most likely cell reads 100, impossible ones 0. The grid's
     plane is the map plane at `plane_height` along the map normal.
+
+    Returns the serialized message (publish it as bytes): rclpy's per-element checks make a
+    400 x 400 `data` field cost ~50 ms to assign and ~130 ms to serialize, so the header part
+    is serialized by rclpy and the int8 payload appended (CDR: `data` is the last field, a
+    uint32 length then the bytes; nothing follows it, so no alignment changes).
     """
     from nav_msgs.msg import OccupancyGrid
+    from rclpy.serialization import serialize_message
 
     b = np.asarray(belief, dtype=float)
     if b.ndim == 3:
@@ -67,9 +73,11 @@ def belief_grid(belief: np.ndarray, region_map, first_touch_robot: np.ndarray, R
     origin = np.asarray(region_map.origin, dtype=float)
     goal = np.asarray(region_map.goal_centroid(), dtype=float)
     mirrored = b[::-1, ::-1]   # cell (i, j) of the grid <-> hypothesis (H-1-i, W-1-j)
-    peak = mirrored.max() if mirrored.size else 0.0
-    scaled = np.zeros_like(mirrored) if peak <= 0 else mirrored / peak * 100.0
-    data = np.where(mirrored > 0, np.clip(np.ceil(scaled), 1, 100), 0).astype(np.int8)
+    peak = float(mirrored.max()) if mirrored.size else 0.0
+    data = np.zeros(mirrored.shape, dtype=np.int8)
+    if peak > 0:
+        data = np.where(mirrored > 0, np.clip(np.ceil(mirrored * (100.0 / peak)), 1, 100),
+                        0).astype(np.int8)
 
     # centre of grid cell (0, 0) relative to the first touch, map frame; OccupancyGrid's origin
     # is the cell's corner, half a cell further.
@@ -88,8 +96,10 @@ def belief_grid(belief: np.ndarray, region_map, first_touch_robot: np.ndarray, R
     qx, qy, qz, qw = Rotation.from_matrix(R).as_quat()
     grid.info.origin.orientation.x, grid.info.origin.orientation.y = float(qx), float(qy)
     grid.info.origin.orientation.z, grid.info.origin.orientation.w = float(qz), float(qw)
-    grid.data = array.array("b", data.ravel().tobytes())   # row-major, row = y index
-    return grid
+    head = serialize_message(grid)          # ends with the empty data's uint32 length 0
+    if head[:2] != b"\x00\x01" or head[-4:] != b"\x00\x00\x00\x00":
+        raise RuntimeError("unexpected CDR layout of nav_msgs/OccupancyGrid")
+    return head[:-4] + struct.pack("<I", data.size) + data.tobytes()   # row-major, row = y
 
 
 def search_markers(header, touches, estimate_robot, next_target_robot, tip_radius: float,
