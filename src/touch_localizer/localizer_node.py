@@ -374,7 +374,23 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                         start_height=start, max_travel=float(travel))
 
         # ---------------- the touch loop ----------------
+        def _wait_for_robot(self, goal_handle, run: _Run):
+            """Until a robot is connected: a Contact publisher exists and the target publisher has
+            a subscriber. Targets are volatile (a robot restarting must never execute an old
+            one), so one sent before discovery completes would be lost."""
+            deadline = time.monotonic() + run.touch_timeout
+            while not (self.count_publishers("/touch/contact") > 0
+                       and self._target_pub.get_subscription_count() > 0):
+                if goal_handle.is_cancel_requested:
+                    raise _Stop(Result.ERROR_CANCELED, "canceled before the first touch")
+                if time.monotonic() > deadline:
+                    raise _Stop(Result.ERROR_TIMEOUT,
+                                "no robot connected: nothing publishes /touch/contact or subscribes "
+                                f"to /touch/probe_target (waited touch_timeout {run.touch_timeout:g} s)")
+                self._wake.wait(0.02)
+
         def _run(self, goal_handle, run: _Run, t0: float):
+            self._wait_for_robot(goal_handle, run)
             with run.lock:
                 request = run.method.propose()
             target = self._issue(run, request)

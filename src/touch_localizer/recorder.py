@@ -8,7 +8,8 @@ The file follows the MCAP `ros2` profile the way rosbag2 writes it: schema encod
 A topic is subscribed once a publisher for it appears, with a QoS that matches every
 publisher (transient-local only if all publishers offer it, so latched ground truth and
 belief are recorded and a volatile publisher is not excluded). Topics keep being recorded
-across restarts of the publishing nodes.
+across restarts of the publishing nodes. The localizer's own topics (whose QoS is known) are
+subscribed at start, so the recorder can be started first and misses nothing of them.
 
 Durability: the writer closes its chunk and flushes the file every `flush_period` s, so a
 recorder killed with SIGKILL (or a power loss) loses at most that much; `touch-replay recover`
@@ -25,6 +26,10 @@ from pathlib import Path
 import yaml
 
 from touch_localizer.ros_msgdefs import TOPIC_TYPES, normalize_type, ros2msg_schema
+
+# Topics published by localizer_node (True: transient-local) and the fake robot / sim contact.
+OWN_TOPICS = {"/touch/probe_target": False, "/touch/contact": False,
+              "/touch/search_state": False, "/touch/belief": True, "/touch/markers": True}
 
 _WELL_KNOWN_INFINITE = {"sec": 9223372036, "nsec": 854775807}
 
@@ -147,8 +152,28 @@ def make_recorder_node(sink: McapSink, topics: dict[str, str], flush_period: flo
     from rclpy.node import Node
     from touch_localizer.ros_msgdefs import get_message
 
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
     node = Node(node_name, context=context)
     subscribed: dict[str, object] = {}
+
+    def subscribe(topic, type_name, qos, offered_yaml):
+        sink.add_channel(topic, type_name, offered_yaml)
+        subscribed[topic] = node.create_subscription(
+            get_message(normalize_type(type_name)), topic,
+            lambda data, t=topic: sink.write(t, data), qos, raw=True)
+        node.get_logger().info(f"recording {topic} ({type_name})")
+
+    # The localizer's own topics have known QoS (localizer_node): subscribe at once, so nothing
+    # it publishes after the recorder started is missed, whatever discovery's timing.
+    for topic, latched in OWN_TOPICS.items():
+        if topic in topics:
+            qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+                             else DurabilityPolicy.VOLATILE)
+            offered = QoSProfile(depth=1 if latched else 10, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=qos.durability)
+            subscribe(topic, topics[topic], qos, qos_profile_yaml([offered]))
 
     def discover():
         for topic, type_name in topics.items():
@@ -159,12 +184,7 @@ def make_recorder_node(sink: McapSink, topics: dict[str, str], flush_period: flo
             if not infos:
                 continue
             profiles = [i.qos_profile for i in infos]
-            sink.add_channel(topic, type_name, qos_profile_yaml(profiles))
-            subscribed[topic] = node.create_subscription(
-                get_message(normalize_type(type_name)), topic,
-                lambda data, t=topic: sink.write(t, data),
-                _subscription_qos(profiles), raw=True)
-            node.get_logger().info(f"recording {topic} ({type_name})")
+            subscribe(topic, type_name, _subscription_qos(profiles), qos_profile_yaml(profiles))
 
     discover()
     node.create_timer(discovery_period, discover)

@@ -130,3 +130,65 @@ def surface_of_map(region_map, first_touch_map, guess_robot, R, base_height: flo
         return start + ((base_height + h) - n @ start) * n
 
     return surface
+
+
+def main(argv=None) -> int:
+    """A fake robot process for one hidden object pose (identity orientation)."""
+    import argparse
+
+    p = argparse.ArgumentParser(
+        prog="python -m touch_localizer.ros_fake_robot",
+        description="Answer /touch/probe_target with /touch/contact from a map's felt surface "
+                    "(no physics), and publish /ground_truth/hole. For tests and dry runs.")
+    p.add_argument("--map", default="audio_socket")
+    p.add_argument("--guess", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"))
+    p.add_argument("--base-height", type=float, required=True)
+    p.add_argument("--seed", type=int, default=None,
+                   help="draw where the first touch lands (trials.draw_first_touch)")
+    p.add_argument("--p0", type=float, nargs=2, default=None, metavar=("X", "Y"),
+                   help="map-frame position of the first touch (instead of --seed)")
+    args = p.parse_args(argv)
+
+    import rclpy
+    from geometry_msgs.msg import PointStamped
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    from touch_localizer.region_map import load_map
+    from touch_localizer.trials import draw_first_touch
+
+    try:
+        m = load_map(args.map)
+    except (ValueError, OSError) as e:
+        p.error(str(e))
+    p0 = (np.asarray(args.p0) if args.p0 is not None
+          else draw_first_touch(m, np.random.default_rng(args.seed)))
+    felt = m.felt()
+    R = np.eye(3)
+    guess = np.asarray(args.guess, dtype=float)
+    surface = surface_of_map(m, p0, guess, R, args.base_height, height_at=felt.heights_at_xy)
+    rclpy.init()
+    node = create_fake_robot_node(surface)
+    gt = node.create_publisher(PointStamped, "/ground_truth/hole",
+                               QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    hole = PointStamped()
+    hole.header.frame_id = "fr3_link0"
+    hole.header.stamp = node.get_clock().now().to_msg()
+    xy = guess[:2] + (m.goal_centroid() - p0)
+    top = float(np.max(m.region_heights))
+    fill_point(hole.point, [xy[0], xy[1], args.base_height + top])
+    gt.publish(hole)
+    node.get_logger().info(f"fake robot: first touch at map {np.round(p0, 5).tolist()}, "
+                           f"hole at {np.round(xy, 5).tolist()}")
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
