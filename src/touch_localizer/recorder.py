@@ -78,6 +78,7 @@ class McapSink:
         info = {"recorder": "touch-record", "started_ns": str(time.time_ns())}
         info.update({str(k): str(v) for k, v in (metadata or {}).items()})
         self._writer.add_metadata("touch_localization.recording", info)
+        self._writer.flush()   # the header is on disk at once: the file is valid from the start
         self._lock = threading.Lock()
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
