@@ -21,6 +21,11 @@ Behaviour the users rely on (README, "Localizer node"):
 - A target not answered within the goal's touch_timeout aborts the goal (ERROR_TIMEOUT) with a
   message naming the target id and position; the node keeps serving new goals.
 - Cancel works at any point, including while waiting for a contact.
+- Targets are volatile (a restarted robot must never execute an old one). Before the first
+  target the node waits (within touch_timeout) until a robot is connected; when a new
+  subscriber of /touch/probe_target appears while a target is pending (a robot restarted
+  mid-search), the pending target is sent again with the same id. Robots must answer a
+  repeated target_id once.
 """
 from __future__ import annotations
 
@@ -173,7 +178,12 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            self._target_pub = self.create_publisher(ProbeTarget, "/touch/probe_target", reliable)
+            from rclpy.event_handler import PublisherEventCallbacks
+            self._pending_msg = None
+            self.resent_targets = 0
+            self._target_pub = self.create_publisher(
+                ProbeTarget, "/touch/probe_target", reliable, callback_group=self._group,
+                event_callbacks=PublisherEventCallbacks(matched=self._on_target_subscriber))
             self._state_pub = self.create_publisher(SearchState, "/touch/search_state", reliable)
             self._belief_pub = self.create_publisher(OccupancyGrid, "/touch/belief", latched)
             self._marker_pub = self.create_publisher(MarkerArray, "/touch/markers", latched)
@@ -280,6 +290,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                 with self._lock:
                     self._active_goal = None
                     self._pending_id = None
+                    self._pending_msg = None
                     self._pending_contact = None
 
         # ---------------- goal validation ----------------
@@ -455,6 +466,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                 msg.drop_depth = float(self.p("drop_depth"))
             with self._lock:
                 self._pending_id = msg.target_id
+                self._pending_msg = msg
                 self._pending_contact = None
                 self._issued.append(msg.target_id)
                 self._wake.clear()
@@ -464,6 +476,21 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             if arrival is not None:
                 self.latencies.append(time.monotonic() - arrival)
             return msg
+
+        def _on_target_subscriber(self, info):
+            """A new subscriber of /touch/probe_target (a robot (re)started, a viewer): targets
+            are volatile, so the pending one is sent again for it (same id; the localizer takes
+            one answer per id, and robots must answer a repeated target_id once)."""
+            if info.current_count_change <= 0:
+                return
+            with self._lock:
+                msg = self._pending_msg if self._pending_contact is None else None
+                if msg is not None:
+                    self.resent_targets += 1
+            if msg is not None:
+                self.get_logger().info(f"new subscriber on /touch/probe_target: re-sent pending "
+                                       f"target {msg.target_id}")
+                self._target_pub.publish(msg)
 
         def _on_contact(self, msg):
             arrival = time.monotonic()

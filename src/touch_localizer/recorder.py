@@ -158,11 +158,20 @@ def make_recorder_node(sink: McapSink, topics: dict[str, str], flush_period: flo
     node = Node(node_name, context=context)
     subscribed: dict[str, object] = {}
 
+    from rclpy.event_handler import SubscriptionEventCallbacks
+
+    def on_matched(info, topic):
+        # scripts wait for these lines before sending a goal: discovery of a new publisher can
+        # take a second, and what it publishes before the match is not recorded
+        verb = "matched" if info.current_count_change > 0 else "unmatched"
+        node.get_logger().info(f"{verb} a publisher of {topic} (publishers: {info.current_count})")
+
     def subscribe(topic, type_name, qos, offered_yaml):
         sink.add_channel(topic, type_name, offered_yaml)
         subscribed[topic] = node.create_subscription(
             get_message(normalize_type(type_name)), topic,
-            lambda data, t=topic: sink.write(t, data), qos, raw=True)
+            lambda data, t=topic: sink.write(t, data), qos, raw=True,
+            event_callbacks=SubscriptionEventCallbacks(matched=lambda i, t=topic: on_matched(i, t)))
         node.get_logger().info(f"recording {topic} ({type_name})")
 
     # The localizer's own topics have known QoS (localizer_node): subscribe at once, so nothing
@@ -261,6 +270,11 @@ def main(argv=None) -> int:
     try:
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
+        # drain what already arrived (a goal's last messages come just before a script stops
+        # the recorder)
+        deadline = time.monotonic() + 0.5
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
     except ExternalShutdownException:
         pass
     finally:

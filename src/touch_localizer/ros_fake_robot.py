@@ -33,7 +33,9 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
             self.duplicate = False
             self.stale_first = False
             self.unknown_first = False
+            self.touch_time = 0.0      # s a touch takes (the answer waits this long)
             self.targets: list = []
+            self.seen: set[int] = set()
             self.answered: list[int] = []
             self.lock = threading.Lock()
             # s: from publishing a Contact to receiving the next ProbeTarget (the robot's idle
@@ -72,6 +74,9 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
         def _on_target(self, t):
             now = time.monotonic()
             with self.lock:
+                if t.target_id in self.seen:   # a re-sent target: answer each id once
+                    return
+                self.seen.add(t.target_id)
                 if self.last_contact_time is not None:
                     self.latencies.append(now - self.last_contact_time)
                     self.last_contact_time = None
@@ -79,6 +84,8 @@ def create_fake_robot_node(surface: Callable, *, context=None, node_name: str = 
                 mute = self.mute
             if mute:
                 return
+            if self.touch_time > 0:   # the robot moving: this node serves one target at a time
+                time.sleep(self.touch_time)
             if self.unknown_first:
                 bogus = self._contact_for(t)
                 bogus.target_id = (t.target_id + 1000003) % (2**32)
@@ -147,6 +154,7 @@ def main(argv=None) -> int:
                    help="draw where the first touch lands (trials.draw_first_touch)")
     p.add_argument("--p0", type=float, nargs=2, default=None, metavar=("X", "Y"),
                    help="map-frame position of the first touch (instead of --seed)")
+    p.add_argument("--touch-time", type=float, default=0.0, help="s each touch takes")
     args = p.parse_args(argv)
 
     import rclpy
@@ -169,6 +177,7 @@ def main(argv=None) -> int:
     surface = surface_of_map(m, p0, guess, R, args.base_height, height_at=felt.heights_at_xy)
     rclpy.init()
     node = create_fake_robot_node(surface)
+    node.touch_time = max(0.0, args.touch_time)
     gt = node.create_publisher(PointStamped, "/ground_truth/hole",
                                QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     hole = PointStamped()
