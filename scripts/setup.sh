@@ -16,6 +16,8 @@
 #   TOUCH_PYTHON   use this Python 3.12 interpreter instead of searching
 #   TOUCH_JOBS     parallel build jobs (default: number of cores)
 #   TOUCH_SETUP_QUIET=1   print only what is done, not what is up to date
+#   PIP_CACHE_DIR  let pip cache downloads there (default: no cache, nothing written
+#                  outside the repository)
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -34,7 +36,7 @@ is_py312() {  # prints the interpreter's real path when it is a usable CPython 3
   "$1" - <<'EOF' 2>/dev/null
 import sys, venv, ensurepip  # venv + ensurepip: Debian splits them off (python3.12-venv)
 assert sys.version_info[:2] == (3, 12) and sys.implementation.name == "cpython"
-print(sys.executable)
+print(getattr(sys, "_base_executable", sys.executable))  # the real interpreter, also when run from a venv
 EOF
 }
 
@@ -89,16 +91,28 @@ check_build_tools() {
 }
 
 # ------------------------------------------------------------------- 1. venv
-# Check the build tools before anything is created.
+# Check the build tools and find the interpreter before anything is created.
 check_build_tools
-if [[ -x "$VENV/bin/python" ]] && is_py312 "$VENV/bin/python" >/dev/null; then
+venv_ok() { [[ -x "$VENV/bin/python" ]] && is_py312 "$VENV/bin/python" >/dev/null; }
+BASE_PY=""
+venv_ok || BASE_PY="$(find_python)"
+
+# One setup at a time per checkout (test.sh and demo.sh may start together).
+LOCK_NAME=.touch-setup.lock
+mkdir -p "$VENV"
+if command -v flock >/dev/null 2>&1; then
+  exec 9>"$VENV/$LOCK_NAME"
+  flock 9
+fi
+if venv_ok; then
   PY="$VENV/bin/python"
 else
-  BASE_PY="$(find_python)"
-  if [[ -e "$VENV" ]]; then
+  [[ -n "$BASE_PY" ]] || BASE_PY="$(find_python)"
+  if [[ -e "$VENV/pyvenv.cfg" ]]; then
     say "existing .venv is not a working Python 3.12 venv: recreating it"
-    rm -rf "$VENV"
   fi
+  # Empty it but keep the lock file, which other setups may be waiting on.
+  find "$VENV" -mindepth 1 -maxdepth 1 ! -name "$LOCK_NAME" -exec rm -rf {} +
   say "creating .venv with $BASE_PY"
   "$BASE_PY" -m venv "$VENV" || { rm -rf "$VENV"; die "could not create $VENV with $BASE_PY"; }
   PY="$VENV/bin/python"
@@ -110,6 +124,9 @@ export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export PATH="$VENV/bin:$PATH"
 export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
+# Write nothing outside the repository: no pip cache in ~/.cache unless the user asks for
+# one by setting PIP_CACHE_DIR.
+[[ -n "${PIP_CACHE_DIR:-}" ]] || export PIP_NO_CACHE_DIR=1
 
 # ----------------------------------------------------------- 2. dependencies
 DEPS_HASH="$(printf '%s\n%s\n' "$PYVER" "$(hash_files "$REQ")" | sha256sum | cut -d' ' -f1)"
