@@ -1,53 +1,170 @@
 #!/usr/bin/env bash
-# The main demo. PLACEHOLDER (issue 2): proves the environment (ROS 2 Jazzy from the venv,
-# the touch_msgs interfaces, the console scripts); the touch-localization demo arrives
-# with issue 5. Works from any directory.
+# Touch localization, end to end: the simulated FR3 finds the hole of an object placed at a
+# random hidden offset, by touch only.
+#
+#   scripts/demo.sh [--seed N] [--method NAME] [--map NAME] [--out DIR] [--max-touches N]
+#                   [--touch-timeout S] [--no-plot]
+#
+# Starts the recorder (touch-record), the sim (sim_node) and the localizer (localizer_node) in
+# the background as console scripts -- what `ros2 run touch_localization <exe>` runs -- then
+# sends one Localize goal with touch-localize. The sim places the object so that the
+# localizer's initial guess lands on a map point drawn from --seed (touch_localizer.trials,
+# the same draw as touch-bench). Prints every touch and the result (touches, success,
+# localization error in mm against the sim's ground truth, wall time), stops everything it
+# started, and leaves the MCAP recording, the result and a summary in the output folder.
+# The last line printed is one JSON object: success, touches, error_mm, wall_s, mcap.
+# Exit status 0 when the hole was found. Works from any directory; runs scripts/setup.sh
+# first (a few seconds when nothing changed).
 set -euo pipefail
+
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$REPO/scripts/setup.sh"
+SEED=0
+METHOD=alg1
+MAP=audio_socket
+OUT=""
+MAX_TOUCHES=60
+TOUCH_TIMEOUT=60
+PLOT=1
+BASE_HEIGHT=0.05          # m: the map datum along robot z (the sim's table + object)
+GUESS_X=0.5               # m, robot frame: where the caller believes the hole is
+GUESS_Y=0.0
+
+usage() { sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+die() { echo "demo.sh: error: $*" >&2; exit 2; }
+need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value (see --help)"; }
+
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --seed) need_value "$@"; SEED="$2"; shift 2 ;;
+    --method) need_value "$@"; METHOD="$2"; shift 2 ;;
+    --map) need_value "$@"; MAP="$2"; shift 2 ;;
+    --out) need_value "$@"; OUT="$2"; shift 2 ;;
+    --max-touches) need_value "$@"; MAX_TOUCHES="$2"; shift 2 ;;
+    --touch-timeout) need_value "$@"; TOUCH_TIMEOUT="$2"; shift 2 ;;
+    --no-plot) PLOT=0; shift ;;
+    -h|--help) usage; exit 0 ;;
+    *) die "unknown option '$1' (see --help)" ;;
+  esac
+done
+[[ "$SEED" =~ ^[0-9]+$ ]] || die "--seed must be a non-negative integer, got '$SEED'"
+[[ "$MAX_TOUCHES" =~ ^[1-9][0-9]*$ ]] || die "--max-touches must be a positive integer"
+[[ "$MAP" =~ ^[A-Za-z0-9][A-Za-z0-9_-]*$ ]] || die "--map must be a bare map name, got '$MAP'"
+[[ -f "$REPO/maps/$MAP.yaml" ]] || die "unknown map '$MAP' (maps: $(cd "$REPO/maps" && ls *.yaml | sed 's/\.yaml$//' | tr '\n' ' '))"
+
+T_START=$(date +%s.%N)
+TOUCH_SETUP_QUIET=1 "$REPO/scripts/setup.sh"
 # shellcheck source=env.sh
 source "$REPO/scripts/env.sh"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
+export PYTHONUNBUFFERED=1
 
-python - <<'PY'
-import importlib.metadata as md
-import os
-import subprocess
-import sys
-import time
+if [[ -z "$OUT" ]]; then
+  OUT="$PWD/touch_demo_$(date +%Y%m%d_%H%M%S)_${METHOD}_seed${SEED}"
+fi
+mkdir -p "$OUT"
+OUT="$(cd "$OUT" && pwd)"
+MCAP="$OUT/run.mcap"
+rm -f "$MCAP"
+export ROS_LOG_DIR="$OUT/ros_logs"
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.serialization import deserialize_message, serialize_message
-from touch_msgs.action import Localize
-from touch_msgs.msg import Contact, ProbeTarget, SearchState
+PIDS=()
+NAMES=()
+stop_all() {  # SIGINT each process (newest first), SIGKILL what is still there after 15 s
+  local i pid
+  for (( i=${#PIDS[@]}-1; i>=0; i-- )); do
+    pid="${PIDS[$i]}"
+    kill -INT "$pid" 2>/dev/null || true
+    for _ in $(seq 1 150); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    if kill -0 "$pid" 2>/dev/null; then
+      echo "demo.sh: ${NAMES[$i]} did not stop on SIGINT; killing it" >&2
+      kill -KILL "$pid" 2>/dev/null || true
+    fi
+    wait "$pid" 2>/dev/null || true
+  done
+  PIDS=()
+  NAMES=()
+}
+trap stop_all EXIT
+trap 'exit 130' INT TERM
 
-print(f"Python {sys.version.split()[0]}, rclpy {md.version('ros-jazzy-rclpy')}, "
-      f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}, discovery {os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}")
-goal = Localize.Goal(map_name='audio_socket', method='alg1', max_touches=20)
-assert deserialize_message(serialize_message(goal), Localize.Goal) == goal
-print('touch_msgs: ProbeTarget, Contact, SearchState, Localize built and serializable')
+start() {  # start NAME CMD...: in the background, output to $OUT/NAME.log
+  local name="$1"; shift
+  "$@" > "$OUT/$name.log" 2>&1 &
+  PIDS+=("$!")
+  NAMES+=("$name")
+}
 
-# Start the two node placeholders, see them in the ROS graph, stop them with SIGINT.
-procs = {name: subprocess.Popen([os.path.join(os.path.dirname(sys.executable), name)])
-         for name in ('sim_node', 'localizer_node')}
-rclpy.init()
-node = rclpy.create_node('demo_observer')
-executor = SingleThreadedExecutor()
-executor.add_node(node)
-deadline = time.monotonic() + 30
-while not set(procs) <= set(node.get_node_names()) and time.monotonic() < deadline:
-    executor.spin_once(timeout_sec=0.1)
-seen = sorted(set(procs) & set(node.get_node_names()))
-for proc in procs.values():
-    proc.send_signal(2)
-codes = {name: proc.wait(timeout=20) for name, proc in procs.items()}
-executor.shutdown()
-node.destroy_node()
-rclpy.try_shutdown()
-print(f'nodes seen in the ROS graph: {seen}; exit codes after SIGINT: {codes}')
-if seen != sorted(procs) or any(codes.values()):
-    sys.exit('demo: the environment is NOT working')
-print('Environment OK. The touch-localization demo (sim + localizer + action goal) arrives with issue 5.')
+wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...: until COMMAND succeeds
+  local secs="$1" what="$2"; shift 2
+  local deadline=$(( $(date +%s) + secs ))
+  until "$@"; do
+    local i
+    for i in "${!PIDS[@]}"; do
+      kill -0 "${PIDS[$i]}" 2>/dev/null || { echo "demo.sh: ${NAMES[$i]} exited; see $OUT/${NAMES[$i]}.log" >&2; tail -5 "$OUT/${NAMES[$i]}.log" >&2; exit 1; }
+    done
+    if (( $(date +%s) > deadline )); then
+      echo "demo.sh: timed out after ${secs} s waiting for $what" >&2
+      exit 1
+    fi
+    sleep 0.1
+  done
+}
+matched() { grep -q "]: matched a publisher of $1 " "$OUT/recorder.log" 2>/dev/null; }
+
+GUESS_Z=$(python -c "print($BASE_HEIGHT + 0.02)")
+echo "demo: map $MAP, method $METHOD, seed $SEED (hidden object offset), ROS_DOMAIN_ID $ROS_DOMAIN_ID"
+echo "demo: output in $OUT"
+
+start recorder touch-record -o "$MCAP" --flush-period 0.5
+wait_for 60 "the recorder" test -s "$MCAP"
+start sim sim_node --ros-args --params-file "$REPO/config/sim.yaml" -p "map_name:=$MAP" \
+  -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT"
+start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml"
+wait_for 180 "the sim (sim ready)" grep -q "sim ready" "$OUT/sim.log"
+# What the sim and the localizer publish is recorded once the recorder has matched them.
+wait_for 60 "the recorder to see the sim and the localizer" \
+  bash -c "grep -q ']: matched a publisher of /touch/contact ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /touch/search_state ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /ground_truth/hole ' '$OUT/recorder.log'"
+
+T_GOAL=$(date +%s.%N)
+set +e
+touch-localize --map "$MAP" --method "$METHOD" --guess "$GUESS_X" "$GUESS_Y" "$GUESS_Z" \
+  --base-height "$BASE_HEIGHT" --max-touches "$MAX_TOUCHES" --touch-timeout "$TOUCH_TIMEOUT" \
+  --json-out "$OUT/result.json" 2>&1 | tee "$OUT/localize.log"
+RC=${PIPESTATUS[0]}
+set -e
+T_DONE=$(date +%s.%N)
+stop_all
+
+touch-replay summary "$MCAP" --map "$MAP" --result "$OUT/result.json" > "$OUT/summary.txt" 2>&1 || true
+touch-replay summary "$MCAP" --map "$MAP" --result "$OUT/result.json" --json > "$OUT/summary.json" 2>/dev/null || true
+if [[ "$PLOT" == 1 ]]; then
+  touch-replay plot "$MCAP" --out "$OUT/plots" > /dev/null 2>&1 || echo "demo.sh: plots failed (see touch-replay plot)" >&2
+fi
+
+python - "$OUT" "$MCAP" "$RC" "$T_START" "$T_GOAL" "$T_DONE" <<'PY'
+import json, sys, time
+out, mcap, rc, t_start, t_goal, t_done = sys.argv[1], sys.argv[2], int(sys.argv[3]), *map(float, sys.argv[4:])
+try:
+    result = json.load(open(f"{out}/result.json"))
+except (OSError, ValueError):
+    result = {"success": False, "touches": 0, "message": "no result (see localize.log)"}
+error_mm = None
+try:
+    goals = json.load(open(f"{out}/summary.json"))["goals"]
+    if goals and goals[-1]["error_mm"] is not None:
+        error_mm = round(goals[-1]["error_mm"], 3)
+except (OSError, ValueError, KeyError):
+    pass
+line = {"success": bool(result.get("success")) and rc == 0, "touches": result.get("touches", 0),
+        "error_mm": error_mm, "wall_s": round(t_done - t_goal, 3),
+        "demo_wall_s": round(time.time() - t_start, 3), "mcap": mcap}
+print(f"demo: {'FOUND' if line['success'] else 'NOT FOUND'} in {line['touches']} touches, "
+      f"error {error_mm if error_mm is not None else 'n/a'} mm vs ground truth, "
+      f"localization {line['wall_s']:.1f} s wall ({line['demo_wall_s']:.1f} s with start-up)")
+print(f"demo: recording {mcap}; summary {out}/summary.txt")
+with open(f"{out}/demo.json", "w") as f:
+    json.dump(line, f, indent=2)
+print(json.dumps(line))
 PY
+exit "$RC"

@@ -168,6 +168,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             self.latencies: deque[float] = deque(maxlen=10000)   # s: contact in -> next target out
             self._contact_arrival = None
             self.ignored_contacts = {"duplicate": 0, "stale": 0, "unknown": 0}
+            self.shutting_down = False
             self._vis_cond = threading.Condition()
             self._vis_job = None
             self._vis_stop = False
@@ -222,7 +223,13 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             self._marker_pub.publish(search_markers(header, touches, estimate, nxt,
                                                     float(run.region_map.tip_radius), -run.R[:, 2]))
 
+        def begin_shutdown(self):
+            """Abort a running goal at once (the executor is about to stop)."""
+            self.shutting_down = True
+            self._wake.set()
+
         def destroy_node(self):
+            self.begin_shutdown()
             with self._vis_cond:
                 self._vis_stop = True
                 self._vis_cond.notify()
@@ -392,6 +399,8 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             deadline = time.monotonic() + run.touch_timeout
             while not (self.count_publishers("/touch/contact") > 0
                        and self._target_pub.get_subscription_count() > 0):
+                if self.shutting_down:
+                    raise _Stop(Result.ERROR_CANCELED, "the localizer is shutting down")
                 if goal_handle.is_cancel_requested:
                     raise _Stop(Result.ERROR_CANCELED, "canceled before the first touch")
                 if time.monotonic() > deadline:
@@ -515,6 +524,8 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                     contact = self._pending_contact
                 if contact is not None:
                     return contact
+                if self.shutting_down:
+                    raise _Stop(Result.ERROR_CANCELED, "the localizer is shutting down")
                 if goal_handle.is_cancel_requested:
                     raise _Stop(Result.ERROR_CANCELED,
                                 f"canceled after {len(run.touches)} touches (target "
@@ -646,21 +657,40 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
 
 
 def main(argv=None) -> int:
+    import faulthandler
+    import signal
     import sys
 
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=argv if argv is not None else sys.argv)
-    node = None
+    faulthandler.register(signal.SIGUSR1, all_threads=True)   # `kill -USR1`: dump the threads
+    # SIGINT/SIGTERM only set a flag: a KeyboardInterrupt raised at a random point of a
+    # worker thread's lock or C call could hang the shutdown.
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    rclpy.init(args=argv if argv is not None else sys.argv,
+               signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
     try:
         node = create_localizer_node()
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
-        executor.spin()
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if node is not None:
+            node.begin_shutdown()
+        if executor is not None:
+            # let a running goal send its (aborted) result before the executor stops
+            deadline = time.monotonic() + 1.0
+            while time.monotonic() < deadline and node is not None and node._active_goal:
+                executor.spin_once(timeout_sec=0.05)
+            executor.shutdown(timeout_sec=2.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
