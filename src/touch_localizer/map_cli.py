@@ -32,7 +32,24 @@ def _floats(n):
     return parse
 
 
+#: Options whose values may start with '-' (an axis like -z, negative coordinates).
+_DASH_VALUES = ("--axis", "--goal-point", "--window")
+
+
+def _join_dash_values(argv):
+    """``--axis -z`` -> ``--axis=-z``: argparse would read ``-z`` as an option."""
+    out, it = [], iter(argv)
+    for a in it:
+        if a in _DASH_VALUES:
+            nxt = next(it, None)
+            out.append(a if nxt is None else f"{a}={nxt}")
+        else:
+            out.append(a)
+    return out
+
+
 def parse_args(argv=None):
+    argv = _join_dash_values(sys.argv[1:] if argv is None else list(argv))
     p = argparse.ArgumentParser(prog="touch-map", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
                                 epilog=__doc__.split("\n\n", 1)[1])
@@ -42,7 +59,7 @@ def parse_args(argv=None):
     b.add_argument("--axis", required=True, help="insertion direction in the mesh frame: +x..-z")
     b.add_argument("--resolution", type=float, required=True, help="m per cell")
     b.add_argument("--goal-point", type=_floats(3), required=True, metavar="X,Y,Z",
-                   help="m, mesh frame (after --units): a point over the goal face (write --goal-point=-1,2,3 when it starts with a minus)")
+                   help="m, mesh frame (after --units): a point over the goal face")
     b.add_argument("--units", default="m", help="units of the mesh file: m, mm, cm, in")
     b.add_argument("--window", type=_floats(4), default=None, metavar="XMIN,XMAX,YMIN,YMAX",
                    help="m, map frame; default: the whole mesh")
@@ -69,6 +86,9 @@ def parse_args(argv=None):
     r.add_argument("--felt", action="store_true", help="draw the felt map (tip-dilated) too")
     s = sub.add_parser("synth", help="write one of the analytic maps")
     s.add_argument("name")
+    s.add_argument("--resolution", type=float, default=None,
+                   help="m per cell (default: the shipped map's); e.g. 0.00002 gives the "
+                        "2000 x 2000 audio socket used for scaling tests")
     s.add_argument("--out", type=Path, required=True)
     return p.parse_args(argv)
 
@@ -179,7 +199,11 @@ def cmd_synth(args) -> int:
     from touch_localizer.synthetic_maps import BUILDERS
     if args.name not in BUILDERS:
         raise ValueError(f"unknown analytic map {args.name!r}; valid: {', '.join(BUILDERS)}")
-    path = save_map(BUILDERS[args.name](), args.out)
+    kw = {} if args.resolution is None else {"resolution": args.resolution}
+    m = BUILDERS[args.name](**kw)
+    if args.resolution is not None:
+        m.name = args.out.name.split(".")[0]
+    path = save_map(m, args.out)
     print(f"wrote {path}")
     return 0
 
