@@ -127,13 +127,16 @@ def main(argv=None) -> int:
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
     try:
         rss0 = rss_mb()
+        rss_trace = []
         for method in methods:
-            rng = np.random.default_rng(args.seed)
             e2e.node.latencies.clear()
             e2e.robot.latencies.clear()
             runs = []
-            for _ in tqdm(range(args.trials), desc=method, file=sys.stderr):
-                runs.append(e2e.run(method, draw_first_touch(e2e.map, rng)))
+            for k in tqdm(range(args.trials), desc=method, file=sys.stderr):
+                # trial k of seed S: touch-bench's draw, so the touch counts compare per trial
+                p0 = draw_first_touch(e2e.map, np.random.default_rng([args.seed, k]))
+                runs.append(e2e.run(method, p0))
+                rss_trace.append(rss_mb())
             lat = np.array(e2e.robot.latencies) * 1e3
             lat_node = np.array(e2e.node.latencies) * 1e3
             out["methods"][method] = {
@@ -148,6 +151,8 @@ def main(argv=None) -> int:
                 "failures": [r["message"] for r in runs if not r["success"]][:5],
             }
         out["rss_mb_before"] = rss0
+        out["rss_mb_after_first"] = rss_trace[0]
+        out["rss_mb_after_half"] = rss_trace[len(rss_trace) // 2 - 1] if len(rss_trace) > 1 else rss_trace[0]
         out["rss_mb_after"] = rss_mb()
         out["localizations"] = args.trials * len(methods)
     finally:
