@@ -282,3 +282,25 @@ def test_max_touches_ends_the_goal(h):
     result = run_goal(h, goal(max_touches=2))
     assert result.error_code == result.ERROR_MAX_TOUCHES
     assert result.touches == 2 and not result.success
+
+
+def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
+    """A robot restarted while a target is pending gets that target (same id) and the search
+    goes on; the old (silent) robot's subscription is still matched."""
+    h.robot.mute = True
+    n = len(h.robot.targets)
+    resent = h.node.resent_targets
+    assert h.client.send_goal(goal(touch_timeout=20.0))
+    assert wait_until(lambda: len(h.robot.targets) > n)
+    pending = h.robot.targets[-1].target_id
+    late = create_fake_robot_node(surface, context=h.context, node_name="late_robot")
+    h.executor.add_node(late)
+    try:
+        result = h.client.wait(timeout=20.0)
+        assert result is not None and result.success, result and result.message
+        assert result.touches == 4
+        assert h.node.resent_targets > resent
+        assert late.targets[0].target_id == pending, "the late robot got the pending target"
+    finally:
+        h.executor.remove_node(late)
+        late.destroy_node()

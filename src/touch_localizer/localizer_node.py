@@ -181,6 +181,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
             from rclpy.event_handler import PublisherEventCallbacks
             self._pending_msg = None
+            self._pending_subscribers = 0
             self.resent_targets = 0
             self._target_pub = self.create_publisher(
                 ProbeTarget, "/touch/probe_target", reliable, callback_group=self._group,
@@ -481,6 +482,8 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                 self._wake.clear()
                 arrival = self._contact_arrival
                 self._contact_arrival = None
+            with self._lock:
+                self._pending_subscribers = self._target_pub.get_subscription_count()
             self._target_pub.publish(msg)
             if arrival is not None:
                 self.latencies.append(time.monotonic() - arrival)
@@ -492,10 +495,15 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             one answer per id, and robots must answer a repeated target_id once)."""
             if info.current_count_change <= 0:
                 return
+            n_now = self._target_pub.get_subscription_count()
             with self._lock:
-                msg = self._pending_msg if self._pending_contact is None else None
+                # only a subscriber that matched after the target went out needs it again (the
+                # event may be handled after a match that preceded the publication)
+                msg = (self._pending_msg if self._pending_contact is None
+                       and n_now > self._pending_subscribers else None)
                 if msg is not None:
                     self.resent_targets += 1
+                    self._pending_subscribers = n_now
             if msg is not None:
                 self.get_logger().info(f"new subscriber on /touch/probe_target: re-sent pending "
                                        f"target {msg.target_id}")
