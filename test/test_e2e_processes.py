@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from touch_localizer.replay_io import RecordingError, read_recording
+from touch_localizer.replay_io import read_recording
 
 DOMAIN = 1 + (os.getpid() * 19 + 43) % 101
 BIN = Path(sys.executable).parent

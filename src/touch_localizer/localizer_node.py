@@ -125,13 +125,13 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                           make_outcome: Callable | None = None,
                           parameter_overrides: dict | None = None):
     """The localizer node. Core functions may be injected (tests use stand-ins)."""
-    from action_msgs.msg import GoalStatus  # noqa: F401  (ensures action_msgs is present)
     from geometry_msgs.msg import Point
     from nav_msgs.msg import OccupancyGrid
     from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                     ParameterType)
     from rclpy.action import ActionServer, CancelResponse, GoalResponse
     from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.event_handler import PublisherEventCallbacks
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -179,7 +179,6 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
             latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            from rclpy.event_handler import PublisherEventCallbacks
             self._pending_msg = None
             self._pending_subscribers = 0
             self.resent_targets = 0

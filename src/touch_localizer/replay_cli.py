@@ -266,7 +266,6 @@ def cmd_play(args) -> int:
     import threading
 
     import rclpy
-    import yaml
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message

@@ -13,7 +13,6 @@ import os
 import resource
 import sys
 import threading
-import time
 
 import numpy as np
 
