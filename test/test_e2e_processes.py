@@ -214,16 +214,14 @@ def test_invalid_goal_over_the_cli_gives_the_reason(tmp_path, procs):
 
 
 def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
-    loc = localizer(procs)
+    localizer(procs)
     c = subprocess.Popen([tool("touch-localize"), "--map", "audio_socket", "--guess", *GUESS,
                           "--base-height", BASE, "--touch-timeout", "120"],
                          env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        # the goal is running (waiting for a robot) once the localizer logged nothing but the
-        # server line and the client did not exit; wait for the client to have sent it
-        wait_until(lambda: "goal" not in (tmp_path / "localizer.log").read_text()
-                   and c.poll() is None and _client_sent_goal(loc), timeout=30,
-                   what="the goal to be running")
+        # no robot: the goal waits for one (within its 120 s touch timeout)
+        wait_until(lambda: "accepted: map" in (tmp_path / "localizer.log").read_text(),
+                   timeout=30, what="the goal to be running")
         t0 = time.monotonic()
         assert procs.stop("localizer", signal.SIGINT, timeout=20) == 0
         assert time.monotonic() - t0 < 10.0
@@ -233,11 +231,3 @@ def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
             c.kill()
     assert c.returncode == 1
     assert "shutting down" in out, out
-
-
-def _client_sent_goal(loc) -> bool:
-    """True once the localizer has an active goal: probe with a second client (rejected)."""
-    p = subprocess.run([tool("touch-localize"), "--map", "audio_socket", "--guess", *GUESS,
-                        "--base-height", BASE, "--server-timeout", "5"], env=env(),
-                       capture_output=True, text=True, timeout=60)
-    return p.returncode == 3 and "rejected" in p.stderr

@@ -169,6 +169,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             self._contact_arrival = None
             self.ignored_contacts = {"duplicate": 0, "stale": 0, "unknown": 0}
             self.shutting_down = False
+            self.had_goal = False
             self._vis_cond = threading.Condition()
             self._vis_job = None
             self._vis_stop = False
@@ -279,6 +280,10 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             goal_id = bytes(goal_handle.goal_id.uuid).hex()
             with self._lock:
                 self._active_goal = goal_id
+                self.had_goal = True
+            g = goal_handle.request
+            self.get_logger().info(f"goal {goal_id} accepted: map {g.map_name!r}, method "
+                                   f"{g.method!r}, max {g.max_touches} touches")
             run = None
             try:
                 try:
@@ -694,9 +699,13 @@ def main(argv=None) -> int:
             node.begin_shutdown()
         if executor is not None:
             # let a running goal send its (aborted) result before the executor stops
-            deadline = time.monotonic() + 1.0
+            deadline = time.monotonic() + 2.0
             while time.monotonic() < deadline and node is not None and node._active_goal:
                 executor.spin_once(timeout_sec=0.05)
+            if node is not None and node.had_goal:   # the result goes out after execute returns
+                end = time.monotonic() + 0.5
+                while time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.05)
             executor.shutdown(timeout_sec=2.0)
         if node is not None:
             node.destroy_node()
