@@ -205,8 +205,8 @@ def cmd_plot(args) -> int:
             xyz = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z]
                             for p in (rec.decode(m) for m in poses)])
             for i, lab in enumerate("xyz"):
-                axes[0].plot(t, xyz[:, i] * 1e3, label=lab)
-            axes[0].set_ylabel("tip position (mm)")
+                axes[0].plot(t, (xyz[:, i] - xyz[0, i]) * 1e3, label=f"{lab} - {xyz[0, i] * 1e3:.1f}")
+            axes[0].set_ylabel("tip centre, relative (mm)")
             axes[0].legend(fontsize=8)
         if wrench:
             t = np.array([(m.log_time - t0) * 1e-9 for m in wrench])
@@ -217,6 +217,8 @@ def cmd_plot(args) -> int:
         for r in rows:
             for ax in axes:
                 ax.axvline(r.t_contact, color="r", lw=0.4, alpha=0.6)
+        if rows:   # the search, not the idle time around it
+            axes[1].set_xlim(max(0.0, rows[0].t_target - 0.5), rows[-1].t_contact + 0.5)
         axes[1].set_xlabel("time (s); red: contacts")
         fig.tight_layout()
         files.append(out / "trajectory_force.png")
