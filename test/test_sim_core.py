@@ -45,9 +45,14 @@ def test_scene_compiles_for_every_shipped_map(name):
 
 
 def test_guess_lands_on_drawn_map_point(sim):
+    from touch_localizer.trials import draw_first_touch
+
     guess = np.asarray(sim.cfg.guess)
     in_map = sim.placement.to_map(guess)
     assert np.allclose(in_map[:2], sim.p0, atol=1e-12)
+    # The same p0 as the oracle benchmark's trial 0 of seed 3 (touch-bench).
+    expected_p0 = draw_first_touch(sim.region_map, np.random.default_rng([3, 0]))
+    assert np.allclose(sim.p0, expected_p0)
     t, _ = sim.object_pose()
     assert t @ sim.placement.normal == pytest.approx(BASE)
     # The hole is where the trial says: guess + R (goal - p0) in the plane.
@@ -269,3 +274,29 @@ def test_controller_model_matches_the_plant():
         pin.framesForwardKinematics(pm.model, pm.data, q)
         site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
         assert np.allclose(pm.data.oMf[pm.tip_frame].translation, data.site_xpos[site], atol=1e-9)
+
+
+def test_shipped_params_file_names_only_known_settings():
+    from pathlib import Path
+
+    from touch_sim_fr3.config import from_flat, load_params_file
+
+    path = Path(__file__).resolve().parents[1] / "config" / "sim.yaml"
+    cfg = from_flat(load_params_file(path))  # raises on unknown or mistyped names
+    assert cfg.gains.k_normal_touch < cfg.gains.k_lateral
+    with pytest.raises(ValueError, match="unknown sim setting"):
+        from_flat({"gains.k_lateralx": 1.0})
+
+
+def test_sweep_climbs_a_step_and_falls_into_the_socket():
+    sim = Simulation(SimConfig(map_name="taskboard_connector", seed=3, base_height=BASE))
+    hole = sim.hole_position()
+    start = hole + [-0.02, 0.0, 0.0]
+    start[2] = BASE + 0.015
+    res = sim.sweep(start, DOWN, 0.02, 0.015, 4.0, [[hole[0], hole[1], start[2]]], 3.0, 0.0005,
+                    0.002)
+    assert res.status == CONTACT, res.reason
+    h = res.samples[:, 2] - BASE
+    assert np.any(np.abs(h) < 0.1e-3)  # slid on the panel
+    assert np.sum(np.abs(h - 0.005) < 0.1e-3) >= 5  # climbed the 5 mm collar and slid on it
+    assert res.dropped and h[-1] < 0.005 - 0.0018  # then fell into the (grown) socket

@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import queue
 import signal
+import sys
 import threading
 import time
 
@@ -28,7 +29,8 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -56,12 +58,19 @@ DESCRIPTIONS = {
     "base_height": "m, the map datum's coordinate along the map normal, robot frame",
     "yaw": "rad, the object's yaw about its normal (unknown to the localizer)",
     "seed": "trial seed: draws the map point p0 under the guess (touch_localizer.trials)",
+    "trial": "trial index: with seed, draws p0 as touch-bench's trial (default_rng([seed, trial]))",
     "initial_error": "m, half-width around the goal for the draw; 0 = the whole grid",
     "p0": "m [x, y] map frame: the first touch's true map point (overrides the seeded draw); [] = draw",
     "real_time_factor": "sim seconds per wall second; 0 = as fast as possible",
     "render": "write PNG snapshots (and a GIF) of every request, headless (MUJOCO_GL=egl/osmesa)",
     "render_dir": "folder for the pictures",
     "render_every": "snapshot every n-th request",
+}
+RANGES = {  # float parameters with a natural range (others are checked by the core)
+    "real_time_factor": (0.0, 1000.0),
+    "tip_radius": (0.0, 0.01),
+    "probe_length": (0.02, 0.3),
+    "initial_error": (0.0, 1.0),
 }
 GROUP_DESCRIPTIONS = {
     "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
@@ -85,6 +94,9 @@ def _descriptor(name: str, default) -> ParameterDescriptor:
     text = DESCRIPTIONS.get(name) or (f"{GROUP_DESCRIPTIONS[group]}: {name.split('.', 1)[1]}"
                                       if group else name)
     d = ParameterDescriptor(description=text, read_only=name != "real_time_factor")
+    if name in RANGES:
+        lo, hi = RANGES[name]
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
     if isinstance(default, tuple):
         d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
         d.dynamic_typing = True  # an empty default array has no element type
@@ -99,6 +111,7 @@ class SimNode(Node):
         self._last_state_wall = 0.0
         self._requests: queue.Queue = queue.Queue()
         self._last_target_id: int | None = None
+        self._last_contact: Contact | None = None
         self._n_requests = 0
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
@@ -269,9 +282,16 @@ class SimNode(Node):
                                                        stamp=self.sim.robot.time))
 
     def _serve(self, msg: ProbeTarget) -> None:
-        if self._last_target_id is not None and msg.target_id <= self._last_target_id:
+        if msg.target_id == self._last_target_id and self._last_contact is not None:
+            # The same target again (a localizer re-sends a pending target to a robot it
+            # thinks restarted): answer it again, do not touch twice.
+            self.get_logger().info(f"target {msg.target_id} again: re-sending its contact")
+            self.pub_contact.publish(self._last_contact)
+            return
+        if self._last_target_id is not None and msg.target_id < self._last_target_id:
             self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
         self._last_target_id = msg.target_id
+        self._last_contact = None
         self._n_requests += 1
         start = [msg.start.x, msg.start.y, msg.start.z]
         a = [msg.approach.x, msg.approach.y, msg.approach.z]
@@ -295,6 +315,8 @@ class SimNode(Node):
         level(f"target {msg.target_id}: {res.status_name} "
               f"point {np.round(res.point, 5).tolist()} force {res.force:.2f} N "
               f"travel {res.travel * 1e3:.2f} mm in {res.sim_time:.2f} s sim"
+              + (f", sweep: {len(res.samples)} samples, dropped {res.dropped}"
+                 if msg.mode == ProbeTarget.MODE_SWEEP else "")
               + (f": {res.reason}" if res.reason else ""))
 
     def _publish_contact(self, msg: ProbeTarget, res: TouchResult) -> None:
@@ -310,6 +332,7 @@ class SimNode(Node):
         c.samples = [_point(p) for p in res.samples]
         c.dropped = bool(res.dropped)
         self.pub_contact.publish(c)
+        self._last_contact = c
 
     def close(self) -> None:
         self.stop.set()
@@ -332,8 +355,10 @@ def main(args=None):
             executor.spin_once(timeout_sec=SPIN_SLICE)
     except ExternalShutdownException:
         pass
-    except (ValueError, RuntimeError) as exc:  # bad settings: a clear message, no traceback
-        print(f"sim_node: error: {exc}", flush=True)
+    except (ValueError, RuntimeError, ParameterException) as exc:
+        # bad settings (a parameter out of range or of the wrong type, an unknown map, an
+        # object out of reach): a clear message, no traceback
+        print(f"sim_node: error: {exc}", file=sys.stderr, flush=True)
         code = 2
     finally:
         stop.set()
