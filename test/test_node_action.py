@@ -170,6 +170,7 @@ def run_goal(h, g, timeout=20.0):
 
 def test_success_feedback_and_topics(h):
     n_states = len(h.states)
+    n_lat = len(h.node.latencies)
     result = run_goal(h, goal())
     assert result.success and result.error_code == 0, result.message
     # touches at 0, 1, 2 mm read the panel; 3 mm is the first beyond the hole edge at 2.5 mm
@@ -178,6 +179,8 @@ def test_success_feedback_and_topics(h):
     assert result.hole_position.header.frame_id == "fr3_link0"
     fb = h.client.feedback
     assert [s.touches for s in fb] == [1, 2, 3, 4]
+    # one contact -> next target latency per touch but the last (none across goals)
+    assert len(h.node.latencies) - n_lat == 3
     assert [s.last_region for s in fb] == ["panel", "panel", "panel", "hole"]
     assert wait_until(lambda: len(h.states) >= n_states + 4)
     assert wait_until(lambda: len(h.grids) > 0)

@@ -301,6 +301,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             finally:
                 with self._lock:
                     self._active_goal = None
+                    self._contact_arrival = None   # the last contact has no next target
                     self._pending_id = None
                     self._pending_msg = None
                     self._pending_contact = None
