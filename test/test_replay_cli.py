@@ -165,3 +165,18 @@ def test_play_answers_a_new_localizer_with_the_recorded_contacts(recording, tmp_
             play.kill()
             out, _ = play.communicate()
     assert "starts at" not in out, "a replayed target differed from the recorded one:\n" + out
+
+
+def test_recording_reads_back_with_rosbags_and_passes_doctor(recording):
+    from collections import Counter
+
+    from rosbags.highlevel import AnyReader
+
+    path, run = recording
+    with AnyReader([path]) as reader:
+        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+    assert counts == Counter(read_recording(path).counts())
+    assert counts["/touch/contact"] == counts["/touch/probe_target"] == run["touches"]
+    d = subprocess.run([str(BIN / "pymcap-cli"), "doctor", str(path)], capture_output=True,
+                       text=True, timeout=120)
+    assert d.returncode == 0, d.stdout
