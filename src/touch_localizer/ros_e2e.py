@@ -153,6 +153,7 @@ def main(argv=None) -> int:
         out["rss_mb_after_first"] = rss_trace[0]
         out["rss_mb_after_half"] = rss_trace[len(rss_trace) // 2 - 1] if len(rss_trace) > 1 else rss_trace[0]
         out["rss_mb_after"] = rss_mb()
+        out["rss_mb_every_10"] = [round(v, 1) for v in rss_trace[::10]]
         out["localizations"] = args.trials * len(methods)
     finally:
         e2e.close()
