@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from touch_localizer import map_cli
-from touch_localizer.frames import frame_for_insertion
 from touch_localizer.mesh_map import build_map_from_mesh, cluster_faces
 from touch_localizer.region_map import load_map
 
@@ -70,6 +69,17 @@ def test_grow_goal_and_other_axis():
     # the 4 mm square pocket grown by 1 mm: a 6 mm square with rounded corners
     area = m.region_areas()[m.goal_label]
     assert 30e-6 < area < 36.5e-6
+
+
+def test_goal_by_region_equals_goal_by_point():
+    mesh = heightfield_mesh()
+    mesh.apply_scale(1e-3)
+    kw = dict(insertion="-z", resolution=2e-4, window=(-0.014, 0.014, -0.009, 0.009))
+    a = build_map_from_mesh(mesh, goal_point=(-0.006, 0, 0.008), **kw)
+    b = build_map_from_mesh(mesh, goal_region=(-0.009, -0.003, -0.003, 0.003), **kw)
+    assert np.array_equal(a.labels, b.labels) and a.goal_label == b.goal_label
+    with pytest.raises(ValueError, match="exactly one"):
+        build_map_from_mesh(mesh, **kw)
 
 
 def test_build_errors(tmp_path):
