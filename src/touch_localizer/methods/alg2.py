@@ -8,8 +8,12 @@ face this is the paper's per-region test; it also keeps a first touch that lande
 or a tip-rounded border, where a single region height would misplace the base by up to the
 tolerance.
 
-Phase A: touches drawn at random within the search area (as the paper does) until all
-remaining hypotheses agree on the base height (offsets within 2 x tolerance). Phase B:
+Phase A: touches drawn at random within the search area until all remaining hypotheses
+agree on the base height (offsets within 2 x tolerance). The paper draws the point at random;
+by default (``explore="random_aim"``) we draw it as the goal seen from a random remaining
+hypothesis, which is also a random point of the search area but one that can land in the
+hole; ``explore="random"`` draws it uniformly over the grid (the paper's literal rule,
+about 1 touch more on the audio socket), ``"centroid"`` uses Algorithm 1's rule. Phase B:
 Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
 exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
 (the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
@@ -32,10 +36,11 @@ class Alg2(Method):
     #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
     bench_base_height_known = False
 
-    def __init__(self, region_map, *, explore: str = "random", **kw):
+    def __init__(self, region_map, *, explore: str = "random_aim", **kw):
         super().__init__(region_map, **kw)
-        if explore not in ("random", "centroid"):
-            raise ValueError(f"explore must be 'random' or 'centroid', got {explore!r}")
+        if explore not in ("random", "centroid", "random_aim"):
+            raise ValueError(f"explore must be 'random', 'random_aim' or 'centroid', "
+                             f"got {explore!r}")
         self.explore = explore
         self.z0 = None
         self.base = None              # resolved base offset (m): map height = raw - base
@@ -54,9 +59,13 @@ class Alg2(Method):
             self._aimed_from = p_e
             return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
         # a random point of the search area (the grid), seen from a random hypothesis
+        # ("random_aim": the goal seen from a random hypothesis)
         cells = self.candidates.cells()
         hyp = cells[self.rng.integers(len(cells))]
-        d = self.rng.integers([0, 0], self.felt.shape) - hyp
+        if self.explore == "random_aim":
+            d = self._goal_shift_from(hyp)
+        else:
+            d = self.rng.integers([0, 0], self.felt.shape) - hyp
         if not d.any():
             d = self._goal_shift_from(hyp)
         return TouchRequest.touch(self.displacement_of(d))
@@ -79,13 +88,15 @@ class Alg2(Method):
             self._finish("inconsistent")
             return EDGE
         offsets = self.z0 - self.candidates.own_heights()
+        resolved_before = self.base is not None
         if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
         goal = self.felt.goal_label
         here = self.candidates.predict(shift)
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
         p_e = self._aimed_from
-        aimed_hit = (p_e is not None and self.candidates.contains(p_e)
+        # p_e surviving its own goal touch proves the goal only once the base is known
+        aimed_hit = (resolved_before and p_e is not None and self.candidates.contains(p_e)
                      and self.felt.labels_at_cells(p_e + shift) == goal)
         if np.all(here == goal) or aimed_hit or lab == goal:
             if self.base is None:
