@@ -11,8 +11,8 @@ Parameters (keyword arguments; lengths in m). All: ``max_touches`` (100), ``base
 =====================  ==================================================================
 alg1                   (none)
 alg2                   ``explore``: "random_aim" (default: the goal seen from a random
-                       hypothesis until the base height is resolved), "random" (uniform over
-                       the search area, the paper's literal rule) or "centroid" (Alg. 1's)
+                       hypothesis until the base height is resolved) or "random" (uniform
+                       over the search area, the paper's literal rule)
 probabilistic          ``n_d`` (20) length bins, ``sigma_d`` (None: ``sigma_rel`` x |d|),
                        ``sigma_rel`` (0.1), ``floor`` (1e-3) likelihood of an inconsistent
                        touch, ``epsilon`` (0.01): candidate area holds 1 - epsilon

@@ -13,7 +13,8 @@ agree on the base height (offsets within 2 x tolerance). The paper draws the poi
 by default (``explore="random_aim"``) we draw it as the goal seen from a random remaining
 hypothesis, which is also a random point of the search area but one that can land in the
 hole; ``explore="random"`` draws it uniformly over the grid (the paper's literal rule,
-about 1 touch more on the audio socket), ``"centroid"`` uses Algorithm 1's rule. Phase B:
+about 1 touch more on the audio socket). (Algorithm 1's centroid rule is no use here: before
+the base is known, a touch that p_e's hypothesis explains need not shrink the set.) Phase B:
 Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
 exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
 (the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
@@ -38,9 +39,8 @@ class Alg2(Method):
 
     def __init__(self, region_map, *, explore: str = "random_aim", **kw):
         super().__init__(region_map, **kw)
-        if explore not in ("random", "centroid", "random_aim"):
-            raise ValueError(f"explore must be 'random', 'random_aim' or 'centroid', "
-                             f"got {explore!r}")
+        if explore not in ("random", "random_aim"):
+            raise ValueError(f"explore must be 'random_aim' or 'random', got {explore!r}")
         self.explore = explore
         self.z0 = None
         self.base = None              # resolved base offset (m): map height = raw - base
@@ -54,7 +54,7 @@ class Alg2(Method):
     # -------------------------------------------------------------- propose
     def _propose(self) -> TouchRequest:
         self._aimed_from = None
-        if self.base is not None or self.explore == "centroid":
+        if self.base is not None:
             p_e = self.candidates.estimate_cell()
             self._aimed_from = p_e
             return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
