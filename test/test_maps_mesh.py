@@ -9,8 +9,8 @@ from touch_localizer import map_cli
 from touch_localizer.mesh_map import build_map_from_mesh, cluster_faces
 from touch_localizer.region_map import load_map
 
-trimesh = pytest.importorskip("trimesh")
-pytest.importorskip("rtree", reason="trimesh ray casting needs rtree (in requirements)")
+import rtree  # noqa: F401  (pinned in requirements.txt: trimesh's ray casting needs it; a missing one is a broken environment, not a skip)
+import trimesh
 
 TASKBOARD = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "taskboard"
 PROBE_STL = TASKBOARD / "probe_holder_tbv2023.stl"
