@@ -1,0 +1,131 @@
+"""Information-gain touch selection: choose the touch that shortens the search the most.
+
+The paper moves to p_g - p_e (the centroid heuristic, Algorithm 1 step 3). We instead score
+a well-chosen candidate set (``touch_candidates``) by the expected cost-to-go of
+``expected_information`` (one-step lookahead on the entropy of the hole belief, the chance
+that this touch lands in the hole counted), and go to the best; before that, the
+decision-region rule (``decision_stopping``) checks whether some candidate lands in the hole
+for every surviving hypothesis (probabilistic: >= 1 - epsilon of the belief) and if so goes
+there at once.
+
+Works unchanged on deterministic sets and probabilistic beliefs (``StackBelief``), with the
+base height known or not (the informed base-height search: the same criterion over the
+joint hypotheses first-touch cell x face, ``height_outcomes``) and over yaw classes
+(``yaw_hypotheses``).
+
+Speed (one core): the screen's FFTs are bounded by ``screen_cells``; the exact scoring by
+``n_samples`` hypotheses x candidates x planning scales.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import decision_stopping as ds
+from . import expected_information as ei
+from . import touch_candidates as tc
+from .stack_belief import StackBelief, displacement_scales
+
+
+class InfoGainPlanner:
+    """Chooses the next displacement (cells) for a :class:`StackBelief`.
+
+    Params: n_samples (hypotheses scored exactly), screen_cells (coarse screen size),
+    n_screen (screen minima kept), n_goal_moves (goal moves of likely / random hypotheses),
+    branching (B of the cost-to-go), epsilon (decision rule; 0 for deterministic sets),
+    tolerance (m, decision-rule disagreement bound; None: the felt goal region),
+    plan_scales (number of displacement scales used while planning; probabilistic only).
+    """
+
+    def __init__(self, belief: StackBelief, rng: np.random.Generator, n_samples: int = 1024,
+                 screen_cells: int = 80, n_screen: int = 24, n_goal_moves: int = 24,
+                 branching: float = 2.0, epsilon: float | None = None, tolerance: float | None = None,
+                 plan_scales: int = 5):
+        if branching <= 1.0:
+            raise ValueError(f"branching must be > 1, got {branching}")
+        if n_samples < 1:
+            raise ValueError(f"n_samples must be >= 1, got {n_samples}")
+        self.b = belief
+        self.rng = rng
+        self.n_samples = int(n_samples)
+        self.n_screen = int(n_screen)
+        self.n_goal_moves = int(n_goal_moves)
+        self.log_branching = float(np.log(branching))
+        st = belief.stack
+        self.epsilon = (0.01 if belief.probabilistic else 0.0) if epsilon is None else float(epsilon)
+        if not 0.0 <= self.epsilon < 1.0:
+            raise ValueError(f"epsilon must be in [0, 1), got {epsilon}")
+        self.target = ds.target_stack(st.labels, st.goal_label, st.goal_rc, st.resolution, tolerance)
+        # G: hypotheses one touch can cover = the target region's area in cells (one class)
+        self.log_goal_cells = float(np.log(max(1.0, self.target.reshape(len(st.labels), -1).sum(axis=1).mean())))
+        self.screen = tc.OutcomeScreen(st.labels, st.outside_label, st.n_labels, belief.table.outcome_of,
+                                       belief.table.n_outcomes, belief.table.goal_outcome, screen_cells)
+        if belief.probabilistic and plan_scales > 1:
+            sig = (belief.scales[-1] - 1.0) / 2.45
+            self.plan_s, self.plan_w = displacement_scales(plan_scales, sig)
+        else:
+            self.plan_s, self.plan_w = np.ones(1), np.ones(1)
+        self.goal_outcomes = np.zeros(belief.table.n_outcomes, bool)
+        self.goal_outcomes[belief.table.goal_outcome] = True
+        self.last = {}
+
+    # ------------------------------------------------------------------
+    def candidates(self, sample: ei.HypothesisSample) -> np.ndarray:
+        """(M, 2) candidate displacements (cells); row 0 is the paper's centroid move."""
+        st = self.b.stack
+        g = st.goal_rc
+        out = [(g - self.b.estimate_cell())[None]]  # the paper's move p_g - p_e
+        W = st.shape[2]
+        rc = np.stack(np.divmod(sample.flat % (st.shape[1] * W), W), axis=1).astype(float)
+        # goal moves of the most likely hypotheses, then of random ones
+        order = np.argsort(sample.neg_log_p, kind="stable")
+        uniq = order[np.unique(sample.flat[order] % (st.shape[1] * W), return_index=True)[1]]
+        likely = uniq[np.argsort(sample.neg_log_p[uniq], kind="stable")[: self.n_goal_moves // 2]]
+        rand = self.rng.choice(len(rc), size=min(len(rc), self.n_goal_moves // 2), replace=False)
+        out.append(tc.goal_moves(g, rc[likely]))
+        out.append(tc.goal_moves(g, rc[rand]))
+        # the dense screen over every displacement
+        p = self.screen.outcome_maps(self.b.belief)
+        lag_r, lag_c = self.screen.valid_lags()
+        H = ei.belief_entropy(self.b.marginal())
+        cost = tc.screen_cost(p, self.b.table.goal_outcome, H, self.log_goal_cells, self.log_branching)
+        f = self.screen.factor
+        off = 0.0  # coarse lag L covers fine lags L*f .. L*f + f-1 on average: centre it
+        out.append(tc.best_local_minima(cost, lag_r, lag_c, self.n_screen) * f + off)
+        out.append(tc.best_local_minima(-p[self.b.table.goal_outcome], lag_r, lag_c, 8) * f + off)
+        # whole cells: a hypothesis cell q then predicts exactly the cell q + d that the true
+        # first touch p0 (anywhere inside q) reaches, so noise-free the truth is never lost
+        return np.rint(np.concatenate(out))
+
+    def score(self, sample: ei.HypothesisSample, cands: np.ndarray) -> ei.CandidateScores:
+        st = self.b.stack
+        L = ei.outcome_likelihoods(st.labels, st.outside_label, self.b.table.outcome_of,
+                                   self.b.table.n_outcomes, sample, cands, self.plan_s, self.plan_w)
+        return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching)
+
+    def propose(self) -> np.ndarray:
+        """The next displacement (2,) cells (row, col) from the first touch."""
+        sample = ei.sample_hypotheses(self.b.belief, self.b.stack.labels, self.n_samples, self.rng)
+        cands = self.candidates(sample)
+        sc = self.score(sample, cands)
+        # one refinement round around the best few (the screen is coarse)
+        best = np.argsort(sc.cost, kind="stable")[:4]
+        step = max(1.0, self.screen.factor / 2.0)
+        extra = np.concatenate([tc.neighbours(cands[best], step), tc.neighbours(cands[best], step / 2)])
+        extra = np.rint(extra)
+        sc2 = self.score(sample, extra)
+        cands = np.concatenate([cands, extra])
+        cost = np.concatenate([sc.cost, sc2.cost])
+        p_goal = np.concatenate([sc.p_goal, sc2.p_goal])
+        # decision region: the most promising goal moves, checked exactly on the full support
+        top = np.argsort(-p_goal, kind="stable")[:8]
+        top = top[p_goal[top] >= 1.0 - self.epsilon - 0.05]
+        d, mass = ds.decision_displacement(self.b.belief, self.target, cands[top], self.epsilon,
+                                           self.plan_s, self.plan_w)
+        if d is not None:
+            self.last = {"decision": True, "goal_mass": mass, "cost": 0.0}
+            return d
+        # lowest expected cost; ties go to the higher chance of landing in the hole
+        k = int(np.lexsort((-p_goal, np.round(cost, 9)))[0])
+        self.last = {"decision": False, "goal_mass": float(p_goal[k]), "cost": float(cost[k])}
+        return cands[k]

@@ -1,0 +1,142 @@
+"""The belief over (yaw class, first-touch cell) hypotheses, and its per-touch update.
+
+Deterministic (Algorithm 1 / 2, noise-free): the belief is uniform over the consistent set
+S(k) and each touch keeps S(k+1) = {q in S(k): outcome(q, q + d) = t} (paper, Alg. 1 step 4;
+Alg. 2 for the unknown base height, where the outcome is the height-difference class).
+
+Probabilistic (paper, "probabilistic registration"): the displacement length is uncertain,
+d_n = s_n d with scale weights w_n (length ~ N(|d|, sigma_d |d|), N_d bins); the update is
+the marginalisation P'(q) = P(q) * max(floor, sum_n w_n [outcome(q, q + s_n d) = t]),
+normalised, the floor keeping one wrong reading from wiping out the truth. Cells whose mass
+falls below ``prune`` x the largest are dropped (after about log(prune) / log(floor)
+contradicting touches), which bounds the cost of the updates.
+
+Arrays: belief (Y, H, W) float64 on the canvas of a :class:`HypothesisStack`; displacements
+in cells (row, col) of that canvas.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .expected_information import touched_labels
+from .height_outcomes import OutcomeTable
+from .yaw_hypotheses import HypothesisStack
+
+
+def displacement_scales(n_d: int, sigma_d: float) -> tuple[np.ndarray, np.ndarray]:
+    """(scales, weights): N_d relative displacement lengths and their Gaussian weights.
+
+    sigma_d is the standard deviation of the length as a fraction of |d|; the bins span
+    +-2.45 sigma_d (the Gaussian is at about 5 % of its peak at the ends, as in the paper).
+    n_d = 1 or sigma_d = 0 gives the deterministic model (one scale, 1).
+    """
+    if int(n_d) < 1:
+        raise ValueError(f"n_d must be >= 1, got {n_d}")
+    if not np.isfinite(sigma_d) or sigma_d < 0:
+        raise ValueError(f"sigma_d must be >= 0, got {sigma_d}")
+    if n_d == 1 or sigma_d == 0:
+        return np.ones(1), np.ones(1)
+    s = 1.0 + np.linspace(-2.45, 2.45, int(n_d)) * sigma_d
+    w = np.exp(-0.5 * ((s - 1.0) / sigma_d) ** 2)
+    return s, w / w.sum()
+
+
+class StackBelief:
+    """Belief over the hypotheses of a stack; see the module docstring."""
+
+    def __init__(self, stack: HypothesisStack, table: OutcomeTable, probabilistic: bool = False,
+                 n_d: int = 20, sigma_d: float = 0.1, floor: float = 1e-3, prune: float = 1e-12):
+        if probabilistic and not 0.0 < floor < 1.0:
+            raise ValueError(f"floor must be in (0, 1), got {floor}")
+        self.stack = stack
+        self.table = table
+        self.probabilistic = bool(probabilistic)
+        self.scales, self.scale_weights = (displacement_scales(n_d, sigma_d) if probabilistic
+                                           else (np.ones(1), np.ones(1)))
+        self.floor = float(floor)
+        self.prune = float(prune)
+        self.belief = None  # set by start()
+        self.first_class = None
+
+    # ------------------------------------------------------------------ updates
+    def start(self, first_label: int | None) -> None:
+        """Initialise from the first touch: its label (known base), or None (unknown base:
+        every face is possible, Algorithm 2's one set per region)."""
+        prior = self.stack.prior
+        if first_label is None:
+            b = prior.copy()
+        else:
+            b = prior * (self.stack.labels == first_label)
+        total = b.sum()
+        if total <= 0:
+            raise ValueError(f"no hypothesis is consistent with a first touch on label {first_label}")
+        self.belief = b / total
+        self.first_class = first_label
+
+    def likelihood(self, flat: np.ndarray, disp_cells: np.ndarray, outcome: int) -> np.ndarray:
+        """(N,) P(outcome | hypotheses flat) for a touch at disp_cells (2,), mixed over scales."""
+        disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]  # (S, 2)
+        touched = touched_labels(self.stack.labels, self.stack.outside_label, flat, disp)  # (S, N)
+        face = self.stack.labels.reshape(-1)[flat]
+        cls = self.table.outcome_of[face[None, :], touched]
+        return self.scale_weights @ (cls == outcome)
+
+    def update(self, disp_cells: np.ndarray, outcome: int | None) -> None:
+        """Fold in one touch: displacement (2,) cells, observed outcome class (None:
+        inconsistent reading, which only the probabilistic belief survives: it is ignored
+        there, and refused by the deterministic one)."""
+        if outcome is None:
+            if self.probabilistic:
+                return
+            raise ValueError("a reading that matches no region cannot update a deterministic set")
+        flat = self.belief.reshape(-1)
+        support = np.flatnonzero(flat > 0)
+        lik = self.likelihood(support, disp_cells, outcome)
+        if self.probabilistic:
+            lik = np.maximum(lik, self.floor)
+        new = flat[support] * lik
+        total = new.sum()
+        if total <= 0:
+            raise ValueError("the touch eliminated every hypothesis: the map does not match the object")
+        new /= total
+        if self.probabilistic:
+            new[new < self.prune * new.max()] = 0.0
+            new /= new.sum()
+        out = np.zeros_like(flat)
+        out[support] = new
+        self.belief = out.reshape(self.belief.shape)
+
+    # ------------------------------------------------------------------ summaries
+    def marginal(self) -> np.ndarray:
+        """(H, W) belief about the first-touch cell (so the hole), summed over yaw classes."""
+        return self.belief.sum(axis=0)
+
+    def support_size(self) -> int:
+        return int(np.count_nonzero(self.belief))
+
+    def estimate_cell(self) -> np.ndarray:
+        """(2,) (row, col): the paper's p_e. Deterministic: the member cell nearest the
+        centroid of the set (Alg. 1 step 2); probabilistic: argmax P."""
+        marg = self.marginal()
+        W = marg.shape[1]
+        if self.probabilistic:
+            k = int(np.argmax(marg))
+            return np.array(divmod(k, W), float)
+        idx = np.flatnonzero(marg > 0)
+        r, c = np.divmod(idx, W)
+        w = marg.reshape(-1)[idx]
+        cr, cc = (w @ r) / w.sum(), (w @ c) / w.sum()
+        k = int(np.argmin((r - cr) ** 2 + (c - cc) ** 2))
+        return np.array([r[k], c[k]], float)
+
+    def candidate_area(self) -> float:
+        """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the
+        smallest set of cells holding 99 % of the mass)."""
+        marg = self.marginal().reshape(-1)
+        if not self.probabilistic:
+            n = np.count_nonzero(marg)
+        else:
+            v = np.sort(marg[marg > 0])[::-1]
+            n = int(np.searchsorted(np.cumsum(v), 0.99 * v.sum()) + 1)
+        return float(n * self.stack.resolution ** 2)
