@@ -44,17 +44,16 @@ def target_stack(labels: np.ndarray, goal_label: int, goal_rc: np.ndarray, resol
     return target.astype(np.uint8)
 
 
-def goal_mass(belief: np.ndarray, target: np.ndarray, disp_cells: np.ndarray,
+def goal_mass(support: np.ndarray, mass: np.ndarray, target: np.ndarray, disp_cells: np.ndarray,
               scales: np.ndarray | None = None, scale_weights: np.ndarray | None = None) -> np.ndarray:
     """Exact belief mass whose touch at each displacement lands in the target region.
 
-    belief, target: (Y, H, W); disp_cells: (M, 2) cells (row, col). Returns (M,).
+    support, mass: (n,) flat indices into the (Y, H, W) stack of every hypothesis with
+    mass, and the mass; target: (Y, H, W); disp_cells: (M, 2) cells (row, col). Returns (M,).
     With a displacement-scale mixture, a hypothesis counts with the weight of the scales
     under which it lands in the target.
     """
-    flat = belief.reshape(-1)
-    support = np.flatnonzero(flat > 0)
-    w = flat[support] / flat[support].sum()
+    w = mass / mass.sum()
     if scales is None:
         scales = np.ones(1)
         scale_weights = np.ones(1)
@@ -64,7 +63,7 @@ def goal_mass(belief: np.ndarray, target: np.ndarray, disp_cells: np.ndarray,
     return p_hit @ w
 
 
-def decision_displacement(belief: np.ndarray, target: np.ndarray, candidates: np.ndarray,
+def decision_displacement(support: np.ndarray, mass: np.ndarray, target: np.ndarray, candidates: np.ndarray,
                           epsilon: float, scales: np.ndarray | None = None,
                           scale_weights: np.ndarray | None = None) -> tuple[np.ndarray | None, float]:
     """The first candidate (in the given order of preference) whose touch lands in the target
@@ -76,11 +75,11 @@ def decision_displacement(belief: np.ndarray, target: np.ndarray, candidates: np
         raise ValueError(f"epsilon must be in [0, 1), got {epsilon!r}")
     if len(candidates) == 0:
         return None, 0.0
-    mass = goal_mass(belief, target, candidates, scales, scale_weights)
-    ok = np.flatnonzero(mass >= 1.0 - epsilon - 1e-12)
+    gm = goal_mass(support, mass, target, candidates, scales, scale_weights)
+    ok = np.flatnonzero(gm >= 1.0 - epsilon - 1e-12)
     if ok.size:
-        return np.asarray(candidates[ok[0]], float), float(mass[ok[0]])
-    return None, float(mass.max())
+        return np.asarray(candidates[ok[0]], float), float(gm[ok[0]])
+    return None, float(gm.max())
 
 
 def survivors_disagreement(belief: np.ndarray, resolution: float, epsilon: float = 0.0) -> float:

@@ -61,37 +61,42 @@ def belief_entropy(marginal: np.ndarray) -> float:
 
 
 def sample_hypotheses(
-    belief: np.ndarray,
+    support: np.ndarray,
+    mass: np.ndarray,
+    marginal: np.ndarray,
     labels: np.ndarray,
     n_max: int,
     rng: np.random.Generator,
 ) -> HypothesisSample:
-    """Represent a belief (Y, H, W) by at most ``n_max`` hypotheses.
+    """Represent a belief by at most ``n_max`` hypotheses.
 
-    Small supports are taken whole with their own weights. Larger ones are drawn by
-    systematic resampling (one uniform offset, n_max evenly spaced points on the CDF), which
-    keeps every cell's expected count proportional to its mass with the least variance.
+    support: (n,) flat indices into the (Y, H, W) stack of the cells with mass; mass: (n,)
+    their belief (normalised); marginal: (H, W) the belief summed over yaw classes;
+    labels: (Y, H, W). Small supports are taken whole with their own weights. Larger ones:
+    when the belief is nearly flat on its support (a deterministic set; max / min <= 4),
+    uniform draws from the support with importance weights (no CDF needed); otherwise
+    systematic resampling (one uniform offset, n_max evenly spaced points on the CDF),
+    which keeps each cell's expected count proportional to its mass with least variance.
     """
-    if belief.ndim != 3 or labels.shape != belief.shape:
-        raise ValueError(f"belief and labels must both be (Y, H, W); got {belief.shape}, {labels.shape}")
-    flat_b = belief.reshape(-1)
-    marginal = belief.sum(axis=0).reshape(-1)
-    total = float(marginal.sum())
-    if not np.isfinite(total) or total <= 0:
+    if support.size == 0:
         raise ValueError("belief has no mass")
-    support = np.flatnonzero(flat_b > 0)
     if support.size <= n_max:
         idx = support
-        w = flat_b[idx] / total
+        w = mass.astype(np.float64, copy=True)
+    elif mass.max() <= 4.0 * mass.min():
+        pick = rng.integers(0, support.size, n_max)
+        idx = support[pick]
+        w = mass[pick].astype(np.float64)
     else:
-        cdf = np.cumsum(flat_b[support], dtype=np.float64)
+        cdf = np.cumsum(mass, dtype=np.float64)
         cdf /= cdf[-1]
         u = (rng.random() + np.arange(n_max)) / n_max
         pick = np.minimum(np.searchsorted(cdf, u, side="left"), support.size - 1)
         idx = support[pick]
         w = np.full(n_max, 1.0 / n_max)
-    hw = belief.shape[1] * belief.shape[2]
-    neg_log_p = -np.log(marginal[idx % hw] / total)
+    hw = marginal.size
+    m = marginal.reshape(-1)[idx % hw]
+    neg_log_p = -np.log(m / marginal.sum())
     face = labels.reshape(-1)[idx]
     return HypothesisSample(flat=idx.astype(np.int64), weight=w / w.sum(), neg_log_p=neg_log_p, face=face)
 
@@ -140,6 +145,8 @@ def outcome_likelihoods(
     cls = outcome_of[sample.face[None, None, :], touched]  # (M, S, N)
     M, S, N = cls.shape
     sw = scale_weights.reshape(1, S, 1)
+    if S == 1:
+        return (cls[:, 0, None, :] == np.arange(n_outcomes)[None, :, None]).astype(np.float64)
     L = np.empty((M, n_outcomes, N))
     for k in range(n_outcomes):  # loop over outcome classes (a handful), not cells
         L[:, k, :] = ((cls == k) * sw).sum(axis=1)
@@ -163,12 +170,31 @@ class CandidateScores:
     entropy_after: np.ndarray
 
 
+def block_entropy(wl: np.ndarray, block: np.ndarray) -> np.ndarray:
+    """Entropy (nats) of each posterior wl[m, k, :] after pooling hypotheses into blocks.
+
+    wl: (M, K, N) unnormalised posterior weights of the N sampled hypotheses; block: (N,)
+    block index of each (cells pooled into goal-sized blocks: what matters for the search is
+    how many places the hole may be, not how many cells). One bincount for all (m, k).
+    """
+    M, K, N = wl.shape
+    nb = int(block.max()) + 1
+    idx = (np.arange(M * K)[:, None] * nb + block[None, :]).reshape(-1)
+    P = np.bincount(idx, weights=wl.reshape(-1), minlength=M * K * nb).reshape(M, K, nb)
+    tot = P.sum(axis=2, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = np.where(tot > 0, P / np.where(tot > 0, tot, 1.0), 0.0)
+        h = -np.where(q > 0, q * np.log(np.where(q > 0, q, 1.0)), 0.0).sum(axis=2)
+    return h
+
+
 def score_candidates(
     L: np.ndarray,
     sample: HypothesisSample,
     goal_outcomes: np.ndarray,
     log_goal_cells: float,
     log_branching: float,
+    block: np.ndarray | None = None,
 ) -> CandidateScores:
     """Expected cost-to-go of each candidate from its outcome likelihoods L (M, K, N).
 
@@ -178,17 +204,24 @@ def score_candidates(
     exact for a deterministic set (there it is log |S_k|).
     """
     w = sample.weight  # (N,)
+    M, K, N = L.shape
     wl = L * w  # (M, K, N)
     p = wl.sum(axis=2)  # (M, K)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        logL = np.where(L > 0, np.log(np.where(L > 0, L, 1.0)), 0.0)
-        num = (wl * (sample.neg_log_p - logL)).sum(axis=2)
-        H = np.where(p > 0, num / np.where(p > 0, p, 1.0) + np.log(np.where(p > 0, p, 1.0)), 0.0)
+    num = (wl.reshape(M * K, N) @ sample.neg_log_p).reshape(M, K)
+    if not np.all((L == 0) | (L == 1)):  # a mixture: the likelihood's own entropy term
+        with np.errstate(divide="ignore"):
+            logL = np.log(np.where(L > 0, L, 1.0))
+        num -= (wl * logL).sum(axis=2)
+    safe_p = np.where(p > 0, p, 1.0)
+    H = np.where(p > 0, num / safe_p + np.log(safe_p), 0.0)
     H = np.maximum(H, 0.0)
     goal = np.asarray(goal_outcomes, dtype=bool)
     rest = ~goal
     p_goal = p[:, goal].sum(axis=1)
-    per_outcome = 1.0 + np.maximum(0.0, H - log_goal_cells) / log_branching
+    if block is not None:
+        per_outcome = 1.0 + block_entropy(wl, block) / log_branching
+    else:
+        per_outcome = 1.0 + np.maximum(0.0, H - log_goal_cells) / log_branching
     cost = (p[:, rest] * per_outcome[:, rest]).sum(axis=1)
     entropy_after = (p[:, rest] * H[:, rest]).sum(axis=1)
     return CandidateScores(cost=cost, p_goal=p_goal, p_outcome=p, entropy_after=entropy_after)

@@ -40,7 +40,7 @@ class InfoGainPlanner:
     def __init__(self, belief: StackBelief, rng: np.random.Generator, n_samples: int = 1024,
                  screen_cells: int = 80, n_screen: int = 24, n_goal_moves: int = 24,
                  branching: float = 2.0, epsilon: float | None = None, tolerance: float | None = None,
-                 plan_scales: int = 5):
+                 plan_scales: int = 5, block_entropy: bool = False):
         if branching <= 1.0:
             raise ValueError(f"branching must be > 1, got {branching}")
         if n_samples < 1:
@@ -68,6 +68,9 @@ class InfoGainPlanner:
         self.goal_outcomes = np.zeros(belief.table.n_outcomes, bool)
         self.goal_outcomes[belief.table.goal_outcome] = True
         self.last = {}
+        self.n_screen_samples = 16384
+        # goal-sized blocks for the pooled entropy: the side of a square of the goal's area
+        self.block_cells = int(max(1, round(np.exp(0.5 * self.log_goal_cells)))) if block_entropy else 0
 
     # ------------------------------------------------------------------
     def candidates(self, sample: ei.HypothesisSample) -> np.ndarray:
@@ -85,7 +88,12 @@ class InfoGainPlanner:
         out.append(tc.goal_moves(g, rc[likely]))
         out.append(tc.goal_moves(g, rc[rand]))
         # the dense screen over every displacement
-        p = self.screen.outcome_maps(self.b.belief)
+        if self.b.support.size <= self.n_screen_samples:
+            p = self.screen.outcome_maps(self.b.support, self.b.mass)
+        else:
+            big = ei.sample_hypotheses(self.b.support, self.b.mass, self.b.marginal(), self.b.stack.labels,
+                                       self.n_screen_samples, self.rng)
+            p = self.screen.outcome_maps(big.flat, big.weight)
         lag_r, lag_c = self.screen.valid_lags()
         H = ei.belief_entropy(self.b.marginal())
         cost = tc.screen_cost(p, self.b.table.goal_outcome, H, self.log_goal_cells, self.log_branching)
@@ -101,11 +109,18 @@ class InfoGainPlanner:
         st = self.b.stack
         L = ei.outcome_likelihoods(st.labels, st.outside_label, self.b.table.outcome_of,
                                    self.b.table.n_outcomes, sample, cands, self.plan_s, self.plan_w)
-        return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching)
+        block = None
+        if self.block_cells:
+            W = st.shape[2]
+            r, c = np.divmod(sample.flat % (st.shape[1] * W), W)
+            bs = self.block_cells
+            block = (r // bs) * (W // bs + 1) + c // bs
+        return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching, block)
 
     def propose(self) -> np.ndarray:
         """The next displacement (2,) cells (row, col) from the first touch."""
-        sample = ei.sample_hypotheses(self.b.belief, self.b.stack.labels, self.n_samples, self.rng)
+        sample = ei.sample_hypotheses(self.b.support, self.b.mass, self.b.marginal(), self.b.stack.labels,
+                                       self.n_samples, self.rng)
         cands = self.candidates(sample)
         sc = self.score(sample, cands)
         # one refinement round around the best few (the screen is coarse)
@@ -120,7 +135,7 @@ class InfoGainPlanner:
         # decision region: the most promising goal moves, checked exactly on the full support
         top = np.argsort(-p_goal, kind="stable")[:8]
         top = top[p_goal[top] >= 1.0 - self.epsilon - 0.05]
-        d, mass = ds.decision_displacement(self.b.belief, self.target, cands[top], self.epsilon,
+        d, mass = ds.decision_displacement(self.b.support, self.b.mass, self.target, cands[top], self.epsilon,
                                            self.plan_s, self.plan_w)
         if d is not None:
             self.last = {"decision": True, "goal_mass": mass, "cost": 0.0}

@@ -72,6 +72,9 @@ class StackBelief:
         if total <= 0:
             raise ValueError(f"no hypothesis is consistent with a first touch on label {first_label}")
         self.belief = b / total
+        self.support = np.flatnonzero(self.belief.reshape(-1) > 0)
+        self.mass = self.belief.reshape(-1)[self.support]
+        self._marginal = None
         self.first_class = first_label
 
     def likelihood(self, flat: np.ndarray, disp_cells: np.ndarray, outcome: int) -> np.ndarray:
@@ -90,30 +93,33 @@ class StackBelief:
             if self.probabilistic:
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
-        flat = self.belief.reshape(-1)
-        support = np.flatnonzero(flat > 0)
+        support = self.support
         lik = self.likelihood(support, disp_cells, outcome)
         if self.probabilistic:
             lik = np.maximum(lik, self.floor)
-        new = flat[support] * lik
+        new = self.mass * lik
         total = new.sum()
         if total <= 0:
             raise ValueError("the touch eliminated every hypothesis: the map does not match the object")
         new /= total
-        if self.probabilistic:
-            new[new < self.prune * new.max()] = 0.0
-            new /= new.sum()
-        out = np.zeros_like(flat)
-        out[support] = new
-        self.belief = out.reshape(self.belief.shape)
+        keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
+        flat = self.belief.reshape(-1)
+        flat[support[~keep]] = 0.0
+        self.support = support[keep]
+        self.mass = new[keep] / new[keep].sum()
+        flat[self.support] = self.mass
+        self._marginal = None
 
     # ------------------------------------------------------------------ summaries
     def marginal(self) -> np.ndarray:
-        """(H, W) belief about the first-touch cell (so the hole), summed over yaw classes."""
-        return self.belief.sum(axis=0)
+        """(H, W) belief about the first-touch cell (so the hole), summed over yaw classes.
+        Cached until the next update; do not modify."""
+        if self._marginal is None:
+            self._marginal = self.belief[0].copy() if len(self.belief) == 1 else self.belief.sum(axis=0)
+        return self._marginal
 
     def support_size(self) -> int:
-        return int(np.count_nonzero(self.belief))
+        return int(self.support.size)
 
     def estimate_cell(self) -> np.ndarray:
         """(2,) (row, col): the paper's p_e. Deterministic: the member cell nearest the
@@ -123,12 +129,28 @@ class StackBelief:
         if self.probabilistic:
             k = int(np.argmax(marg))
             return np.array(divmod(k, W), float)
-        idx = np.flatnonzero(marg > 0)
-        r, c = np.divmod(idx, W)
-        w = marg.reshape(-1)[idx]
-        cr, cc = (w @ r) / w.sum(), (w @ c) / w.sum()
-        k = int(np.argmin((r - cr) ** 2 + (c - cc) ** 2))
-        return np.array([r[k], c[k]], float)
+        rows, cols = marg.sum(axis=1), marg.sum(axis=0)
+        tot = rows.sum()
+        cr, cc = rows @ np.arange(marg.shape[0]) / tot, cols @ np.arange(W) / tot
+        # nearest member: search a window that grows until it holds one (usually at once)
+        H = marg.shape[0]
+        rad = 2
+        while True:
+            r0, r1 = max(0, int(cr) - rad), min(H, int(cr) + rad + 2)
+            c0, c1 = max(0, int(cc) - rad), min(W, int(cc) + rad + 2)
+            rr, ccs = np.nonzero(marg[r0:r1, c0:c1] > 0)
+            if rr.size or (r0 == 0 and c0 == 0 and r1 == H and c1 == W):
+                break
+            rad *= 2
+        d2 = (rr + r0 - cr) ** 2 + (ccs + c0 - cc) ** 2
+        k = int(np.argmin(d2))
+        # a member nearer than the window's edge is the nearest of all
+        if np.sqrt(d2[k]) > rad and not (r0 == 0 and c0 == 0 and r1 == H and c1 == W):
+            rr, ccs = np.nonzero(marg > 0)
+            r0 = c0 = 0
+            d2 = (rr - cr) ** 2 + (ccs - cc) ** 2
+            k = int(np.argmin(d2))
+        return np.array([rr[k] + r0, ccs[k] + c0], float)
 
     def candidate_area(self) -> float:
         """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the

@@ -61,38 +61,41 @@ class OutcomeScreen:
         self.P = sfft.next_fast_len(2 * self.Hc, real=True)
         self.Q = sfft.next_fast_len(2 * self.Wc, real=True)
         ind = np.stack([_block_mean((padded == j).astype(np.float32), f) for j in range(self.n_labels)], axis=1)
-        self.F_ind = sfft.rfft2(ind, s=(self.P, self.Q), workers=1)  # (Y, R, P, Q')
-        self.F_one = sfft.rfft2(np.ones((self.Hc, self.Wc), np.float32), s=(self.P, self.Q))
+        self.F_ind = sfft.rfft2(ind, s=(self.P, self.Q), workers=1).astype(np.complex64)  # (Y, R, P, Q')
+        self.F_one = sfft.rfft2(np.ones((self.Hc, self.Wc), np.float32), s=(self.P, self.Q)).astype(np.complex64)
         # coarse cell index of every fine cell of the (unpadded) grid
         rr, cc = np.divmod(np.arange(H * W), W)
         self._coarse_of_cell = (rr // f) * self.Wc + (cc // f)
         self._shape = (Y, H, W)
 
-    def outcome_maps(self, belief: np.ndarray) -> np.ndarray:
+    def outcome_maps(self, flat: np.ndarray, weight: np.ndarray) -> np.ndarray:
         """p[k, P, Q]: outcome probabilities for every coarse lag (circular indexing).
 
-        belief: (Y, H, W), any non-negative mass (normalised here).
+        flat, weight: hypotheses (flat indices into the (Y, H, W) stack) and their weights,
+        the whole support or a large sample of it (the screen only ranks displacements: a
+        16 k sample puts p within about 0.004 of the exact value). The belief is split by
+        first-touch face (Algorithm 2); yaw classes without mass are skipped.
         """
         Y, H, W = self._shape
-        flat = belief.reshape(-1)
-        support = np.flatnonzero(flat > 0)
-        total = flat[support].sum()
-        y, rem = np.divmod(support, H * W)
-        face = self.labels.reshape(-1)[support].astype(np.int64)
-        HWc = self.Hc * self.Wc
-        key = (face * Y + y) * HWc + self._coarse_of_cell[rem]
-        B = np.bincount(key, weights=flat[support] / total, minlength=self.n_labels * Y * HWc)
-        B = B.reshape(self.n_labels, Y, self.Hc, self.Wc)
+        Hc, Wc = self.Hc, self.Wc
+        y, rem = np.divmod(flat, H * W)
+        ys = np.flatnonzero(np.bincount(y, minlength=Y) > 0)
+        fc = self.labels.reshape(-1)[flat].astype(np.int64)
+        HWc = Hc * Wc
+        key = (fc * Y + y) * HWc + self._coarse_of_cell[rem]
+        B = np.bincount(key, weights=weight / weight.sum(), minlength=self.n_labels * Y * HWc)
+        B = B.reshape(self.n_labels, Y, Hc, Wc)[:, ys]
         faces = np.flatnonzero(B.sum(axis=(1, 2, 3)) > 0)
-        F_B = np.conj(sfft.rfft2(B[faces], s=(self.P, self.Q), workers=1))  # (F, Y, P, Q')
-        # G[i, j] = sum_y conj(F_B[i, y]) F_ind[y, j]: correlation of face-i belief with label j
-        G = np.einsum("iypq,yjpq->ijpq", F_B, self.F_ind, optimize=True)
-        acc = np.zeros((self.n_outcomes,) + G.shape[2:], dtype=G.dtype)
-        mass_face = B[faces].sum(axis=(1, 2, 3))
+        B = B[faces]
+        F_B = np.conj(sfft.rfft2(B.astype(np.float32), s=(self.P, self.Q), workers=1))  # (F, Y', P, Q')
+        F_ind = self.F_ind[ys]
+        mass_face = B.sum(axis=(1, 2, 3))
+        acc = np.zeros((self.n_outcomes,) + F_B.shape[2:], dtype=F_B.dtype)
         off = np.zeros((self.n_outcomes,), dtype=np.float64)
         for a, i in enumerate(faces):  # a handful of faces and labels, not cells
             for j in range(self.n_labels):
-                acc[self.outcome_of[i, j]] += G[a, j]
+                # correlation of the face-i belief with label j's indicator, summed over yaw
+                acc[self.outcome_of[i, j]] += (F_B[a] * F_ind[:, j]).sum(axis=0)
             # mass that lands off the coarse grid reads "outside"
             k_off = self.outcome_of[i, self.outside_label]
             acc[k_off] -= F_B[a].sum(axis=0) * self.F_one
