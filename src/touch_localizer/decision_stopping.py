@@ -45,7 +45,8 @@ def target_stack(labels: np.ndarray, goal_label: int, goal_rc: np.ndarray, resol
 
 
 def goal_mass(support: np.ndarray, mass: np.ndarray, target: np.ndarray, disp_cells: np.ndarray,
-              scales: np.ndarray | None = None, scale_weights: np.ndarray | None = None) -> np.ndarray:
+              scales: np.ndarray | None = None, scale_weights: np.ndarray | None = None,
+              bin_scale: np.ndarray | None = None) -> np.ndarray:
     """Exact belief mass whose touch at each displacement lands in the target region.
 
     support, mass: (n,) flat indices into the (Y, H, W) stack of every hypothesis with
@@ -58,14 +59,15 @@ def goal_mass(support: np.ndarray, mass: np.ndarray, target: np.ndarray, disp_ce
         scales = np.ones(1)
         scale_weights = np.ones(1)
     disp = np.asarray(disp_cells, float)[:, None, :] * np.asarray(scales)[None, :, None]
-    hit = touched_labels(target, 0, support, disp)  # (M, S, N): 1 inside the target
+    hit = touched_labels(target, 0, support, disp, bin_scale)  # (M, S, N): 1 inside the target
     p_hit = (hit * np.asarray(scale_weights)[None, :, None]).sum(axis=1)  # (M, N)
     return p_hit @ w
 
 
 def decision_displacement(support: np.ndarray, mass: np.ndarray, target: np.ndarray, candidates: np.ndarray,
                           epsilon: float, scales: np.ndarray | None = None,
-                          scale_weights: np.ndarray | None = None) -> tuple[np.ndarray | None, float]:
+                          scale_weights: np.ndarray | None = None,
+                          bin_scale: np.ndarray | None = None) -> tuple[np.ndarray | None, float]:
     """The first candidate (in the given order of preference) whose touch lands in the target
     for at least 1 - epsilon of the belief, and its mass; (None, best mass) if none does.
 
@@ -75,7 +77,7 @@ def decision_displacement(support: np.ndarray, mass: np.ndarray, target: np.ndar
         raise ValueError(f"epsilon must be in [0, 1), got {epsilon!r}")
     if len(candidates) == 0:
         return None, 0.0
-    gm = goal_mass(support, mass, target, candidates, scales, scale_weights)
+    gm = goal_mass(support, mass, target, candidates, scales, scale_weights, bin_scale)
     ok = np.flatnonzero(gm >= 1.0 - epsilon - 1e-12)
     if ok.size:
         return np.asarray(candidates[ok[0]], float), float(gm[ok[0]])

@@ -106,17 +106,25 @@ def touched_labels(
     outside_label: int,
     flat: np.ndarray,
     disp_cells: np.ndarray,
+    bin_scale: np.ndarray | None = None,
 ) -> np.ndarray:
     """Felt labels hit by hypotheses ``flat`` for displacements ``disp_cells``.
 
-    labels: (Y, H, W); flat: (N,) indices into it; disp_cells: (..., 2) float (row, col).
+    labels: (Y, H, W); flat: (N,) indices into it; disp_cells: (..., 2) float (row, col);
+    bin_scale: optional (Y,) displacement scale of each bin (hypotheses over a systematic
+    scale error: the robot executes s d when d is commanded).
     Returns (..., N) labels; a point off the grid reads ``outside_label``.
     """
     Y, H, W = labels.shape
     y, rem = np.divmod(flat, H * W)
     r0, c0 = np.divmod(rem, W)
-    dr = np.rint(disp_cells[..., 0]).astype(np.int64)[..., None]
-    dc = np.rint(disp_cells[..., 1]).astype(np.int64)[..., None]
+    if bin_scale is None or np.all(bin_scale == 1.0):
+        dr = np.rint(disp_cells[..., 0]).astype(np.int64)[..., None]
+        dc = np.rint(disp_cells[..., 1]).astype(np.int64)[..., None]
+    else:
+        s = np.asarray(bin_scale, float)[y]
+        dr = np.rint(disp_cells[..., 0, None] * s).astype(np.int64)
+        dc = np.rint(disp_cells[..., 1, None] * s).astype(np.int64)
     r = r0 + dr
     c = c0 + dc
     inside = (r >= 0) & (r < H) & (c >= 0) & (c < W)
@@ -134,6 +142,7 @@ def outcome_likelihoods(
     candidates: np.ndarray,
     scales: np.ndarray,
     scale_weights: np.ndarray,
+    bin_scale: np.ndarray | None = None,
 ) -> np.ndarray:
     """L[m, k, n] = P(outcome k | hypothesis n, commanded displacement m).
 
@@ -141,7 +150,7 @@ def outcome_likelihoods(
     mixture (a single scale 1 for the deterministic model).
     """
     disp = candidates[:, None, :] * scales[None, :, None]  # (M, S, 2)
-    touched = touched_labels(labels, outside_label, sample.flat, disp)  # (M, S, N)
+    touched = touched_labels(labels, outside_label, sample.flat, disp, bin_scale)  # (M, S, N)
     cls = outcome_of[sample.face[None, None, :], touched]  # (M, S, N)
     M, S, N = cls.shape
     sw = scale_weights.reshape(1, S, 1)

@@ -35,34 +35,42 @@ class OutcomeTable:
 
     def classify(self, height: float, first_height: float | None, region_heights: np.ndarray,
                  tolerance: float) -> int | None:
-        """Outcome class of a measured height; None if it matches no class (inconsistent).
+        """Outcome class of a measured height (None: no height).
 
-        Known base: the region whose height is within ``tolerance`` (the goal included).
-        Unknown base: the class whose height difference to the first touch is within
-        2 x tolerance (both readings carry the tolerance). The goal class is not reported
-        from a height with an unknown base (landing there ends the search).
+        Known base: the region whose height is within ``tolerance`` (the goal included),
+        else the EDGE class. Unknown base: the class whose height difference to the first
+        touch is within 2 x tolerance (both readings carry the tolerance), else EDGE. The
+        goal class is not reported from a height with an unknown base (landing there ends
+        the search).
         """
         if height is None or not np.isfinite(height):
             return None
+        edge = self.outcome_of.shape[1] - 1  # the EDGE label's class (a height between regions)
         if self.base_height_known:
             err = np.abs(region_heights - height)
             j = int(np.argmin(err))
-            return int(self.outcome_of[0, j]) if err[j] <= tolerance else None
+            return int(self.outcome_of[0, j]) if err[j] <= tolerance else int(self.outcome_of[0, edge])
+        if first_height is None:
+            return None
         dz = height - first_height
         err = np.abs(self.class_dz - dz)
-        err[self.goal_outcome] = np.inf
+        err[~np.isfinite(err)] = np.inf
         k = int(np.argmin(err))
-        return k if err[k] <= 2 * tolerance else None
+        return k if err[k] <= 2 * tolerance else int(self.outcome_of[0, edge])
 
 
 def outcome_table(region_heights: np.ndarray, goal_label: int, tolerance: float,
                   base_height_known: bool = True) -> OutcomeTable:
-    """Build the outcome classes for a map (see the module docstring)."""
+    """Build the outcome classes for a map with R regions (see the module docstring).
+
+    The table is (R + 1, R + 1): label R stands for the felt map's EDGE (a height between
+    regions, the tip on an edge), which has an outcome class of its own.
+    """
     z = np.asarray(region_heights, float)
     R = z.size
     if base_height_known:
-        outcome_of = np.tile(np.arange(R), (R, 1))
-        return OutcomeTable(outcome_of, R, int(goal_label), z.copy(), True)
+        outcome_of = np.tile(np.arange(R + 1), (R + 1, 1))
+        return OutcomeTable(outcome_of, R + 1, int(goal_label), np.append(z, np.nan), True)
     dz = z[None, :] - z[:, None]  # (i first face, j touched)
     non_goal = np.ones((R, R), bool)
     non_goal[:, goal_label] = False
@@ -70,8 +78,10 @@ def outcome_table(region_heights: np.ndarray, goal_label: int, tolerance: float,
     # cluster the differences: a new class wherever the gap exceeds 2 x tolerance
     starts = np.concatenate([[True], np.diff(vals) > 2 * tolerance])
     centres = np.array([c.mean() for c in np.split(vals, np.flatnonzero(starts)[1:])])
-    outcome_of = np.argmin(np.abs(dz[..., None] - centres), axis=-1)
-    goal_class = centres.size
+    n = centres.size
+    edge_class, goal_class = n, n + 1
+    outcome_of = np.full((R + 1, R + 1), edge_class, dtype=np.int64)
+    outcome_of[:R, :R] = np.argmin(np.abs(dz[..., None] - centres), axis=-1)
     outcome_of[:, goal_label] = goal_class
-    class_dz = np.concatenate([centres, [np.nan]])
-    return OutcomeTable(outcome_of.astype(np.int64), goal_class + 1, goal_class, class_dz, False)
+    class_dz = np.concatenate([centres, [np.nan, np.nan]])
+    return OutcomeTable(outcome_of, n + 2, goal_class, class_dz, False)

@@ -27,6 +27,18 @@ from . import touch_candidates as tc
 from .stack_belief import StackBelief, displacement_scales
 
 
+def planner_statics(belief: StackBelief, tolerance: float | None, screen_cells: int) -> dict:
+    """What a planner precomputes for a stack (shareable between trials on the same map):
+    the decision target region, log G, and the outcome screen's indicator FFTs."""
+    st = belief.stack
+    target = ds.target_stack(st.labels, st.goal_label, st.goal_rc, st.resolution, tolerance)
+    # G: hypotheses one touch can cover = the target region's area in cells (one bin)
+    log_g = float(np.log(max(1.0, target.reshape(len(st.labels), -1).sum(axis=1).mean())))
+    screen = tc.OutcomeScreen(st.labels, st.outside_label, st.n_labels, belief.table.outcome_of,
+                              belief.table.n_outcomes, belief.table.goal_outcome, screen_cells)
+    return {"target": target, "log_goal_cells": log_g, "screen": screen}
+
+
 class InfoGainPlanner:
     """Chooses the next displacement (cells) for a :class:`StackBelief`.
 
@@ -40,7 +52,7 @@ class InfoGainPlanner:
     def __init__(self, belief: StackBelief, rng: np.random.Generator, n_samples: int = 1024,
                  screen_cells: int = 80, n_screen: int = 24, n_goal_moves: int = 24,
                  branching: float = 2.0, epsilon: float | None = None, tolerance: float | None = None,
-                 plan_scales: int = 5, block_entropy: bool = False):
+                 plan_scales: int = 5, block_entropy: bool = False, statics: dict | None = None):
         if branching <= 1.0:
             raise ValueError(f"branching must be > 1, got {branching}")
         if n_samples < 1:
@@ -55,11 +67,11 @@ class InfoGainPlanner:
         self.epsilon = (0.01 if belief.probabilistic else 0.0) if epsilon is None else float(epsilon)
         if not 0.0 <= self.epsilon < 1.0:
             raise ValueError(f"epsilon must be in [0, 1), got {epsilon}")
-        self.target = ds.target_stack(st.labels, st.goal_label, st.goal_rc, st.resolution, tolerance)
-        # G: hypotheses one touch can cover = the target region's area in cells (one class)
-        self.log_goal_cells = float(np.log(max(1.0, self.target.reshape(len(st.labels), -1).sum(axis=1).mean())))
-        self.screen = tc.OutcomeScreen(st.labels, st.outside_label, st.n_labels, belief.table.outcome_of,
-                                       belief.table.n_outcomes, belief.table.goal_outcome, screen_cells)
+        if statics is None:
+            statics = planner_statics(belief, tolerance, screen_cells)
+        self.target = statics["target"]
+        self.log_goal_cells = statics["log_goal_cells"]
+        self.screen = statics["screen"]
         if belief.probabilistic and plan_scales > 1:
             sig = (belief.scales[-1] - 1.0) / 2.45
             self.plan_s, self.plan_w = displacement_scales(plan_scales, sig)
@@ -77,16 +89,17 @@ class InfoGainPlanner:
         """(M, 2) candidate displacements (cells); row 0 is the paper's centroid move."""
         st = self.b.stack
         g = st.goal_rc
-        out = [(g - self.b.estimate_cell())[None]]  # the paper's move p_g - p_e
+        out = [self.b.estimate_move()[None]]  # the paper's move p_g - p_e
         W = st.shape[2]
         rc = np.stack(np.divmod(sample.flat % (st.shape[1] * W), W), axis=1).astype(float)
+        s_of = st.bin_scale[sample.flat // (st.shape[1] * W)][:, None]
         # goal moves of the most likely hypotheses, then of random ones
         order = np.argsort(sample.neg_log_p, kind="stable")
         uniq = order[np.unique(sample.flat[order] % (st.shape[1] * W), return_index=True)[1]]
         likely = uniq[np.argsort(sample.neg_log_p[uniq], kind="stable")[: self.n_goal_moves // 2]]
         rand = self.rng.choice(len(rc), size=min(len(rc), self.n_goal_moves // 2), replace=False)
-        out.append(tc.goal_moves(g, rc[likely]))
-        out.append(tc.goal_moves(g, rc[rand]))
+        out.append(tc.goal_moves(g, rc[likely]) / s_of[likely])
+        out.append(tc.goal_moves(g, rc[rand]) / s_of[rand])
         # the dense screen over every displacement
         if self.b.support.size <= self.n_screen_samples:
             p = self.screen.outcome_maps(self.b.support, self.b.mass)
@@ -108,7 +121,8 @@ class InfoGainPlanner:
     def score(self, sample: ei.HypothesisSample, cands: np.ndarray) -> ei.CandidateScores:
         st = self.b.stack
         L = ei.outcome_likelihoods(st.labels, st.outside_label, self.b.table.outcome_of,
-                                   self.b.table.n_outcomes, sample, cands, self.plan_s, self.plan_w)
+                                   self.b.table.n_outcomes, sample, cands, self.plan_s, self.plan_w,
+                                   st.bin_scale)
         block = None
         if self.block_cells:
             W = st.shape[2]
@@ -136,7 +150,7 @@ class InfoGainPlanner:
         top = np.argsort(-p_goal, kind="stable")[:8]
         top = top[p_goal[top] >= 1.0 - self.epsilon - 0.05]
         d, mass = ds.decision_displacement(self.b.support, self.b.mass, self.target, cands[top], self.epsilon,
-                                           self.plan_s, self.plan_w)
+                                           self.plan_s, self.plan_w, self.b.stack.bin_scale)
         if d is not None:
             self.last = {"decision": True, "goal_mass": mass, "cost": 0.0}
             return d

@@ -77,24 +77,35 @@ class StackBelief:
         self._marginal = None
         self.first_class = first_label
 
-    def likelihood(self, flat: np.ndarray, disp_cells: np.ndarray, outcome: int) -> np.ndarray:
-        """(N,) P(outcome | hypotheses flat) for a touch at disp_cells (2,), mixed over scales."""
+    def likelihood(self, flat: np.ndarray, disp_cells: np.ndarray, outcome: int,
+                   goal_faces: np.ndarray | None = None) -> np.ndarray:
+        """(N,) P(outcome | hypotheses flat) for a touch at disp_cells (2,), mixed over scales.
+
+        goal_faces: (n_labels,) bool, unknown base height only: the first-touch faces for
+        which a touch in the goal would have read the observed height difference (such
+        hypotheses explain the reading too).
+        """
         disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]  # (S, 2)
-        touched = touched_labels(self.stack.labels, self.stack.outside_label, flat, disp)  # (S, N)
+        touched = touched_labels(self.stack.labels, self.stack.outside_label, flat, disp,
+                                 self.stack.bin_scale)  # (S, N)
         face = self.stack.labels.reshape(-1)[flat]
         cls = self.table.outcome_of[face[None, :], touched]
-        return self.scale_weights @ (cls == outcome)
+        ok = cls == outcome
+        if goal_faces is not None:
+            ok |= (touched == self.stack.goal_label) & goal_faces[face][None, :]
+        return self.scale_weights @ ok
 
-    def update(self, disp_cells: np.ndarray, outcome: int | None) -> None:
+    def update(self, disp_cells: np.ndarray, outcome: int | None,
+               goal_faces: np.ndarray | None = None) -> None:
         """Fold in one touch: displacement (2,) cells, observed outcome class (None:
-        inconsistent reading, which only the probabilistic belief survives: it is ignored
-        there, and refused by the deterministic one)."""
+        no usable reading, which only the probabilistic belief survives: it is ignored
+        there, and refused by the deterministic one); goal_faces: see :meth:`likelihood`."""
         if outcome is None:
             if self.probabilistic:
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
         support = self.support
-        lik = self.likelihood(support, disp_cells, outcome)
+        lik = self.likelihood(support, disp_cells, outcome, goal_faces)
         if self.probabilistic:
             lik = np.maximum(lik, self.floor)
         new = self.mass * lik
@@ -151,6 +162,18 @@ class StackBelief:
             d2 = (rr - cr) ** 2 + (ccs - cc) ** 2
             k = int(np.argmin(d2))
         return np.array([rr[k] + r0, ccs[k] + c0], float)
+
+    def estimate_move(self) -> np.ndarray:
+        """(2,) cells (row, col): the commanded displacement that reaches the hole under the
+        estimate, (p_g - p_e) / s (s the displacement scale of the estimate's bin(s); 1
+        without scale hypotheses). The paper's move (Algorithm 1 step 3)."""
+        g = self.stack.goal_rc
+        if self.probabilistic:
+            k = int(self.support[np.argmax(self.mass)])
+            y, rem = divmod(k, self.belief.shape[1] * self.belief.shape[2])
+            q = np.array(divmod(rem, self.belief.shape[2]), float)
+            return (g - q) / self.stack.bin_scale[y]
+        return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
 
     def candidate_area(self) -> float:
         """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the

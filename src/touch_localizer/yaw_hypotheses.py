@@ -55,10 +55,24 @@ class HypothesisStack:
     outside_label: int
     goal_label: int
     n_labels: int
+    bin_scale: np.ndarray = None
+    bin_class: np.ndarray = None
+
+    def __post_init__(self):
+        Y = self.labels.shape[0]
+        if self.bin_scale is None:
+            self.bin_scale = np.ones(Y)
+        if self.bin_class is None:
+            self.bin_class = np.arange(Y)
 
     @property
     def shape(self) -> tuple:
         return self.labels.shape
+
+    @property
+    def edge_label(self) -> int:
+        """The stack's label for a felt height matching no region (the felt map's EDGE)."""
+        return self.n_labels - 1
 
     @property
     def yaw_observable(self) -> bool:
@@ -85,13 +99,34 @@ class HypothesisStack:
         Not observable: the class holding most mass holds several yaw bins (symmetry), or
         holds less than ``min_mass`` of the belief.
         """
-        mass = belief.reshape(belief.shape[0], -1).sum(axis=1)
+        mass = np.bincount(self.bin_class, weights=belief.reshape(belief.shape[0], -1).sum(axis=1),
+                           minlength=len(self.class_yaws))
         mass = mass / mass.sum()
         k = int(np.argmax(mass))
         members = np.asarray(self.class_yaws[k])
         if members.size > 1 or mass[k] < min_mass:
             return float("nan"), members
-        return float(self.yaws[k]), members
+        return float(members[0]), members
+
+    def scale_estimate(self, belief: np.ndarray) -> float:
+        """Belief-weighted mean displacement scale (1 without scale hypotheses)."""
+        m = belief.reshape(belief.shape[0], -1).sum(axis=1)
+        return float(m @ self.bin_scale / m.sum())
+
+
+def with_scales(stack: HypothesisStack, scales: np.ndarray) -> HypothesisStack:
+    """Every bin of ``stack`` times every displacement scale (a systematic error: the robot
+    executes s d when d is commanded; the paper's 1.2 x test). Bin b * n + j is bin b at
+    scale j; the prior is shared equally."""
+    scales = np.asarray(scales, float).reshape(-1)
+    if scales.size == 0 or not np.all(np.isfinite(scales)) or np.any(scales <= 0):
+        raise ValueError(f"displacement scales must be positive numbers, got {scales}")
+    n = scales.size
+    return HypothesisStack(np.repeat(stack.labels, n, axis=0), np.repeat(stack.prior, n, axis=0) / n,
+                           np.repeat(stack.yaws, n), stack.class_yaws, stack.origin, stack.resolution,
+                           stack.goal_xy, stack.goal_rc, stack.outside_label, stack.goal_label, stack.n_labels,
+                           np.tile(scales, len(stack.labels)) * np.repeat(stack.bin_scale, n),
+                           np.repeat(stack.bin_class, n))
 
 
 def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, goal_xy: np.ndarray,
@@ -100,8 +135,9 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
                 merge_symmetric: bool = True) -> HypothesisStack:
     """Rotate the felt map into every yaw bin (about the goal centroid) and merge equivalents.
 
-    felt_labels: (H, W) felt labels of the map (row = y, col = x); origin: (2,) m of cell
-    [0, 0]; goal_xy: (2,) m the pivot. Yaw bins: ``yaw_bins`` values evenly spaced over
+    felt_labels: (H, W) felt labels of the map (row = y, col = x; -1 = the felt map's EDGE,
+    stored as label ``n_labels`` so the stack has n_labels + 1 labels); n_labels: the map's
+    regions; origin: (2,) m of cell [0, 0]; goal_xy: (2,) m the pivot (the goal target). Yaw bins: ``yaw_bins`` values evenly spaced over
     [yaw_min, yaw_max] inclusive (one bin: the middle of the range).
     """
     yaw_bins = int(yaw_bins)
@@ -117,7 +153,10 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
         yaws = yaw_min + np.arange(yaw_bins) * (2 * np.pi / yaw_bins)  # full circle: no duplicate end
     else:
         yaws = np.linspace(yaw_min, yaw_max, yaw_bins)
-    felt_labels = np.asarray(felt_labels)
+    felt_labels = np.asarray(felt_labels).astype(np.int16)
+    # the felt map's EDGE (-1, a height matching no region) becomes label n_labels
+    felt_labels = np.where(felt_labels < 0, n_labels, felt_labels).astype(np.int16)
+    n_labels = int(n_labels) + 1
     H, W = felt_labels.shape
     origin = np.asarray(origin, float)
     g = np.asarray(goal_xy, float)

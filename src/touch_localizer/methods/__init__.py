@@ -20,6 +20,7 @@ REGISTRY = {
     "spiral_registration": "touch_localizer.methods.spiral_registration:SpiralRegistration",
     "random": "touch_localizer.methods.baselines:RandomSearch",
     "spiral": "touch_localizer.methods.baselines:SpiralSearch",
+    "infogain": "touch_localizer.methods.infogain:InfoGain",
 }
 
 #: Method names in a stable order (the paper's methods, then the baselines, then additions).

@@ -1,0 +1,222 @@
+"""``infogain``: information-gain touch selection, decision-region stopping, unknown yaw.
+
+A :class:`~touch_localizer.methods.base.Method` around :class:`StackBelief` (hypotheses over
+yaw class x displacement scale x first-touch cell) and :class:`InfoGainPlanner`
+(``touch_localizer.infogain``). The ``policy`` parameter picks how the next touch is chosen:
+
+- ``"infogain"`` (default): the expected cost-to-go over a candidate set, with the
+  decision-region rule (go to the hole as soon as one touch lands in it for every survivor);
+- ``"centroid"``: the paper's Algorithm 1 move p_g - p_e (deterministic belief) -- Algorithm 1
+  with unknown yaw;
+- ``"argmax"``: the paper's probabilistic move p_g - argmax P -- the probabilistic method
+  with unknown yaw.
+
+Parameters (keyword, metres and radians): ``belief`` "deterministic" | "probabilistic";
+``yaw_min``, ``yaw_max``, ``yaw_bins`` (unknown yaw; 1 bin = known); probabilistic: ``n_d``,
+``sigma_d`` (per-touch length spread, fraction of |d|), ``floor``, ``scale_min``,
+``scale_max``, ``scale_bins`` (hypotheses over a systematic displacement-scale error,
+default 0.8 .. 1.25 in 10 bins for the probabilistic belief); ``epsilon`` (decision rule,
+default 0 deterministic / 0.01 probabilistic), ``tolerance`` (m, largest disagreement of
+survivors at a decision; default: the felt goal region), ``branching``, ``n_samples``,
+``screen_cells``; shared ``max_touches``, ``base_height_known``, ``seed``.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+from touch_localizer import decision_stopping as ds
+from touch_localizer.felt_map import EDGE
+from touch_localizer.height_outcomes import outcome_table
+from touch_localizer.infogain import InfoGainPlanner, planner_statics
+from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.stack_belief import StackBelief
+from touch_localizer.yaw_hypotheses import build_stack, with_scales
+
+POLICIES = ("infogain", "centroid", "argmax")
+BELIEFS = ("deterministic", "probabilistic")
+
+# Stacks and planner precomputations, shared by the trials of a benchmark (building a
+# 36-bin stack and its FFTs takes about a second). Keyed by the felt map's identity.
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _cached(key, build):
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+        return _CACHE[key]
+    value = build()
+    _CACHE[key] = value
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return value
+
+
+class InfoGain(Method):
+    name = "infogain"
+    works_without_base_height = True
+
+    def __init__(self, region_map, *, policy: str = "infogain", belief: str = "deterministic",
+                 yaw_min: float = 0.0, yaw_max: float = 0.0, yaw_bins: int = 1,
+                 n_d: int = 5, sigma_d: float = 0.025, floor: float = 1e-3,
+                 scale_min: float | None = None, scale_max: float | None = None,
+                 scale_bins: int | None = None, epsilon: float | None = None,
+                 tolerance: float | None = None, branching: float = 2.0, n_samples: int = 1024,
+                 screen_cells: int = 80, **kw):
+        super().__init__(region_map, **kw)
+        if policy not in POLICIES:
+            raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+        if belief not in BELIEFS:
+            raise ValueError(f"belief must be one of {', '.join(BELIEFS)}, got {belief!r}")
+        if not isinstance(yaw_bins, (int, np.integer)) or yaw_bins < 1:
+            raise ValueError(f"yaw_bins must be a positive integer, got {yaw_bins!r}")
+        probabilistic = belief == "probabilistic" or policy == "argmax"
+        if scale_bins is None:
+            scale_bins = 10 if probabilistic else 1
+        if scale_min is None:
+            scale_min = 0.8 if scale_bins > 1 else 1.0
+        if scale_max is None:
+            scale_max = 1.25 if scale_bins > 1 else 1.0
+        if not (0 < scale_min <= scale_max) or int(scale_bins) < 1:
+            raise ValueError(f"need 0 < scale_min <= scale_max and scale_bins >= 1, got "
+                             f"{scale_min}, {scale_max}, {scale_bins}")
+        self.policy = policy
+        m = region_map
+        felt = self.felt
+        pivot = m.xy_of_cells(felt.goal_target_cell()[None])[0]
+        scales = (np.linspace(scale_min, scale_max, int(scale_bins)) if scale_bins > 1
+                  else np.array([0.5 * (scale_min + scale_max)]))
+        key = (id(felt), float(yaw_min), float(yaw_max), int(yaw_bins), tuple(scales))
+
+        def build():
+            st = build_stack(felt.labels, m.resolution, m.origin, pivot, m.outside_label, m.goal_label,
+                             m.n_regions, float(yaw_min), float(yaw_max), int(yaw_bins))
+            return with_scales(st, scales) if not np.all(scales == 1.0) else st
+
+        self.stack = _cached(key, build)
+        self.table = outcome_table(m.region_heights, m.goal_label, m.height_tolerance,
+                                   self.base_height_known)
+        self.hyp = StackBelief(self.stack, self.table, probabilistic=probabilistic, n_d=n_d,
+                               sigma_d=sigma_d, floor=floor)
+        skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
+        statics = _cached(("statics",) + skey, lambda: planner_statics(self.hyp, tolerance, screen_cells))
+        self.planner = InfoGainPlanner(self.hyp, self.rng, n_samples=n_samples, screen_cells=screen_cells,
+                                       branching=branching, epsilon=epsilon, tolerance=tolerance,
+                                       statics=statics)
+        self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
+                                           m.resolution, None) if not self.base_height_known else None
+        self._h0 = None
+        self.decided = False        # the last proposal was a decision-region move
+        self.decision_touch = None  # touch number at which the decision rule fired first
+        # where the map grid sits on the hypothesis canvas (for masks in the map's shape)
+        off = np.rint((m.origin - self.stack.origin) / m.resolution).astype(int)
+        self._crop = (off[1], off[0])
+
+    # ------------------------------------------------------------------ interface
+    def _stack_label(self, label: int) -> int:
+        return self.stack.edge_label if label == EDGE else int(label)
+
+    def _propose(self) -> TouchRequest:
+        if self.policy == "infogain":
+            d = self.planner.propose()
+            self.decided = bool(self.planner.last.get("decision"))
+            if self.decided and self.decision_touch is None:
+                self.decision_touch = self.touches + 1
+        else:
+            d = np.rint(self.hyp.estimate_move())
+        return TouchRequest.touch(self.stack.cells_to_disp(d))
+
+    def _observe(self, request, outcome, label):
+        d = self.stack.disp_to_cells(request.point)
+        if self.touches == 1:  # the first touch: S(0) (Alg. 1 step 1) or all faces (Alg. 2)
+            if self.base_height_known:
+                if label == self.felt.goal_label:
+                    self._finish("found", found_at=request.point)
+                    return label
+                try:
+                    self.hyp.start(self._stack_label(label))
+                except ValueError:
+                    self._finish("inconsistent")
+            else:
+                if outcome.height is None:  # fell in at once
+                    self._finish("found", found_at=request.point)
+                    return label
+                self._h0 = float(outcome.height)
+                self.hyp.start(None)
+            return label
+        if self.base_height_known:
+            if label == self.felt.goal_label:
+                self._finish("found", found_at=request.point)
+                return label
+            k, goal_faces = self._stack_label(label), None
+        else:
+            if outcome.height is None:
+                self._finish("found", found_at=request.point)
+                return label
+            z = self.map.region_heights
+            k = self.table.classify(outcome.height, self._h0, z, self.map.height_tolerance)
+            dz = float(outcome.height) - self._h0
+            goal_faces = np.append(np.abs(z[self.map.goal_label] - z - dz) <= 2 * self.map.height_tolerance, False)
+        try:
+            self.hyp.update(d, k, goal_faces)
+        except ValueError:
+            self._finish("inconsistent")
+            return label
+        if goal_faces is not None:
+            # unknown base: the touch was in the goal if (nearly) every survivor says so
+            gm = ds.goal_mass(self.hyp.support, self.hyp.mass, self.goal_target, d[None], None, None,
+                              self.stack.bin_scale)[0]
+            if gm >= 1.0 - self.planner.epsilon - 1e-12:
+                self._finish("found", found_at=request.point)
+        return label
+
+    def _estimate(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return np.zeros(2)
+        return self.stack.cells_to_disp(self.hyp.estimate_move())
+
+    def candidate_area(self) -> float:
+        if self.hyp.belief is None:
+            return float(np.prod(self.felt.shape)) * self.map.resolution ** 2
+        return self.hyp.candidate_area()
+
+    def _crop_to_map(self, a: np.ndarray) -> np.ndarray:
+        r0, c0 = self._crop
+        H, W = self.felt.shape
+        return a[r0:r0 + H, c0:c0 + W]
+
+    def candidate_mask(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return np.ones(self.felt.shape, dtype=bool)
+        return self._crop_to_map(self.hyp.marginal() > 0)
+
+    def belief(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return super().belief()
+        b = self._crop_to_map(self.hyp.marginal())
+        s = b.sum()
+        return b / s if s > 0 else b
+
+    @property
+    def base_height_resolved(self) -> bool:
+        if self.base_height_known or self.hyp.belief is None:
+            return self.base_height_known
+        faces = np.bincount(self.stack.labels.reshape(-1)[self.hyp.support], weights=self.hyp.mass,
+                            minlength=self.stack.n_labels)
+        return bool(faces.max() >= 1.0 - self.planner.epsilon - 1e-12)
+
+    # ------------------------------------------------------------------ extras
+    def yaw_estimate(self) -> tuple[float, bool]:
+        """(yaw rad, observable). NaN / False when the map's symmetry hides the yaw or the
+        belief is still spread over several yaw classes."""
+        if self.hyp.belief is None:
+            return float("nan"), False
+        yaw, _ = self.stack.yaw_estimate(self.hyp.belief)
+        return yaw, bool(np.isfinite(yaw))
+
+    def scale_estimate(self) -> float:
+        """Belief-weighted mean of the displacement-scale hypotheses (1 when not modelled)."""
+        return 1.0 if self.hyp.belief is None else self.stack.scale_estimate(self.hyp.belief)
