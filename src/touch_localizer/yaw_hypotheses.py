@@ -93,20 +93,22 @@ class HypothesisStack:
         """(..., 2) first-touch cells (row, col) -> (..., 2) hole relative to the first touch, m."""
         return self.cells_to_disp(self.goal_rc - np.asarray(rc, float))
 
-    def yaw_estimate(self, belief: np.ndarray, min_mass: float = 0.5) -> tuple[float, np.ndarray]:
-        """(yaw, equivalent yaws) of the most likely class; yaw is NaN when not observable.
-
-        Not observable: the class holding most mass holds several yaw bins (symmetry), or
-        holds less than ``min_mass`` of the belief.
-        """
+    def yaw_estimate(self, belief: np.ndarray) -> tuple[float, float]:
+        """(yaw, std) rad: the belief-weighted mean yaw of the surviving hypotheses and its
+        spread. (NaN, NaN) when the yaw is not observable: some surviving class merges
+        several yaws (the map's symmetry makes them equivalent)."""
         mass = np.bincount(self.bin_class, weights=belief.reshape(belief.shape[0], -1).sum(axis=1),
                            minlength=len(self.class_yaws))
         mass = mass / mass.sum()
-        k = int(np.argmax(mass))
-        members = np.asarray(self.class_yaws[k])
-        if members.size > 1 or mass[k] < min_mass:
-            return float("nan"), members
-        return float(members[0]), members
+        alive = np.flatnonzero(mass > 0)
+        if any(len(self.class_yaws[k]) > 1 for k in alive):
+            return float("nan"), float("nan")
+        yaws = np.array([self.class_yaws[k][0] for k in alive])
+        w = mass[alive]
+        # circular mean (the range may wrap), spread about it
+        mean = float(np.arctan2(w @ np.sin(yaws), w @ np.cos(yaws)))
+        dev = np.angle(np.exp(1j * (yaws - mean)))
+        return mean, float(np.sqrt(w @ dev ** 2))
 
     def scale_estimate(self, belief: np.ndarray) -> float:
         """Belief-weighted mean displacement scale (1 without scale hypotheses)."""
@@ -253,3 +255,49 @@ def _symmetry_classes(stack: np.ndarray, outside_label: int) -> list:
         else:
             classes.append([b])
     return classes
+
+
+# ---------------------------------------------------------------------- yawed objects
+def yaw_point(p_xy: np.ndarray, yaw: float, pivot_xy: np.ndarray) -> np.ndarray:
+    """(..., 2) object-frame points -> nominal-frame points of the object yawed by ``yaw``
+    about ``pivot_xy`` (m)."""
+    p = np.asarray(p_xy, float)
+    g = np.asarray(pivot_xy, float)
+    return g + (p - g) @ _rot(yaw).T
+
+
+def yawed_map(region_map, yaw: float, pivot_xy: np.ndarray | None = None, pad: float | None = None):
+    """A copy of ``region_map`` whose object is yawed by ``yaw`` (rad) about ``pivot_xy``
+    (default: the goal centroid), in the nominal map frame, by nearest-neighbour resampling
+    of the bare labels; the grid grows by ``pad`` m per side (default: enough to hold the
+    rotated grid) so no part of the object is cut off. For oracles and tests: the truth
+    of a yawed trial (the first touch: :func:`yaw_point` of the object-frame draw)."""
+    from touch_localizer.region_map import RegionMap
+    m = region_map
+    g = m.goal_centroid() if pivot_xy is None else np.asarray(pivot_xy, float)
+    H, W = m.shape
+    res = m.resolution
+    if pad is None:
+        corners = m.origin + np.array([[0, 0], [W - 1, 0], [0, H - 1], [W - 1, H - 1]], float) * res
+        rc = yaw_point(corners, yaw, g)
+        lo = np.minimum(rc.min(axis=0), corners.min(axis=0))
+        hi = np.maximum(rc.max(axis=0), corners.max(axis=0))
+        pad_cells = int(np.ceil(max((corners.min(axis=0) - lo).max(), (hi - corners.max(axis=0)).max()) / res)) + 1
+    else:
+        pad_cells = int(np.ceil(pad / res))
+    origin = m.origin - pad_cells * res
+    Hn, Wn = H + 2 * pad_cells, W + 2 * pad_cells
+    xs = origin[0] + np.arange(Wn) * res
+    ys = origin[1] + np.arange(Hn) * res
+    X, Y = np.meshgrid(xs, ys)
+    pre = yaw_point(np.stack([X, Y], axis=-1), -yaw, g)  # object-frame preimage
+    col = np.rint((pre[..., 0] - m.origin[0]) / res).astype(np.int64)
+    row = np.rint((pre[..., 1] - m.origin[1]) / res).astype(np.int64)
+    ok = (row >= 0) & (row < H) & (col >= 0) & (col < W)
+    labels = np.where(ok, m.labels[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], m.outside_label)
+    return RegionMap(name=f"{m.name}@yaw{np.degrees(yaw):+.1f}", labels=labels.astype(m.labels.dtype),
+                     resolution=res, origin=origin, region_names=m.region_names,
+                     region_heights=m.region_heights, goal_label=m.goal_label,
+                     outside_label=m.outside_label, tip_radius=m.tip_radius,
+                     height_tolerance=m.height_tolerance, description=m.description,
+                     source=m.source, goal_grown_by=m.goal_grown_by)

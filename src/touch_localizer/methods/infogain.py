@@ -209,13 +209,12 @@ class InfoGain(Method):
         return bool(faces.max() >= 1.0 - self.planner.epsilon - 1e-12)
 
     # ------------------------------------------------------------------ extras
-    def yaw_estimate(self) -> tuple[float, bool]:
-        """(yaw rad, observable). NaN / False when the map's symmetry hides the yaw or the
-        belief is still spread over several yaw classes."""
+    def yaw_estimate(self) -> tuple[float, float]:
+        """(yaw, std) rad of the object's yaw from the surviving hypotheses (the nominal
+        orientation's yaw is 0); (NaN, NaN) when the map's symmetry hides the yaw."""
         if self.hyp.belief is None:
-            return float("nan"), False
-        yaw, _ = self.stack.yaw_estimate(self.hyp.belief)
-        return yaw, bool(np.isfinite(yaw))
+            return float("nan"), float("nan")
+        return self.stack.yaw_estimate(self.hyp.belief)
 
     def scale_estimate(self) -> float:
         """Belief-weighted mean of the displacement-scale hypotheses (1 when not modelled)."""
