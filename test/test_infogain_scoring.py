@@ -85,3 +85,21 @@ def test_sampling_keeps_weights_normalised_and_proportional():
     # systematic resampling: the sampled mean of a function matches its belief mean
     f = np.sin(support / 300.0)
     assert abs((s.weight * f[s.flat]).sum() - (mass * f).sum()) < 0.02
+
+
+def test_dense_and_sparse_likelihoods_agree():
+    from touch_localizer.stack_belief import StackBelief
+    from touch_localizer.yaw_hypotheses import HypothesisStack
+    lab = _toy(2)
+    H, W = lab.shape
+    labels = np.stack([lab, np.roll(lab, 2, axis=1)]).astype(np.int16)
+    st = HypothesisStack(labels, np.ones((2, H, W)), np.zeros(2), [np.zeros(1), np.ones(1)], np.zeros(2),
+                         1e-4, np.zeros(2), np.array([10.0, 8.0]), 0, 2, 5, bin_scale=np.array([0.9, 1.2]))
+    table = outcome_table(np.array([0.0, 0.003, -0.002, 0.006]), 2, 3e-4)
+    b = StackBelief(st, table, probabilistic=True, n_d=3, sigma_d=0.05)
+    b.start(1)
+    flat = np.arange(labels.size)
+    for d in ([3.0, -2.0], [0.0, 7.0], [-11.0, 4.0]):
+        for k in range(table.n_outcomes):
+            dense = b.dense_likelihood(np.array(d), k).reshape(-1)
+            assert np.allclose(dense, b.likelihood(flat, np.array(d), k))

@@ -33,6 +33,7 @@ class OracleKnobs:
     perturb_edges: int = 0          # cells: regions grow/shrink in the oracle's map
     perturb_heights: float = 0.0    # m: sigma of region height errors in the oracle's map
     oracle_map: RegionMap | None = None   # a different map for the oracle
+    true_yaw: float = 0.0           # rad: the object is yawed by U(-a, a) per trial (issue 6)
 
 
 @dataclass
@@ -42,6 +43,7 @@ class TrialResult:
     status: str
     path_length: float
     update_s: list = field(default_factory=list)
+    propose_s: list = field(default_factory=list)
     p0: np.ndarray | None = None
     masks: list | None = None        # per touch (H, W) candidate masks, when recorded
     executed: list | None = None     # per request (M, 2) true positions, map frame
@@ -73,13 +75,22 @@ def run_trial(name: str, region_map: RegionMap, seed: int, index: int, *,
     params.setdefault("max_touches", max_touches)
     params.setdefault("seed", int(np.random.default_rng([seed, index, 2]).integers(2 ** 31)))
     offset = 0.0 if known else float(noise_rng.uniform(-BASE_OFFSET_RANGE, BASE_OFFSET_RANGE))
-    oracle = TouchOracle(true_map, p0, rng=noise_rng, displacement_scale=knobs.displacement_scale,
+    p_oracle = p0
+    if knobs.true_yaw:
+        # issue 6: the object yawed about its goal centroid; the same yaw for every method
+        from touch_localizer.yaw_hypotheses import yaw_point, yawed_map
+        th = float(np.random.default_rng([seed, index, 4]).uniform(-knobs.true_yaw, knobs.true_yaw))
+        g = region_map.goal_centroid()
+        true_map, p_oracle = yawed_map(true_map, th, g), yaw_point(p0, th, g)
+    oracle = TouchOracle(true_map, p_oracle, rng=noise_rng, displacement_scale=knobs.displacement_scale,
                          position_noise=knobs.position_noise, height_noise=knobs.height_noise,
                          base_offset=offset)
     method = make_method(name, region_map, **params)
-    times, masks = [], [] if record else None
+    times, ptimes, masks = [], [], [] if record else None
     while not method.done:
+        t = time.perf_counter()
         request = method.propose()
+        ptimes.append(time.perf_counter() - t)
         outcome = oracle.execute(request)
         t = time.perf_counter()
         method.update(request, outcome)
@@ -88,6 +99,7 @@ def run_trial(name: str, region_map: RegionMap, seed: int, index: int, *,
             masks.append(method.candidate_mask())
     return TrialResult(touches=method.touches, success=bool(method.found and oracle.in_goal),
                        status=method.status, path_length=oracle.path_length, update_s=times,
+                       propose_s=ptimes,
                        p0=p0, masks=masks, executed=oracle.executed if record else None)
 
 
@@ -96,6 +108,10 @@ def summarise(results: list) -> dict:
     t = np.array([r.touches for r in results], dtype=float)
     ok = np.array([r.success for r in results])
     ms = np.concatenate([np.asarray(r.update_s) for r in results]) * 1e3
+    # decision time per touch (issue 6): update after a touch + propose of the next one
+    pr = np.concatenate([np.asarray(r.propose_s) for r in results]) * 1e3
+    dec = np.concatenate([np.asarray(r.update_s)[:-1] + np.asarray(r.propose_s)[1:]
+                          for r in results if len(r.update_s) > 1] or [np.zeros(0)]) * 1e3
     statuses = {}
     for r in results:
         statuses[r.status] = statuses.get(r.status, 0) + 1
@@ -106,6 +122,9 @@ def summarise(results: list) -> dict:
         "touches_max": int(t.max()),
         "update_ms_p50": float(np.median(ms)),
         "update_ms_p95": float(np.percentile(ms, 95)),
+        "propose_ms_p50": float(np.median(pr)),
+        "decide_ms_p50": float(np.median(dec)) if dec.size else 0.0,
+        "decide_ms_p95": float(np.percentile(dec, 95)) if dec.size else 0.0,
         "path_length_mean": float(np.mean([r.path_length for r in results])),
         "touches_mean_successful": float(t[ok].mean()) if ok.any() else None,
         "status_counts": statuses,

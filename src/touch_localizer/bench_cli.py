@@ -26,7 +26,9 @@ def parse_args(argv=None):
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--map", required=True, help="map name (installed) or path to a map .yaml")
     p.add_argument("--methods", default="alg1,alg2,probabilistic,random",
-                   help=f"comma-separated method names (valid: {', '.join(METHOD_NAMES)})")
+                   help=f"comma-separated method names (valid: {', '.join(METHOD_NAMES)}); "
+                        "LABEL=METHOD names a row, e.g. ig_prob=infogain with "
+                        "--param ig_prob.belief=probabilistic (several rows of one method)")
     p.add_argument("--trials", type=int, default=100, help="trials per method (default 100)")
     p.add_argument("--seed", type=int, default=0, help="seed: same seed, same trials")
     p.add_argument("--max-touches", type=int, default=3000,
@@ -46,6 +48,9 @@ def parse_args(argv=None):
                    help="oracle map: each region grows or shrinks by up to this many cells")
     p.add_argument("--perturb-heights", type=float, default=0.0, metavar="M",
                    help="oracle map: sigma of region height errors (m)")
+    p.add_argument("--true-yaw", type=float, default=0.0, metavar="DEG",
+                   help="the object is yawed by a uniform angle within +-DEG per trial "
+                        "(same for every method); methods get yaw_min/yaw_max/yaw_bins via --param")
     p.add_argument("--param", action="append", default=[], metavar="METHOD.KEY=VALUE",
                    help="a method parameter, e.g. probabilistic.n_d=20 or spiral.sweep=true "
                         "(repeatable; VALUE is YAML)")
@@ -86,11 +91,18 @@ def _run(args) -> int:
     from touch_localizer.methods import make_method
     from touch_localizer.region_map import load_map
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
-    if not methods:
+    import math
+
+    rows = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if not rows:
         raise ValueError("--methods is empty")
+    # LABEL=METHOD rows (issue 6): kind[label] is the method name
+    kind = {r.partition("=")[0].strip(): (r.partition("=")[2].strip() or r) for r in rows}
+    if len(kind) != len(rows):
+        raise ValueError(f"--methods: row labels must be unique, got {', '.join(rows)}")
+    methods = list(kind)
     for m in methods:
-        method_class(m)                      # unknown names: ValueError listing valid ones
+        method_class(kind[m])                # unknown names: ValueError listing valid ones
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     if args.max_touches < 1:
@@ -101,15 +113,16 @@ def _run(args) -> int:
     knobs = OracleKnobs(displacement_scale=args.displacement_scale,
                         position_noise=args.position_noise, height_noise=args.height_noise,
                         perturb_edges=args.perturb_edges, perturb_heights=args.perturb_heights,
-                        oracle_map=load_map(args.oracle_map) if args.oracle_map else None)
+                        oracle_map=load_map(args.oracle_map) if args.oracle_map else None,
+                        true_yaw=math.radians(args.true_yaw))
     if knobs.oracle_map is not None and knobs.oracle_map.shape != region_map.shape:
         print("touch-bench: note: --oracle-map has a different grid; positions are compared "
               "in metres", file=sys.stderr)
     for m in methods:                        # refuse bad parameters before running anything
         p = dict(params[m])
         p.setdefault("max_touches", args.max_touches)
-        p["base_height_known"] = base_height_known_for(m, p)
-        make_method(m, region_map, **p)
+        p["base_height_known"] = base_height_known_for(kind[m], p)
+        make_method(kind[m], region_map, **p)
 
     results = {m: [] for m in methods}
     bar = tqdm(total=len(methods) * args.trials, disable=args.no_progress, unit="trial",
@@ -117,7 +130,7 @@ def _run(args) -> int:
     for m in methods:
         bar.set_postfix_str(m)
         for k in range(args.trials):
-            results[m].append(run_trial(m, region_map, args.seed, k, params=params[m],
+            results[m].append(run_trial(kind[m], region_map, args.seed, k, params=params[m],
                                         knobs=knobs, initial_error=args.initial_error,
                                         max_touches=args.max_touches))
             bar.update()
@@ -129,7 +142,8 @@ def _run(args) -> int:
 
     doc = {"map": region_map.name, "trials": args.trials, "seed": args.seed,
            "bound_touches": bound, "results": summary,
-           "params": {"methods": params, "max_touches": args.max_touches,
+           "params": {"methods": params, "method_of_row": kind, "true_yaw_deg": args.true_yaw,
+                      "max_touches": args.max_touches,
                       "initial_error": args.initial_error,
                       "displacement_scale": args.displacement_scale,
                       "position_noise": args.position_noise, "height_noise": args.height_noise,
@@ -146,7 +160,7 @@ def _run(args) -> int:
         f1 = plot_found_vs_touches(summary, region_map.name, args.plots / "found_vs_touches.png")
         files = [f1]
         for m in methods:
-            tr = run_trial(m, region_map, args.seed, 0, params=params[m], knobs=knobs,
+            tr = run_trial(kind[m], region_map, args.seed, 0, params=params[m], knobs=knobs,
                            initial_error=args.initial_error, max_touches=args.max_touches,
                            record=True)
             files.append(plot_search_evolution(region_map, m, tr,
@@ -159,13 +173,14 @@ def format_table(map_name, trials, bound, summary) -> str:
     head = (f"map {map_name}: {trials} trials per method; information bound "
             f"{bound:.2f} touches (log(hypotheses/goal cells)/log(outcomes))")
     cols = ("method", "success", "touches mean", "std", "max", "vs bound", "upd p50 ms",
-            "upd p95 ms", "path m")
+            "upd p95 ms", "dec p50 ms", "path m")
     rows = [cols]
     for m, s in summary.items():
         rows.append((m, f"{100 * s['success_rate']:.1f} %", f"{s['touches_mean']:.2f}",
                      f"{s['touches_std']:.2f}", str(s["touches_max"]),
                      f"{s['touches_mean'] / bound:.2f} x", f"{s['update_ms_p50']:.3f}",
-                     f"{s['update_ms_p95']:.3f}", f"{s['path_length_mean']:.3f}"))
+                     f"{s['update_ms_p95']:.3f}", f"{s.get('decide_ms_p50', 0.0):.1f}",
+                     f"{s['path_length_mean']:.3f}"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(cols))]
     lines = [head]
     for k, r in enumerate(rows):

@@ -46,7 +46,7 @@ class StackBelief:
     """Belief over the hypotheses of a stack; see the module docstring."""
 
     def __init__(self, stack: HypothesisStack, table: OutcomeTable, probabilistic: bool = False,
-                 n_d: int = 20, sigma_d: float = 0.1, floor: float = 1e-3, prune: float = 1e-12):
+                 n_d: int = 20, sigma_d: float = 0.1, floor: float = 1e-3, prune: float = 1e-9):
         if probabilistic and not 0.0 < floor < 1.0:
             raise ValueError(f"floor must be in (0, 1), got {floor}")
         self.stack = stack
@@ -95,6 +95,29 @@ class StackBelief:
             ok |= (touched == self.stack.goal_label) & goal_faces[face][None, :]
         return self.scale_weights @ ok
 
+    def dense_likelihood(self, disp_cells: np.ndarray, outcome: int,
+                         goal_faces: np.ndarray | None = None) -> np.ndarray:
+        """(Y, H, W) likelihood of every hypothesis, by shifting whole label planes (one
+        slice copy per bin and scale instead of a gather per hypothesis); same values as
+        :meth:`likelihood`."""
+        labels = self.stack.labels
+        Y, H, W = labels.shape
+        out = np.zeros((Y, H, W))
+        d = np.asarray(disp_cells, float)
+        for y in range(Y):  # loop over bins and scales (a few dozen), each a whole-plane op
+            face = labels[y]
+            for s, w in zip(self.scales, self.scale_weights):
+                di, dj = np.rint(d * s * self.stack.bin_scale[y]).astype(int)
+                touched = np.full((H, W), self.stack.outside_label, dtype=labels.dtype)
+                if abs(di) < H and abs(dj) < W:
+                    touched[max(0, -di):H - max(0, di), max(0, -dj):W - max(0, dj)] = \
+                        face[max(0, di):H - max(0, -di), max(0, dj):W - max(0, -dj)]
+                ok = self.table.outcome_of[face, touched] == outcome
+                if goal_faces is not None:
+                    ok |= (touched == self.stack.goal_label) & goal_faces[face]
+                out[y] += w * ok
+        return out
+
     def update(self, disp_cells: np.ndarray, outcome: int | None,
                goal_faces: np.ndarray | None = None) -> None:
         """Fold in one touch: displacement (2,) cells, observed outcome class (None:
@@ -105,7 +128,10 @@ class StackBelief:
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
         support = self.support
-        lik = self.likelihood(support, disp_cells, outcome, goal_faces)
+        if support.size * 8 > self.belief.size:   # a large support: whole-plane shifts
+            lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
+        else:
+            lik = self.likelihood(support, disp_cells, outcome, goal_faces)
         if self.probabilistic:
             lik = np.maximum(lik, self.floor)
         new = self.mass * lik

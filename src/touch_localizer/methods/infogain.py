@@ -61,7 +61,7 @@ class InfoGain(Method):
 
     def __init__(self, region_map, *, policy: str = "infogain", belief: str = "deterministic",
                  yaw_min: float = 0.0, yaw_max: float = 0.0, yaw_bins: int = 1,
-                 n_d: int = 5, sigma_d: float = 0.025, floor: float = 1e-3,
+                 n_d: int = 3, sigma_d: float = 0.02, floor: float = 1e-3,
                  scale_min: float | None = None, scale_max: float | None = None,
                  scale_bins: int | None = None, epsilon: float | None = None,
                  tolerance: float | None = None, branching: float = 2.0, n_samples: int = 1024,
@@ -103,9 +103,10 @@ class InfoGain(Method):
                                sigma_d=sigma_d, floor=floor)
         skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
         statics = _cached(("statics",) + skey, lambda: planner_statics(self.hyp, tolerance, screen_cells))
+        # with scale hypotheses the bins carry the length error: plan with the nominal length
         self.planner = InfoGainPlanner(self.hyp, self.rng, n_samples=n_samples, screen_cells=screen_cells,
                                        branching=branching, epsilon=epsilon, tolerance=tolerance,
-                                       statics=statics)
+                                       statics=statics, plan_scales=1 if scale_bins > 1 else 5)
         self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
                                            m.resolution, None) if not self.base_height_known else None
         self._h0 = None
