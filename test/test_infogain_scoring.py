@@ -96,7 +96,7 @@ def test_dense_and_sparse_likelihoods_agree():
     st = HypothesisStack(labels, np.ones((2, H, W)), np.zeros(2), [np.zeros(1), np.ones(1)], np.zeros(2),
                          1e-4, np.zeros(2), np.array([10.0, 8.0]), 0, 2, 5, bin_scale=np.array([0.9, 1.2]))
     table = outcome_table(np.array([0.0, 0.003, -0.002, 0.006]), 2, 3e-4)
-    b = StackBelief(st, table, probabilistic=True, n_d=3, sigma_d=0.05)
+    b = StackBelief(st, table, probabilistic=True, n_d=3, sigma_rel=0.05)
     b.start(1)
     flat = np.arange(labels.size)
     for d in ([3.0, -2.0], [0.0, 7.0], [-11.0, 4.0]):

@@ -5,7 +5,7 @@ S(k) and each touch keeps S(k+1) = {q in S(k): outcome(q, q + d) = t} (paper, Al
 Alg. 2 for the unknown base height, where the outcome is the height-difference class).
 
 Probabilistic (paper, "probabilistic registration"): the displacement length is uncertain,
-d_n = s_n d with scale weights w_n (length ~ N(|d|, sigma_d |d|), N_d bins); the update is
+d_n = s_n d with scale weights w_n (length ~ N(|d|, sigma_rel |d|), N_d bins); the update is
 the marginalisation P'(q) = P(q) * max(floor, sum_n w_n [outcome(q, q + s_n d) = t]),
 normalised, the floor keeping one wrong reading from wiping out the truth. Cells whose mass
 falls below ``prune`` x the largest are dropped (after about log(prune) / log(floor)
@@ -24,21 +24,21 @@ from .height_outcomes import OutcomeTable
 from .yaw_hypotheses import HypothesisStack
 
 
-def displacement_scales(n_d: int, sigma_d: float) -> tuple[np.ndarray, np.ndarray]:
+def displacement_scales(n_d: int, sigma_rel: float) -> tuple[np.ndarray, np.ndarray]:
     """(scales, weights): N_d relative displacement lengths and their Gaussian weights.
 
-    sigma_d is the standard deviation of the length as a fraction of |d|; the bins span
-    +-2.45 sigma_d (the Gaussian is at about 5 % of its peak at the ends, as in the paper).
-    n_d = 1 or sigma_d = 0 gives the deterministic model (one scale, 1).
+    sigma_rel is the standard deviation of the length as a fraction of |d|; the bins span
+    +-2.45 sigma_rel (the Gaussian is at about 5 % of its peak at the ends, as in the paper).
+    n_d = 1 or sigma_rel = 0 gives the deterministic model (one scale, 1).
     """
     if int(n_d) < 1:
         raise ValueError(f"n_d must be >= 1, got {n_d}")
-    if not np.isfinite(sigma_d) or sigma_d < 0:
-        raise ValueError(f"sigma_d must be >= 0, got {sigma_d}")
-    if n_d == 1 or sigma_d == 0:
+    if not np.isfinite(sigma_rel) or sigma_rel < 0:
+        raise ValueError(f"sigma_rel must be >= 0, got {sigma_rel}")
+    if n_d == 1 or sigma_rel == 0:
         return np.ones(1), np.ones(1)
-    s = 1.0 + np.linspace(-2.45, 2.45, int(n_d)) * sigma_d
-    w = np.exp(-0.5 * ((s - 1.0) / sigma_d) ** 2)
+    s = 1.0 + np.linspace(-2.45, 2.45, int(n_d)) * sigma_rel
+    w = np.exp(-0.5 * ((s - 1.0) / sigma_rel) ** 2)
     return s, w / w.sum()
 
 
@@ -46,13 +46,13 @@ class StackBelief:
     """Belief over the hypotheses of a stack; see the module docstring."""
 
     def __init__(self, stack: HypothesisStack, table: OutcomeTable, probabilistic: bool = False,
-                 n_d: int = 20, sigma_d: float = 0.1, floor: float = 1e-3, prune: float = 1e-9):
+                 n_d: int = 20, sigma_rel: float = 0.1, floor: float = 1e-3, prune: float = 1e-9):
         if probabilistic and not 0.0 < floor < 1.0:
             raise ValueError(f"floor must be in (0, 1), got {floor}")
         self.stack = stack
         self.table = table
         self.probabilistic = bool(probabilistic)
-        self.scales, self.scale_weights = (displacement_scales(n_d, sigma_d) if probabilistic
+        self.scales, self.scale_weights = (displacement_scales(n_d, sigma_rel) if probabilistic
                                            else (np.ones(1), np.ones(1)))
         self.floor = float(floor)
         self.prune = float(prune)

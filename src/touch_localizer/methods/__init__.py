@@ -41,6 +41,8 @@ def make_method(name: str, region_map, **params) -> Method:
     Unknown names and parameters, and impossible values, raise ValueError naming the valid
     choices.
     """
+    from touch_localizer.methods.infogain import yaw_variant  # issue 6: alg1/probabilistic, unknown yaw
+    name, params = yaw_variant(name, params)
     cls = method_class(name)
     try:
         return cls(region_map, **params)

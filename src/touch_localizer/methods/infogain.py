@@ -13,7 +13,7 @@ yaw class x displacement scale x first-touch cell) and :class:`InfoGainPlanner`
 
 Parameters (keyword, metres and radians): ``belief`` "deterministic" | "probabilistic";
 ``yaw_min``, ``yaw_max``, ``yaw_bins`` (unknown yaw; 1 bin = known); probabilistic: ``n_d``,
-``sigma_d`` (per-touch length spread, fraction of |d|), ``floor``, ``scale_min``,
+``sigma_rel`` (per-touch length spread, fraction of |d|, as the core's probabilistic), ``floor``, ``scale_min``,
 ``scale_max``, ``scale_bins`` (hypotheses over a systematic displacement-scale error,
 default 0.8 .. 1.25 in 10 bins for the probabilistic belief); ``epsilon`` (decision rule,
 default 0 deterministic / 0.01 probabilistic), ``tolerance`` (m, largest disagreement of
@@ -61,7 +61,7 @@ class InfoGain(Method):
 
     def __init__(self, region_map, *, policy: str = "infogain", belief: str = "deterministic",
                  yaw_min: float = 0.0, yaw_max: float = 0.0, yaw_bins: int = 1,
-                 n_d: int = 3, sigma_d: float = 0.02, floor: float = 1e-3,
+                 n_d: int = 3, sigma_rel: float = 0.02, floor: float = 1e-3,
                  scale_min: float | None = None, scale_max: float | None = None,
                  scale_bins: int | None = None, epsilon: float | None = None,
                  tolerance: float | None = None, branching: float = 2.0, n_samples: int = 1024,
@@ -100,7 +100,7 @@ class InfoGain(Method):
         self.table = outcome_table(m.region_heights, m.goal_label, m.height_tolerance,
                                    self.base_height_known)
         self.hyp = StackBelief(self.stack, self.table, probabilistic=probabilistic, n_d=n_d,
-                               sigma_d=sigma_d, floor=floor)
+                               sigma_rel=sigma_rel, floor=floor)
         skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
         statics = _cached(("statics",) + skey, lambda: planner_statics(self.hyp, tolerance, screen_cells))
         # with scale hypotheses the bins carry the length error: plan with the nominal length
@@ -220,3 +220,27 @@ class InfoGain(Method):
     def scale_estimate(self) -> float:
         """Belief-weighted mean of the displacement-scale hypotheses (1 when not modelled)."""
         return 1.0 if self.hyp.belief is None else self.stack.scale_estimate(self.hyp.belief)
+
+
+def yaw_variant(name: str, params: dict) -> tuple[str, dict]:
+    """Route ``alg1`` / ``probabilistic`` with an unknown yaw (``yaw_bins`` > 1 or a yaw range)
+    to this module's stack search with the paper's own move (issue 6): Algorithm 1's
+    centroid move over deterministic sets, the probabilistic method's argmax move over a
+    belief with the paper's per-touch length model (N_d bins, sigma_rel; no scale
+    hypotheses). Other names and known yaw pass through unchanged."""
+    yaw_keys = ("yaw_min", "yaw_max", "yaw_bins")
+    if name not in ("alg1", "probabilistic") or not any(k in params for k in yaw_keys):
+        return name, params
+    p = dict(params)
+    if name == "alg1":
+        p.update(policy="centroid", belief="deterministic")
+    else:
+        if "sigma_d" in p:
+            raise ValueError("probabilistic with unknown yaw takes sigma_rel (a fraction of |d|), "
+                             "not sigma_d")
+        p.setdefault("n_d", 20)
+        p.setdefault("sigma_rel", 0.1)
+        p.setdefault("scale_bins", 1)
+        p.pop("epsilon", None)
+        p.update(policy="argmax", belief="probabilistic")
+    return "infogain", p
