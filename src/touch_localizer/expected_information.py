@@ -204,6 +204,7 @@ def score_candidates(
     log_goal_cells: float,
     log_branching: float,
     block: np.ndarray | None = None,
+    cover: np.ndarray | None = None,
 ) -> CandidateScores:
     """Expected cost-to-go of each candidate from its outcome likelihoods L (M, K, N).
 
@@ -211,6 +212,13 @@ def score_candidates(
     prior P (self-normalised importance weights L_k):
         H_k = E_{P(.|k)}[-log P(q)] - E_{P(.|k)}[log L_k(q)] + log p_k,
     exact for a deterministic set (there it is log |S_k|).
+
+    cover: optional (T, N) 0/1, cover[t, n] = hypothesis n lands in the goal when the touch
+    is aimed by test hypothesis t (its goal move). Then the end game is costed too: after
+    outcome k, aiming at the best test point succeeds with the covered fraction c_k of the
+    posterior, so the outcome costs at most 1 + (1 - c_k) (1 + residual entropy term); a
+    small but spread-out set (that no single touch covers) is no longer costed as one
+    touch, which makes the planner split it instead of gambling on it.
     """
     w = sample.weight  # (N,)
     M, K, N = L.shape
@@ -231,6 +239,14 @@ def score_candidates(
         per_outcome = 1.0 + block_entropy(wl, block) / log_branching
     else:
         per_outcome = 1.0 + np.maximum(0.0, H - log_goal_cells) / log_branching
+    if cover is not None:
+        # covered posterior mass of every (candidate, outcome) at the best test aim
+        cov = (wl.reshape(M * K, N) @ cover.T).max(axis=1).reshape(M, K) / safe_p
+        cov = np.clip(cov, 0.0, 1.0)
+        with np.errstate(divide="ignore"):
+            h_res = H + np.log(np.maximum(1.0 - cov, 1e-300))
+        end = 1.0 + (1.0 - cov) * (1.0 + np.maximum(0.0, h_res - log_goal_cells) / log_branching)
+        per_outcome = np.maximum(per_outcome, end)
     cost = (p[:, rest] * per_outcome[:, rest]).sum(axis=1)
     entropy_after = (p[:, rest] * H[:, rest]).sum(axis=1)
     return CandidateScores(cost=cost, p_goal=p_goal, p_outcome=p, entropy_after=entropy_after)

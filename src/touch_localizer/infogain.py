@@ -24,6 +24,7 @@ import numpy as np
 from . import decision_stopping as ds
 from . import expected_information as ei
 from . import touch_candidates as tc
+from .expected_information import touched_labels
 from .stack_belief import StackBelief, displacement_scales
 
 
@@ -52,7 +53,8 @@ class InfoGainPlanner:
     def __init__(self, belief: StackBelief, rng: np.random.Generator, n_samples: int = 1024,
                  screen_cells: int = 80, n_screen: int = 24, n_goal_moves: int = 24,
                  branching: float = 2.0, epsilon: float | None = None, tolerance: float | None = None,
-                 plan_scales: int = 5, block_entropy: bool = False, statics: dict | None = None):
+                 plan_scales: int = 5, block_entropy: bool = False, statics: dict | None = None,
+                 lookahead: int = 1, end_game: bool = True):
         if branching <= 1.0:
             raise ValueError(f"branching must be > 1, got {branching}")
         if n_samples < 1:
@@ -81,6 +83,13 @@ class InfoGainPlanner:
         self.goal_outcomes[belief.table.goal_outcome] = True
         self.last = {}
         self.n_screen_samples = 16384
+        if lookahead not in (1, 2):
+            raise ValueError(f"lookahead must be 1 or 2, got {lookahead!r}")
+        self.lookahead = int(lookahead)
+        self.lookahead_top, self.lookahead_pool, self.lookahead_samples = 4, 48, 512
+        self.end_game = bool(end_game)
+        self.cover_when, self.n_cover_tests = 64.0, 128
+        self._cover = None
         # goal-sized blocks for the pooled entropy: the side of a square of the goal's area
         self.block_cells = int(max(1, round(np.exp(0.5 * self.log_goal_cells)))) if block_entropy else 0
 
@@ -129,12 +138,57 @@ class InfoGainPlanner:
             r, c = np.divmod(sample.flat % (st.shape[1] * W), W)
             bs = self.block_cells
             block = (r // bs) * (W // bs + 1) + c // bs
-        return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching, block)
+        return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching, block,
+                                   self._cover)
+
+    def cover_matrix(self, sample: ei.HypothesisSample) -> np.ndarray | None:
+        """(T, N) which sampled hypotheses a goal move aimed by each of T test hypotheses
+        would put in the goal; None while the belief is far too spread for one touch to
+        cover a useful part of any outcome (the early phase)."""
+        if ei.belief_entropy(self.b.marginal()) - self.log_goal_cells > np.log(self.cover_when):
+            return None
+        st = self.b.stack
+        HW = st.shape[1] * st.shape[2]
+        W = st.shape[2]
+        uniq = np.unique(sample.flat)
+        tests = uniq if uniq.size <= self.n_cover_tests else self.rng.choice(uniq, self.n_cover_tests, replace=False)
+        rc = np.stack(np.divmod(tests % HW, W), axis=1).astype(float)
+        moves = np.rint((st.goal_rc - rc) / st.bin_scale[tests // HW][:, None])
+        return touched_labels(self.target, 0, sample.flat, moves, st.bin_scale).astype(np.float64)
+
+    def two_step_cost(self, sample: ei.HypothesisSample, first: np.ndarray, pool: np.ndarray) -> np.ndarray:
+        """(T,) expected cost of touching at each of ``first`` (T, 2) and then at the best of
+        ``pool`` (plus goal moves of the posterior's likeliest hypotheses) for each outcome."""
+        st = self.b.stack
+        L = ei.outcome_likelihoods(st.labels, st.outside_label, self.b.table.outcome_of,
+                                   self.b.table.n_outcomes, sample, first, self.plan_s, self.plan_w,
+                                   st.bin_scale)
+        w = sample.weight
+        HW = st.shape[1] * st.shape[2]
+        W = st.shape[2]
+        out = np.zeros(len(first))
+        for t in range(len(first)):           # a few candidates x a few outcomes
+            p = L[t] @ w
+            for k in np.flatnonzero((p > 1e-12) & ~self.goal_outcomes):
+                keep = np.flatnonzero(L[t, k] > 0)
+                if keep.size > self.lookahead_samples:
+                    keep = keep[self.rng.choice(keep.size, self.lookahead_samples, replace=False)]
+                lk = L[t, k, keep]
+                sub = ei.HypothesisSample(flat=sample.flat[keep], weight=(w[keep] * lk) / (w[keep] * lk).sum(),
+                                          neg_log_p=sample.neg_log_p[keep] - np.log(lk) + np.log(p[k]),
+                                          face=sample.face[keep])
+                likely = np.argsort(sub.neg_log_p, kind="stable")[:8]
+                rc = np.stack(np.divmod(sub.flat[likely] % HW, W), axis=1).astype(float)
+                moves = tc.goal_moves(st.goal_rc, rc) / st.bin_scale[sub.flat[likely] // HW][:, None]
+                sc = self.score(sub, np.concatenate([pool, np.rint(moves)]))
+                out[t] += p[k] * (1.0 + sc.cost.min())
+        return out
 
     def propose(self) -> np.ndarray:
         """The next displacement (2,) cells (row, col) from the first touch."""
         sample = ei.sample_hypotheses(self.b.support, self.b.mass, self.b.marginal(), self.b.stack.labels,
                                        self.n_samples, self.rng)
+        self._cover = self.cover_matrix(sample) if self.end_game else None
         cands = self.candidates(sample)
         sc = self.score(sample, cands)
         # one refinement round around the best few (the screen is coarse)
@@ -154,6 +208,15 @@ class InfoGainPlanner:
         if d is not None:
             self.last = {"decision": True, "goal_mass": mass, "cost": 0.0}
             return d
+        if self.lookahead > 1:
+            # two-step lookahead on the most promising few: the cost of each outcome is that
+            # of the best next touch for its posterior (instead of the entropy heuristic)
+            order = np.lexsort((-p_goal, np.round(cost, 9)))
+            top = order[: self.lookahead_top]
+            pool = cands[order[: self.lookahead_pool]]
+            cost = cost.copy()
+            cost[top] = self.two_step_cost(sample, cands[top], pool)
+            cost[order[self.lookahead_top:]] = np.inf
         # lowest expected cost; ties go to the higher chance of landing in the hole
         k = int(np.lexsort((-p_goal, np.round(cost, 9)))[0])
         self.last = {"decision": False, "goal_mass": float(p_goal[k]), "cost": float(cost[k])}

@@ -65,7 +65,8 @@ class InfoGain(Method):
                  scale_min: float | None = None, scale_max: float | None = None,
                  scale_bins: int | None = None, epsilon: float | None = None,
                  tolerance: float | None = None, branching: float = 2.0, n_samples: int = 1024,
-                 screen_cells: int = 80, **kw):
+                 screen_cells: int = 80, block_entropy: bool = False, lookahead: int = 1,
+                 end_game: bool = True, **kw):
         super().__init__(region_map, **kw)
         if policy not in POLICIES:
             raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
@@ -106,7 +107,9 @@ class InfoGain(Method):
         # with scale hypotheses the bins carry the length error: plan with the nominal length
         self.planner = InfoGainPlanner(self.hyp, self.rng, n_samples=n_samples, screen_cells=screen_cells,
                                        branching=branching, epsilon=epsilon, tolerance=tolerance,
-                                       statics=statics, plan_scales=1 if scale_bins > 1 else 5)
+                                       statics=statics, plan_scales=1 if scale_bins > 1 else 5,
+                                       block_entropy=block_entropy, lookahead=lookahead,
+                                       end_game=end_game)
         self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
                                            m.resolution, None) if not self.base_height_known else None
         self._h0 = None
