@@ -215,20 +215,20 @@ def score_candidates(
 
     cover: optional (T, N) 0/1, cover[t, n] = hypothesis n lands in the goal when the touch
     is aimed by test hypothesis t (its goal move). Then the end game is costed too: after
-    outcome k, aiming at the best test point succeeds with the covered fraction c_k of the
-    posterior, so the outcome costs at most 1 + (1 - c_k) (1 + residual entropy term); a
-    small but spread-out set (that no single touch covers) is no longer costed as one
-    touch, which makes the planner split it instead of gambling on it.
+    outcome k, one touch covers at most the fraction c_k of the posterior (the best test
+    aim), so finishing costs at least 1 + (1 - c_k) more touches; a small but spread-out
+    set (that no single touch covers) is no longer costed as one touch, which makes the
+    planner split it instead of gambling on it.
     """
     w = sample.weight  # (N,)
     M, K, N = L.shape
-    wl = L * w  # (M, K, N)
-    p = wl.sum(axis=2)  # (M, K)
-    num = (wl.reshape(M * K, N) @ sample.neg_log_p).reshape(M, K)
+    L2 = L.reshape(M * K, N)
+    p = (L2 @ w).reshape(M, K)
+    num = (L2 @ (w * sample.neg_log_p)).reshape(M, K)
     if not np.all((L == 0) | (L == 1)):  # a mixture: the likelihood's own entropy term
         with np.errstate(divide="ignore"):
-            logL = np.log(np.where(L > 0, L, 1.0))
-        num -= (wl * logL).sum(axis=2)
+            LlogL = L2 * np.log(np.where(L2 > 0, L2, 1.0))
+        num -= (LlogL @ w).reshape(M, K)
     safe_p = np.where(p > 0, p, 1.0)
     H = np.where(p > 0, num / safe_p + np.log(safe_p), 0.0)
     H = np.maximum(H, 0.0)
@@ -236,17 +236,14 @@ def score_candidates(
     rest = ~goal
     p_goal = p[:, goal].sum(axis=1)
     if block is not None:
-        per_outcome = 1.0 + block_entropy(wl, block) / log_branching
+        per_outcome = 1.0 + block_entropy(L * w, block) / log_branching
     else:
         per_outcome = 1.0 + np.maximum(0.0, H - log_goal_cells) / log_branching
     if cover is not None:
-        # covered posterior mass of every (candidate, outcome) at the best test aim
-        cov = (wl.reshape(M * K, N) @ cover.T).max(axis=1).reshape(M, K) / safe_p
-        cov = np.clip(cov, 0.0, 1.0)
-        with np.errstate(divide="ignore"):
-            h_res = H + np.log(np.maximum(1.0 - cov, 1e-300))
-        end = 1.0 + (1.0 - cov) * (1.0 + np.maximum(0.0, h_res - log_goal_cells) / log_branching)
-        per_outcome = np.maximum(per_outcome, end)
+        # covered posterior mass of every (candidate, outcome) at the best test aim; no
+        # strategy finishes in one touch what one touch cannot cover: cost >= 2 - c_k
+        cov = (L2 @ (w[:, None] * cover.T)).max(axis=1).reshape(M, K) / safe_p
+        per_outcome = np.maximum(per_outcome, 2.0 - np.clip(cov, 0.0, 1.0))
     cost = (p[:, rest] * per_outcome[:, rest]).sum(axis=1)
     entropy_after = (p[:, rest] * H[:, rest]).sum(axis=1)
     return CandidateScores(cost=cost, p_goal=p_goal, p_outcome=p, entropy_after=entropy_after)

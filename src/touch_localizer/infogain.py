@@ -88,7 +88,7 @@ class InfoGainPlanner:
         self.lookahead = int(lookahead)
         self.lookahead_top, self.lookahead_pool, self.lookahead_samples = 4, 48, 512
         self.end_game = bool(end_game)
-        self.cover_when, self.n_cover_tests = 64.0, 128
+        self.cover_when, self.n_cover_tests = 16.0, 64
         self._cover = None
         # goal-sized blocks for the pooled entropy: the side of a square of the goal's area
         self.block_cells = int(max(1, round(np.exp(0.5 * self.log_goal_cells)))) if block_entropy else 0

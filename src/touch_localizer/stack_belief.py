@@ -189,17 +189,38 @@ class StackBelief:
             k = int(np.argmin(d2))
         return np.array([rr[k] + r0, ccs[k] + c0], float)
 
-    def estimate_move(self) -> np.ndarray:
+    def estimate_move(self, tried: np.ndarray | None = None, tried_radius: float = 0.0) -> np.ndarray:
         """(2,) cells (row, col): the commanded displacement that reaches the hole under the
         estimate, (p_g - p_e) / s (s the displacement scale of the estimate's bin(s); 1
-        without scale hypotheses). The paper's move (Algorithm 1 step 3)."""
+        without scale hypotheses). The paper's move (Algorithm 1 step 3).
+
+        Probabilistic: p_e = argmax P, among near-ties (within 1e-9) the one nearest their
+        centroid, skipping hypotheses whose move lies within ``tried_radius`` cells of a
+        move in ``tried`` (K, 2) -- as the core's probabilistic method does: with an
+        uncertain length a miss barely lowers P(p_e), so plain argmax can repeat a touch.
+        """
         g = self.stack.goal_rc
-        if self.probabilistic:
-            k = int(self.support[np.argmax(self.mass)])
-            y, rem = divmod(k, self.belief.shape[1] * self.belief.shape[2])
-            q = np.array(divmod(rem, self.belief.shape[2]), float)
-            return (g - q) / self.stack.bin_scale[y]
-        return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
+        if not self.probabilistic:
+            return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
+        HW = self.belief.shape[1] * self.belief.shape[2]
+        W = self.belief.shape[2]
+        n = min(self.support.size, 4096)
+        top = np.argpartition(-self.mass, n - 1)[:n] if n < self.support.size else np.arange(n)
+        flat = self.support[top]
+        m = self.mass[top]
+        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
+        moves = (g - rc) / self.stack.bin_scale[flat // HW][:, None]
+        ok = np.ones(n, bool)
+        if tried is not None and len(tried) and tried_radius > 0:
+            d2 = ((moves[:, None, :] - np.asarray(tried, float)[None]) ** 2).sum(-1)
+            ok = d2.min(axis=1) > tried_radius ** 2
+            if not ok.any():
+                ok[:] = True
+        best = m[ok].max()
+        near = ok & (m >= best * (1 - 1e-9))
+        c = rc[near].mean(axis=0)
+        k = np.flatnonzero(near)[np.argmin(((rc[near] - c) ** 2).sum(axis=1))]
+        return moves[k]
 
     def candidate_area(self) -> float:
         """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the

@@ -113,6 +113,9 @@ class InfoGain(Method):
         self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
                                            m.resolution, None) if not self.base_height_known else None
         self._h0 = None
+        # argmax policy: aims already tried (cells), skipped within half the goal's radius
+        self._tried = []
+        self._tried_radius = 0.5 * np.sqrt(np.count_nonzero(felt.labels == m.goal_label) / np.pi)
         self.decided = False        # the last proposal was a decision-region move
         self.decision_touch = None  # touch number at which the decision rule fired first
         # where the map grid sits on the hypothesis canvas (for masks in the map's shape)
@@ -130,7 +133,8 @@ class InfoGain(Method):
             if self.decided and self.decision_touch is None:
                 self.decision_touch = self.touches + 1
         else:
-            d = np.rint(self.hyp.estimate_move())
+            d = np.rint(self.hyp.estimate_move(np.array(self._tried).reshape(-1, 2), self._tried_radius))
+            self._tried.append(d)
         return TouchRequest.touch(self.stack.cells_to_disp(d))
 
     def _observe(self, request, outcome, label):
