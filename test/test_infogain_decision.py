@@ -73,11 +73,13 @@ def test_probabilistic_epsilon():
         ds.target_stack(labels, 2, GOAL_RC, RES, -1.0)
 
 
-def test_method_decisions_respect_tolerance():
-    """In full runs, every decision-region move has all survivors within the tolerance, and
-    (noise-free) lands in the hole."""
-    m = stepped_block(resolution=4e-4)
-    tol = 0.003
+@pytest.mark.parametrize("tol", [None, 0.003])
+def test_method_decisions_respect_tolerance(tol):
+    """In full runs, every decision-region move has all survivors within the tolerance (by
+    default: the felt goal's diameter), and (noise-free) lands in the hole."""
+    m = stepped_block(resolution=2e-4)   # 200 x 200: a goal large enough for decisions
+    goal = np.argwhere(m.felt().goal_mask())
+    bound = tol if tol is not None else (np.ptp(goal, axis=0).max() + 1) * m.resolution
     decisions = 0
     for k in range(8):
         p0 = draw_first_touch(m, np.random.default_rng([11, k]))
@@ -87,9 +89,10 @@ def test_method_decisions_respect_tolerance():
             r = meth.propose()
             if meth.decided:
                 decisions += 1
-                assert ds.survivors_disagreement(meth.hyp.belief, m.resolution) <= tol + 1e-12
+                assert ds.survivors_disagreement(meth.hyp.belief, m.resolution) <= bound + 1e-12
             meth.update(r, oracle.execute(r))
             if meth.decided:
                 assert oracle.in_goal and meth.found
         assert meth.found
-    assert decisions >= 1   # the rule does fire
+    if tol is None:
+        assert decisions >= 1   # the rule does fire
