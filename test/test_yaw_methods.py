@@ -22,6 +22,9 @@ def test_routing():
     with pytest.raises(ValueError, match="sigma_rel"):
         yaw_variant("probabilistic", {"yaw_bins": 9, "sigma_d": 0.001})
     assert yaw_variant("alg2", {"yaw_bins": 9})[0] == "alg2"
+    # the nominal yaw: the paper's method itself, yaw keys dropped
+    assert yaw_variant("alg1", {"yaw_min": 0.0, "yaw_max": 0.0, "yaw_bins": 1, "seed": 3}) == \
+        ("alg1", {"seed": 3})
 
 
 @pytest.mark.parametrize("name", ["alg1", "probabilistic"])

@@ -44,12 +44,14 @@ _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 4
 
 
-def _cached(key, build):
-    if key in _CACHE:
+def _cached(key, owner, build):
+    """build() once per key; the entry keeps ``owner`` (the felt map whose id is in the key)
+    alive, so the id cannot be reused by another map while the entry exists."""
+    if key in _CACHE and _CACHE[key][0] is owner:
         _CACHE.move_to_end(key)
-        return _CACHE[key]
+        return _CACHE[key][1]
     value = build()
-    _CACHE[key] = value
+    _CACHE[key] = (owner, value)
     while len(_CACHE) > _CACHE_SIZE:
         _CACHE.popitem(last=False)
     return value
@@ -97,13 +99,13 @@ class InfoGain(Method):
                              m.n_regions, float(yaw_min), float(yaw_max), int(yaw_bins))
             return with_scales(st, scales) if not np.all(scales == 1.0) else st
 
-        self.stack = _cached(key, build)
+        self.stack = _cached(key, felt, build)
         self.table = outcome_table(m.region_heights, m.goal_label, m.height_tolerance,
                                    self.base_height_known)
         self.hyp = StackBelief(self.stack, self.table, probabilistic=probabilistic, n_d=n_d,
                                sigma_rel=sigma_rel, floor=floor)
         skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
-        statics = _cached(("statics",) + skey, lambda: planner_statics(self.hyp, tolerance, screen_cells))
+        statics = _cached(("statics",) + skey, felt, lambda: planner_statics(self.hyp, tolerance, screen_cells))
         # with scale hypotheses the bins carry the length error: plan with the nominal length
         self.planner = InfoGainPlanner(self.hyp, self.rng, n_samples=n_samples, screen_cells=screen_cells,
                                        branching=branching, epsilon=epsilon, tolerance=tolerance,
@@ -234,11 +236,17 @@ def yaw_variant(name: str, params: dict) -> tuple[str, dict]:
     to this module's stack search with the paper's own move (issue 6): Algorithm 1's
     centroid move over deterministic sets, the probabilistic method's argmax move over a
     belief with the paper's per-touch length model (N_d bins, sigma_rel; no scale
-    hypotheses). Other names and known yaw pass through unchanged."""
+    hypotheses). Other names pass through unchanged, and so do alg1 / probabilistic with
+    the nominal yaw (one bin at 0: the yaw keys are dropped), so a caller may always pass
+    the yaw keys."""
     yaw_keys = ("yaw_min", "yaw_max", "yaw_bins")
     if name not in ("alg1", "probabilistic") or not any(k in params for k in yaw_keys):
         return name, params
     p = dict(params)
+    if (int(p.get("yaw_bins", 1)) == 1 and float(p.get("yaw_min", 0.0)) == 0.0
+            and float(p.get("yaw_max", 0.0)) == 0.0):
+        # the yaw is known (nominal): the paper's own method, without the yaw keys
+        return name, {k: v for k, v in p.items() if k not in yaw_keys}
     if name == "alg1":
         p.update(policy="centroid", belief="deterministic")
     else:
