@@ -179,7 +179,11 @@ class InfoGain(Method):
             # unknown base: the touch was in the goal if (nearly) every survivor says so
             gm = ds.goal_mass(self.hyp.support, self.hyp.mass, self.goal_target, d[None], None, None,
                               self.stack.bin_scale)[0]
-            if gm >= 1.0 - self.planner.epsilon - 1e-12:
+            # Only height differences are known, so a reading in the hole can match a face
+            # for some face hypotheses: declare the hole found when it is the more likely
+            # explanation (as alg2 accepts its aimed hypothesis); otherwise the planner,
+            # which counts the goal as the end, would touch the same spot again and again.
+            if gm >= 0.5:
                 self._finish("found", found_at=request.point)
         return label
 
