@@ -205,6 +205,7 @@ def score_candidates(
     log_branching: float,
     block: np.ndarray | None = None,
     cover: np.ndarray | None = None,
+    goal_reads_as: np.ndarray | None = None,
 ) -> CandidateScores:
     """Expected cost-to-go of each candidate from its outcome likelihoods L (M, K, N).
 
@@ -219,6 +220,12 @@ def score_candidates(
     aim), so finishing costs at least 1 + (1 - c_k) more touches; a small but spread-out
     set (that no single touch covers) is no longer costed as one touch, which makes the
     planner split it instead of gambling on it.
+
+    goal_reads_as: optional (R,) per first-touch face, the non-goal outcome class that a
+    touch in the goal reads as (unknown base height: only the height difference is seen), -1
+    when none. A goal landing whose reading some non-goal hypothesis also produces at that
+    touch is not recognised, so it does not end the search: its mass is costed with that
+    outcome instead of as a success.
     """
     w = sample.weight  # (N,)
     M, K, N = L.shape
@@ -244,6 +251,15 @@ def score_candidates(
         # strategy finishes in one touch what one touch cannot cover: cost >= 2 - c_k
         cov = (L2 @ (w[:, None] * cover.T)).max(axis=1).reshape(M, K) / safe_p
         per_outcome = np.maximum(per_outcome, 2.0 - np.clip(cov, 0.0, 1.0))
-    cost = (p[:, rest] * per_outcome[:, rest]).sum(axis=1)
+    p_cost = p.copy()
+    if goal_reads_as is not None:
+        gk = int(np.flatnonzero(goal)[0])
+        reads = goal_reads_as[sample.face]  # (N,)
+        for k in np.unique(reads[reads >= 0]):  # a few classes
+            u = L[:, gk, :] @ (w * (reads == k))  # (M,) goal mass that reads as class k
+            amb = (p[:, k] > 0) & (u > 0)
+            p_cost[amb, k] += u[amb]
+            p_goal = p_goal - np.where(amb, u, 0.0)
+    cost = (p_cost[:, rest] * per_outcome[:, rest]).sum(axis=1)
     entropy_after = (p[:, rest] * H[:, rest]).sum(axis=1)
     return CandidateScores(cost=cost, p_goal=p_goal, p_outcome=p, entropy_after=entropy_after)

@@ -32,6 +32,7 @@ class OutcomeTable:
     goal_outcome: int
     class_dz: np.ndarray
     base_height_known: bool
+    goal_reads_as: np.ndarray | None = None
 
     def classify(self, height: float, first_height: float | None, region_heights: np.ndarray,
                  tolerance: float) -> int | None:
@@ -84,4 +85,9 @@ def outcome_table(region_heights: np.ndarray, goal_label: int, tolerance: float,
     outcome_of[:R, :R] = np.argmin(np.abs(dz[..., None] - centres), axis=-1)
     outcome_of[:, goal_label] = goal_class
     class_dz = np.concatenate([centres, [np.nan, np.nan]])
-    return OutcomeTable(outcome_of, n + 2, goal_class, class_dz, False)
+    # what a touch in the goal reads as, per first-touch face: the class of z_goal - z_i
+    g_dz = z[goal_label] - z
+    err = np.abs(g_dz[:, None] - centres[None, :])
+    reads = np.where(err.min(axis=1) <= 2 * tolerance, err.argmin(axis=1), -1)
+    reads = np.append(reads, -1)  # the EDGE pseudo-face
+    return OutcomeTable(outcome_of, n + 2, goal_class, class_dz, False, reads.astype(np.int64))

@@ -139,7 +139,7 @@ class InfoGainPlanner:
             bs = self.block_cells
             block = (r // bs) * (W // bs + 1) + c // bs
         return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching, block,
-                                   self._cover)
+                                   self._cover, self.b.table.goal_reads_as)
 
     def cover_matrix(self, sample: ei.HypothesisSample) -> np.ndarray | None:
         """(T, N) which sampled hypotheses a goal move aimed by each of T test hypotheses

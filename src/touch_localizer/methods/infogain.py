@@ -115,6 +115,7 @@ class InfoGain(Method):
         self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
                                            m.resolution, None) if not self.base_height_known else None
         self._h0 = None
+        self._ambiguous = []        # unknown base: touches that were probably in the hole
         # argmax policy: aims already tried (cells), skipped within half the goal's radius
         self._tried = []
         self._tried_radius = 0.5 * np.sqrt(np.count_nonzero(felt.labels == m.goal_label) / np.pi)
@@ -170,6 +171,10 @@ class InfoGain(Method):
             k = self.table.classify(outcome.height, self._h0, z, self.map.height_tolerance)
             dz = float(outcome.height) - self._h0
             goal_faces = np.append(np.abs(z[self.map.goal_label] - z - dz) <= 2 * self.map.height_tolerance, False)
+            if goal_faces.any() and k == self.table.outcome_of[0, self.stack.edge_label]:
+                # the reading is exactly what the hole gives for some face and no face pair:
+                # not an edge (an edge's felt height matching it is a coincidence we neglect)
+                k = -2
         try:
             self.hyp.update(d, k, goal_faces)
         except ValueError:
@@ -180,11 +185,15 @@ class InfoGain(Method):
             gm = ds.goal_mass(self.hyp.support, self.hyp.mass, self.goal_target, d[None], None, None,
                               self.stack.bin_scale)[0]
             # Only height differences are known, so a reading in the hole can match a face
-            # for some face hypotheses: declare the hole found when it is the more likely
-            # explanation (as alg2 accepts its aimed hypothesis); otherwise the planner,
-            # which counts the goal as the end, would touch the same spot again and again.
-            if gm >= 0.5:
+            # for some face hypotheses. The planner avoids such touches (a goal landing it
+            # cannot recognise does not end the search), so the hole is declared found when
+            # (nearly) every survivor says so; as a fallback against repeating an ambiguous
+            # touch, the more likely explanation is accepted at the second identical touch.
+            repeat = any(np.abs(np.asarray(t) - d).max() < 1.0 for t in self._ambiguous)
+            if gm >= 1.0 - self.planner.epsilon - 1e-12 or (gm >= 0.5 and repeat):
                 self._finish("found", found_at=request.point)
+            elif gm >= 0.5:
+                self._ambiguous.append(d)
         return label
 
     def _estimate(self) -> np.ndarray:
