@@ -118,17 +118,33 @@ class StackBelief:
                 out[y] += w * ok
         return out
 
+    def height_likelihood(self, flat: np.ndarray, disp_cells: np.ndarray, dz: float,
+                          tolerance: float) -> np.ndarray:
+        """(N,) unknown base height, exact test on felt heights (as the core's alg2): a
+        hypothesis q explains a reading dz above the first touch when
+        |felt(q + s d) - felt(q) - dz| <= tolerance, mixed over scales."""
+        st = self.stack
+        disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]
+        touched = touched_labels(st.heights, st.outside_height, flat, disp, st.bin_scale)  # (S, N)
+        here = st.heights.reshape(-1)[flat]
+        return self.scale_weights @ (np.abs(touched - here[None, :] - dz) <= tolerance)
+
     def update(self, disp_cells: np.ndarray, outcome: int | None,
-               goal_faces: np.ndarray | None = None) -> None:
+               goal_faces: np.ndarray | None = None, dz: float | None = None,
+               tolerance: float = 0.0) -> None:
         """Fold in one touch: displacement (2,) cells, observed outcome class (None:
         no usable reading, which only the probabilistic belief survives: it is ignored
-        there, and refused by the deterministic one); goal_faces: see :meth:`likelihood`."""
+        there, and refused by the deterministic one); goal_faces: see :meth:`likelihood`;
+        dz (unknown base height, with the stack's felt heights): the reading's height above
+        the first touch, tested exactly by :meth:`height_likelihood` instead of by class."""
         if outcome is None:
             if self.probabilistic:
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
         support = self.support
-        if support.size * 8 > self.belief.size:   # a large support: whole-plane shifts
+        if dz is not None and self.stack.heights is not None:
+            lik = self.height_likelihood(support, disp_cells, dz, tolerance)
+        elif support.size * 8 > self.belief.size:   # a large support: whole-plane shifts
             lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
         else:
             lik = self.likelihood(support, disp_cells, outcome, goal_faces)

@@ -57,6 +57,8 @@ class HypothesisStack:
     n_labels: int
     bin_scale: np.ndarray = None
     bin_class: np.ndarray = None
+    heights: np.ndarray = None      # (Y, H, W) float32 felt heights (unknown base height only)
+    outside_height: float = 0.0
 
     def __post_init__(self):
         Y = self.labels.shape[0]
@@ -128,13 +130,16 @@ def with_scales(stack: HypothesisStack, scales: np.ndarray) -> HypothesisStack:
                            np.repeat(stack.yaws, n), stack.class_yaws, stack.origin, stack.resolution,
                            stack.goal_xy, stack.goal_rc, stack.outside_label, stack.goal_label, stack.n_labels,
                            np.tile(scales, len(stack.labels)) * np.repeat(stack.bin_scale, n),
-                           np.repeat(stack.bin_class, n))
+                           np.repeat(stack.bin_class, n),
+                           None if stack.heights is None else np.repeat(stack.heights, n, axis=0),
+                           stack.outside_height)
 
 
 def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, goal_xy: np.ndarray,
                 outside_label: int, goal_label: int, n_labels: int,
                 yaw_min: float = 0.0, yaw_max: float = 0.0, yaw_bins: int = 1,
-                merge_symmetric: bool = True) -> HypothesisStack:
+                merge_symmetric: bool = True, felt_heights: np.ndarray | None = None,
+                outside_height: float = 0.0) -> HypothesisStack:
     """Rotate the felt map into every yaw bin (about the goal centroid) and merge equivalents.
 
     felt_labels: (H, W) felt labels of the map (row = y, col = x; -1 = the felt map's EDGE,
@@ -166,8 +171,10 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
         labels = felt_labels[None].astype(np.int16)
         prior = np.ones((1, H, W))
         goal_rc = np.array([(g[1] - origin[1]) / resolution, (g[0] - origin[0]) / resolution])
+        hs = None if felt_heights is None else np.asarray(felt_heights, np.float32)[None]
         return HypothesisStack(labels, prior, yaws, [yaws.copy()], origin, float(resolution), g, goal_rc,
-                               int(outside_label), int(goal_label), int(n_labels))
+                               int(outside_label), int(goal_label), int(n_labels), heights=hs,
+                               outside_height=float(outside_height))
 
     # canvas: the bounding box of the grid rotated about g by every yaw (and the grid itself)
     corners = origin + np.array([[0, 0], [W - 1, 0], [0, H - 1], [W - 1, H - 1]], float) * resolution
@@ -183,6 +190,7 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
 
     stack = np.empty((len(yaws), Hc, Wc), np.int16)
     inside = np.empty((len(yaws), Hc, Wc), bool)
+    hstack = None if felt_heights is None else np.empty((len(yaws), Hc, Wc), np.float32)
     for b, t in enumerate(yaws):  # loop over yaw bins; each bin is one array resample
         c, s = np.cos(t), np.sin(t)
         # preimage of canvas point p in the unrotated map: g + R(-t) (p - g)
@@ -193,6 +201,8 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
         ok = (row >= 0) & (row < H) & (col >= 0) & (col < W)
         stack[b] = np.where(ok, felt_labels[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], outside_label)
         inside[b] = ok
+        if hstack is not None:
+            hstack[b] = np.where(ok, felt_heights[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], outside_height)
 
     classes = _symmetry_classes(stack, outside_label) if merge_symmetric else [[b] for b in range(len(yaws))]
     reps = [m[len(m) // 2] if _is_contiguous(m) else m[0] for m in classes]
@@ -200,7 +210,8 @@ def build_stack(felt_labels: np.ndarray, resolution: float, origin: np.ndarray, 
     prior = np.stack([inside[m].mean(axis=0) for m in classes])
     goal_rc = np.array([(g[1] - lo[1]) / resolution, (g[0] - lo[0]) / resolution])
     return HypothesisStack(labels, prior, yaws[reps], [yaws[m] for m in classes], lo, float(resolution), g,
-                           goal_rc, int(outside_label), int(goal_label), int(n_labels))
+                           goal_rc, int(outside_label), int(goal_label), int(n_labels),
+                           heights=None if hstack is None else hstack[reps], outside_height=float(outside_height))
 
 
 def _is_contiguous(members: list) -> bool:

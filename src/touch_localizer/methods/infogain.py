@@ -92,11 +92,14 @@ class InfoGain(Method):
         pivot = m.xy_of_cells(felt.goal_target_cell()[None])[0]
         scales = (np.linspace(scale_min, scale_max, int(scale_bins)) if scale_bins > 1
                   else np.array([0.5 * (scale_min + scale_max)]))
-        key = (id(felt), float(yaw_min), float(yaw_max), int(yaw_bins), tuple(scales))
+        key = (id(felt), float(yaw_min), float(yaw_max), int(yaw_bins), tuple(scales), self.base_height_known)
 
         def build():
+            # unknown base height: the felt heights too, for the exact height-difference test
+            hs = None if self.base_height_known else felt.heights
             st = build_stack(felt.labels, m.resolution, m.origin, pivot, m.outside_label, m.goal_label,
-                             m.n_regions, float(yaw_min), float(yaw_max), int(yaw_bins))
+                             m.n_regions, float(yaw_min), float(yaw_max), int(yaw_bins), felt_heights=hs,
+                             outside_height=float(m.region_heights[m.outside_label]))
             return with_scales(st, scales) if not np.all(scales == 1.0) else st
 
         self.stack = _cached(key, felt, build)
@@ -162,7 +165,7 @@ class InfoGain(Method):
             if label == self.felt.goal_label:
                 self._finish("found", found_at=request.point)
                 return label
-            k, goal_faces = self._stack_label(label), None
+            k, goal_faces, dz = self._stack_label(label), None, None
         else:
             if outcome.height is None:
                 self._finish("found", found_at=request.point)
@@ -176,7 +179,8 @@ class InfoGain(Method):
                 # not an edge (an edge's felt height matching it is a coincidence we neglect)
                 k = -2
         try:
-            self.hyp.update(d, k, goal_faces)
+            self.hyp.update(d, k, goal_faces, dz=None if self.base_height_known else dz,
+                            tolerance=self.map.height_tolerance)
         except ValueError:
             self._finish("inconsistent")
             return label
