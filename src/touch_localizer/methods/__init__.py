@@ -39,6 +39,7 @@ REGISTRY = {
     "spiral_registration": "touch_localizer.methods.spiral_registration:SpiralRegistration",
     "random": "touch_localizer.methods.baselines:RandomSearch",
     "spiral": "touch_localizer.methods.baselines:SpiralSearch",
+    "infogain": "touch_localizer.methods.infogain:InfoGain",
 }
 
 #: Method names in a stable order (the paper's methods, then the baselines, then additions).
@@ -59,6 +60,8 @@ def make_method(name: str, region_map, **params) -> Method:
     Unknown names and parameters, and impossible values, raise ValueError naming the valid
     choices.
     """
+    from touch_localizer.methods.infogain import yaw_variant  # issue 6: alg1/probabilistic, unknown yaw
+    name, params = yaw_variant(name, params)
     cls = method_class(name)
     try:
         return cls(region_map, **params)
