@@ -32,8 +32,11 @@ def test_names_and_unknown_method(socket):
     with pytest.raises(ValueError, match="max_touches"):
         make_method("alg1", socket, max_touches=0)
     assert make_method("alg1", socket, yaw_min=0.0, yaw_max=0.0, yaw_bins=1).name == "alg1"
+    # issue 6: alg1 with an unknown yaw runs over position x yaw hypotheses (the paper's
+    # centroid move); a method without yaw hypotheses still refuses a yaw range clearly
+    assert make_method("alg1", socket, yaw_min=-0.1, yaw_max=0.1, yaw_bins=5).done is False
     with pytest.raises(ValueError, match="known yaw"):
-        make_method("alg1", socket, yaw_min=-0.1, yaw_max=0.1, yaw_bins=5)
+        make_method("alg2", socket, yaw_min=-0.1, yaw_max=0.1, yaw_bins=5)
     with pytest.raises(ValueError, match="needs the base height"):
         make_method("alg1", socket, base_height_known=False)
 
