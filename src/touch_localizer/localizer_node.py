@@ -69,6 +69,17 @@ PARAMETERS: dict[str, tuple] = {
 }
 
 
+def _yaw_of(method) -> tuple[float, bool]:
+    """(yaw rad, observable) for SearchState/Result: a method with yaw hypotheses (issue 6)
+    reports its estimate, NaN when the map's symmetry hides the yaw; the others work with
+    the given orientation (yaw 0)."""
+    estimate = getattr(method, "yaw_estimate", None)
+    if estimate is None:
+        return 0.0, True
+    yaw = float(estimate()[0])
+    return (yaw, True) if np.isfinite(yaw) else (0.0, False)
+
+
 class InvalidGoal(ValueError):
     """A goal that cannot be run; the message is the reason given to the caller."""
 
@@ -623,8 +634,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
             st.candidate_area = float(run.method.candidate_area())
             st.last_region = run.touches[-1][2]
             st.base_height_resolved = bool(run.base_known or getattr(run.method, "base_height_resolved", False))
-            st.yaw = float(getattr(run.method, "yaw", 0.0) or 0.0)
-            st.yaw_observable = bool(getattr(run.method, "yaw_observable", True))
+            st.yaw, st.yaw_observable = _yaw_of(run.method)
             feedback = Localize.Feedback(state=st)
             goal_handle.publish_feedback(feedback)
             self._state_pub.publish(st)
@@ -650,8 +660,7 @@ def create_localizer_node(*, context=None, node_name: str = "localizer_node",
                         hole = None
                 if hole is not None:
                     fill_point(res.hole_position.point, hole)
-                res.yaw = float(getattr(run.method, "yaw", 0.0) or 0.0)
-                res.yaw_observable = bool(getattr(run.method, "yaw_observable", True))
+                res.yaw, res.yaw_observable = _yaw_of(run.method)
             line = (f"goal {bytes(goal_handle.goal_id.uuid).hex()}: {message} "
                     f"({res.touches} touches, {res.elapsed:.2f} s)")
             if res.success:   # rclpy: one severity per call site
