@@ -8,7 +8,7 @@ setup.cfg sends the scripts to lib/touch_localization for ``ros2 run``.
 from glob import glob
 import os
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 PACKAGE = 'touch_localization'
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -23,7 +23,10 @@ def files_in(folder):
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=['touch_localizer', 'touch_sim_fr3'],
+    # every subpackage too (touch_localizer.methods): an editable install hides a missing one
+    packages=find_packages(os.path.join(HERE, 'src'),
+                           include=['touch_localizer', 'touch_localizer.*',
+                                    'touch_sim_fr3', 'touch_sim_fr3.*']),
     package_dir={'': 'src'},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
