@@ -65,16 +65,7 @@ def run_sweep(robot, start, approach, max_travel, speed, force_threshold, waypoi
 def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press_force,
            sample_spacing, drop_depth) -> TouchResult:
     ctrl, m, r, dt = robot.ctrl, robot.motion, robot.tip_radius, robot.dt
-    phases = {}
-    t = robot.time
-    ctrl.update_inertia(robot.data.qpos[:7])
-    robot._approach_path(c0, a, R_goal)
-    robot.idle(m.settle_time)
-    robot._do_tare()
-    phases["approach"] = robot.time - t
-    t = robot.time
-    down = robot._descend(c0, a, R_goal, max_travel, speed, force_threshold)
-    phases["descend"] = robot.time - t
+    down, phases = robot._touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
     if down.status != CONTACT:
         t = robot.time
         robot._retract(c0, a, R_goal)

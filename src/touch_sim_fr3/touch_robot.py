@@ -364,22 +364,29 @@ class TouchRobot:
         return res
 
     def _touch(self, start, a, c0, R_goal, max_travel, speed, force_threshold) -> TouchResult:
-        ctrl, m = self.ctrl, self.motion
-        phases = {}
-        t = self.time
-        ctrl.update_inertia(self.data.qpos[:7])
-        self._approach_path(c0, a, R_goal)
-        self.idle(m.settle_time)
-        self._do_tare()
-        phases["approach"] = self.time - t
-        t = self.time
-        result = self._descend(c0, a, R_goal, max_travel, speed, force_threshold)
-        phases["descend"] = self.time - t
+        result, phases = self._touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
         t = self.time
         self._retract(c0, a, R_goal)
         phases["retract"] = self.time - t
         result.phases = phases
         return result
+
+    def _touch_down(self, c0, a, R_goal, max_travel, speed, force_threshold):
+        """Approach stiffly to c0, settle, tare the F/T sensor, then descend compliant until
+        the trigger or max_travel (the first half of a touch and of a sweep).
+
+        Returns (TouchResult of the descent, phases {"approach": s, "descend": s} of sim time)."""
+        phases = {}
+        t = self.time
+        self.ctrl.update_inertia(self.data.qpos[:7])
+        self._approach_path(c0, a, R_goal)
+        self.idle(self.motion.settle_time)
+        self._do_tare()
+        phases["approach"] = self.time - t
+        t = self.time
+        result = self._descend(c0, a, R_goal, max_travel, speed, force_threshold)
+        phases["descend"] = self.time - t
+        return result, phases
 
     def _descend(self, c0, a, R_goal, max_travel, speed, force_threshold) -> TouchResult:
         """Move compliant along the approach until the debounced force trigger or max_travel.
