@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.hypotheses import CandidateSet
-from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
 
 
-class Alg1(Method):
+class Alg1(CandidateSetMethod):
     name = "alg1"
 
     def __init__(self, region_map, **kw):
@@ -42,11 +42,3 @@ class Alg1(Method):
             return np.zeros(2)
         p_e = self.candidates.estimate_cell()
         return self.displacement_of(self._goal_shift_from(p_e))
-
-    def candidate_area(self) -> float:
-        return 0.0 if self.candidates is None else self.candidates.area()
-
-    def candidate_mask(self) -> np.ndarray:
-        if self.candidates is None:
-            return np.ones(self.felt.shape, dtype=bool)
-        return self.candidates.mask()

@@ -28,10 +28,10 @@ import numpy as np
 
 from touch_localizer.felt_map import EDGE
 from touch_localizer.hypotheses import CandidateSet
-from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
 
 
-class Alg2(Method):
+class Alg2(CandidateSetMethod):
     name = "alg2"
     works_without_base_height = True
     #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
@@ -110,14 +110,6 @@ class Alg2(Method):
         if self.candidates is None or len(self.candidates) == 0:
             return np.zeros(2)
         return self.displacement_of(self._goal_shift_from(self.candidates.estimate_cell()))
-
-    def candidate_area(self) -> float:
-        return 0.0 if self.candidates is None else self.candidates.area()
-
-    def candidate_mask(self) -> np.ndarray:
-        if self.candidates is None:
-            return np.ones(self.felt.shape, dtype=bool)
-        return self.candidates.mask()
 
 
 def _common(labels: np.ndarray) -> int:

@@ -233,3 +233,19 @@ def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
             raise ValueError("sweep outcome samples must be finite")
         outcome = TouchOutcome(outcome.height, pts, hs, bool(outcome.dropped), outcome.point)
     return outcome
+
+
+class CandidateSetMethod(Method):
+    """A method whose belief is a deterministic set S of first-touch cells in
+    ``self.candidates`` (a :class:`~touch_localizer.hypotheses.CandidateSet`, None before the
+    first touch): Algorithm 1 and Algorithm 2 (paper, Sec. 3.1-3.2)."""
+
+    candidates = None
+
+    def candidate_area(self) -> float:
+        return 0.0 if self.candidates is None else self.candidates.area()
+
+    def candidate_mask(self) -> np.ndarray:
+        if self.candidates is None:
+            return np.ones(self.felt.shape, dtype=bool)
+        return self.candidates.mask()
