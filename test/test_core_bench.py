@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from touch_localizer import bench_cli
-from touch_localizer.bench import OracleKnobs, information_bound, run_trial
+from touch_localizer.bench import OracleKnobs, information_bound, run_trial, tree_bound
 from touch_localizer.methods import TouchRequest
 from touch_localizer.oracle import TouchOracle
 from touch_localizer.region_map import load_map
@@ -40,6 +40,8 @@ def test_bench_json_schema_and_plots(tmp_path, capsys):
         assert r["touches_max"] == max(t["touches"] for t in r["per_trial"])
         assert r["success_rate"] == 1.0
     assert doc["bound_touches"] == pytest.approx(information_bound(load_map("audio_socket")))
+    assert doc["bound_touches"] < doc["tree_bound_touches"] == pytest.approx(tree_bound(load_map("audio_socket")))
+    assert "decision-tree bound" in text
     assert (plots / "found_vs_touches.png").stat().st_size > 0
     assert (plots / "search_region_alg1.png").stat().st_size > 0
 

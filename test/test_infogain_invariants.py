@@ -42,7 +42,7 @@ def test_registered():
 
 @pytest.mark.parametrize("name", ["audio_socket", "stepped_block"])
 @pytest.mark.parametrize("params", [{}, {"belief": "probabilistic"}, {"base_height_known": False},
-                                    {"policy": "centroid"}])
+                                    {"policy": "centroid"}, {"lookahead": 2}])
 def test_noise_free_truth_kept_and_found(small_maps, name, params):
     m = small_maps[name]
     touches = []

@@ -146,6 +146,15 @@ def information_bound(region_map: RegionMap) -> float:
     return math.log(h * w / goal) / math.log(k) if k > 1 else float("inf")
 
 
+def tree_bound(region_map: RegionMap) -> float:
+    """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
+    unlike :func:`information_bound`, it knows that one touch lands in the goal for at
+    most G hypotheses and reads label k for at most label k's area."""
+    from touch_localizer.decision_tree_bound import decision_tree_bound
+    felt = region_map.felt()
+    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
+
+
 def versions() -> dict:
     import scipy
 

@@ -86,7 +86,7 @@ def main(argv=None) -> int:
 def _run(args) -> int:
     from tqdm import tqdm
 
-    from touch_localizer.bench import (OracleKnobs, base_height_known_for, information_bound,
+    from touch_localizer.bench import (OracleKnobs, base_height_known_for, information_bound, tree_bound,
                                        run_trial, summarise, versions)
     from touch_localizer.methods import make_method
     from touch_localizer.region_map import load_map
@@ -138,10 +138,11 @@ def _run(args) -> int:
 
     summary = {m: summarise(r) for m, r in results.items()}
     bound = information_bound(region_map)
-    print(format_table(region_map.name, args.trials, bound, summary))
+    tbound = tree_bound(region_map)
+    print(format_table(region_map.name, args.trials, bound, summary, tbound))
 
     doc = {"map": region_map.name, "trials": args.trials, "seed": args.seed,
-           "bound_touches": bound, "results": summary,
+           "bound_touches": bound, "tree_bound_touches": tbound, "results": summary,
            "params": {"methods": params, "method_of_row": kind, "true_yaw_deg": args.true_yaw,
                       "max_touches": args.max_touches,
                       "initial_error": args.initial_error,
@@ -169,16 +170,22 @@ def _run(args) -> int:
     return 0
 
 
-def format_table(map_name, trials, bound, summary) -> str:
+def format_table(map_name, trials, bound, summary, tree=None) -> str:
     head = (f"map {map_name}: {trials} trials per method; information bound "
             f"{bound:.2f} touches (log(hypotheses/goal cells)/log(outcomes))")
-    cols = ("method", "success", "touches mean", "std", "max", "vs bound", "upd p50 ms",
-            "upd p95 ms", "dec p50 ms", "path m")
+    if tree is not None:
+        head += (f"\ndecision-tree bound {tree:.2f} touches (no noise-free search averages fewer: "
+                 f"a touch lands in the goal for at most its area, in a label for at most that "
+                 f"label's area)")
+    cols = ("method", "success", "touches mean", "std", "max", "vs bound") + \
+        (("vs tree",) if tree is not None else ()) + ("upd p50 ms", "upd p95 ms", "dec p50 ms", "path m")
     rows = [cols]
     for m, s in summary.items():
         rows.append((m, f"{100 * s['success_rate']:.1f} %", f"{s['touches_mean']:.2f}",
                      f"{s['touches_std']:.2f}", str(s["touches_max"]),
-                     f"{s['touches_mean'] / bound:.2f} x", f"{s['update_ms_p50']:.3f}",
+                     f"{s['touches_mean'] / bound:.2f} x")
+                    + ((f"{s['touches_mean'] / tree:.2f} x",) if tree is not None else ())
+                    + (f"{s['update_ms_p50']:.3f}",
                      f"{s['update_ms_p95']:.3f}", f"{s.get('decide_ms_p50', 0.0):.1f}",
                      f"{s['path_length_mean']:.3f}"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(cols))]

@@ -127,8 +127,13 @@ class InfoGainPlanner:
         # first touch p0 (anywhere inside q) reaches, so noise-free the truth is never lost
         return np.rint(np.concatenate(out))
 
-    def score(self, sample: ei.HypothesisSample, cands: np.ndarray) -> ei.CandidateScores:
+    def score(self, sample: ei.HypothesisSample, cands: np.ndarray,
+              cover: np.ndarray | None = None) -> ei.CandidateScores:
+        """Exact scores of ``cands`` on ``sample``; cover: the sample's columns of the cover
+        matrix (default: the one built for the whole sample in :meth:`propose`)."""
         st = self.b.stack
+        if cover is None:
+            cover = self._cover
         L = ei.outcome_likelihoods(st.labels, st.outside_label, self.b.table.outcome_of,
                                    self.b.table.n_outcomes, sample, cands, self.plan_s, self.plan_w,
                                    st.bin_scale)
@@ -139,7 +144,7 @@ class InfoGainPlanner:
             bs = self.block_cells
             block = (r // bs) * (W // bs + 1) + c // bs
         return ei.score_candidates(L, sample, self.goal_outcomes, self.log_goal_cells, self.log_branching, block,
-                                   self._cover, self.b.table.goal_reads_as)
+                                   cover, self.b.table.goal_reads_as)
 
     def cover_matrix(self, sample: ei.HypothesisSample) -> np.ndarray | None:
         """(T, N) which sampled hypotheses a goal move aimed by each of T test hypotheses
@@ -180,7 +185,8 @@ class InfoGainPlanner:
                 likely = np.argsort(sub.neg_log_p, kind="stable")[:8]
                 rc = np.stack(np.divmod(sub.flat[likely] % HW, W), axis=1).astype(float)
                 moves = tc.goal_moves(st.goal_rc, rc) / st.bin_scale[sub.flat[likely] // HW][:, None]
-                sc = self.score(sub, np.concatenate([pool, np.rint(moves)]))
+                sub_cover = None if self._cover is None else self._cover[:, keep]
+                sc = self.score(sub, np.concatenate([pool, np.rint(moves)]), sub_cover)
                 out[t] += p[k] * (1.0 + sc.cost.min())
         return out
 

@@ -143,7 +143,7 @@ def cmd_info(args) -> int:
 
 
 def summary(m) -> str:
-    from touch_localizer.bench import information_bound
+    from touch_localizer.bench import information_bound, tree_bound
     from touch_localizer.felt_map import EDGE
     felt = m.felt()
     h, w = m.shape
@@ -167,6 +167,8 @@ def summary(m) -> str:
                  (f", grown by {m.goal_grown_by * 1e3:g} mm" if m.goal_grown_by else ""))
     lines.append(f"  information bound: {information_bound(m):.2f} touches "
                  f"({felt.n_outcomes()} outcomes)")
+    lines.append(f"  decision-tree bound: {tree_bound(m):.2f} touches (no noise-free search "
+                 f"averages fewer)")
     return "\n".join(line for line in lines if line)
 
 

@@ -97,13 +97,37 @@ class StackBelief:
 
     def dense_likelihood(self, disp_cells: np.ndarray, outcome: int,
                          goal_faces: np.ndarray | None = None) -> np.ndarray:
-        """(Y, H, W) likelihood of every hypothesis, by shifting whole label planes (one
-        slice copy per bin and scale instead of a gather per hypothesis); same values as
-        :meth:`likelihood`."""
+        """(Y, H, W) likelihood of every hypothesis, by shifting whole planes (one slice
+        operation per bin and distinct integer shift instead of a gather per hypothesis);
+        same values as :meth:`likelihood`.
+
+        With the base height known the outcome class depends on the touched label only, so
+        each bin's plane of "label gives this outcome" is built once and its shifted copies
+        are summed with the scale weights (scales that round to the same shift merged):
+        about 0.1 ms per shift on 400 x 400, which keeps the probabilistic belief over 36 yaw
+        bins x 20 scales near 0.1 s per touch.
+        """
         labels = self.stack.labels
         Y, H, W = labels.shape
-        out = np.zeros((Y, H, W))
         d = np.asarray(disp_cells, float)
+        oc = self.table.outcome_of
+        if goal_faces is None and np.all(oc == oc[:1]):
+            lut = oc[0, : self.stack.n_labels] == outcome       # (labels,) bool
+            off = float(lut[self.stack.outside_label])    # what a touch off the canvas gives
+            out = np.empty((Y, H, W))
+            for y in range(Y):  # bins x distinct shifts (a few hundred whole-plane ops)
+                ok = lut[labels[y]] - off
+                shifts = np.rint(d[None, :] * self.scales[:, None] * self.stack.bin_scale[y]).astype(int)
+                uniq, inv = np.unique(shifts, axis=0, return_inverse=True)
+                wts = np.bincount(inv.reshape(-1), weights=self.scale_weights, minlength=len(uniq))
+                acc = out[y]
+                acc.fill(off * self.scale_weights.sum())
+                for (di, dj), w in zip(uniq, wts):
+                    if abs(di) < H and abs(dj) < W:
+                        acc[max(0, -di):H - max(0, di), max(0, -dj):W - max(0, dj)] += \
+                            w * ok[max(0, di):H - max(0, -di), max(0, dj):W - max(0, -dj)]
+            return out
+        out = np.zeros((Y, H, W))
         for y in range(Y):  # loop over bins and scales (a few dozen), each a whole-plane op
             face = labels[y]
             for s, w in zip(self.scales, self.scale_weights):
@@ -112,7 +136,7 @@ class StackBelief:
                 if abs(di) < H and abs(dj) < W:
                     touched[max(0, -di):H - max(0, di), max(0, -dj):W - max(0, dj)] = \
                         face[max(0, di):H - max(0, -di), max(0, dj):W - max(0, -dj)]
-                ok = self.table.outcome_of[face, touched] == outcome
+                ok = oc[face, touched] == outcome
                 if goal_faces is not None:
                     ok |= (touched == self.stack.goal_label) & goal_faces[face]
                 out[y] += w * ok
@@ -144,7 +168,7 @@ class StackBelief:
         support = self.support
         if dz is not None and self.stack.heights is not None:
             lik = self.height_likelihood(support, disp_cells, dz, tolerance)
-        elif support.size * 8 > self.belief.size:   # a large support: whole-plane shifts
+        elif support.size * 40 > self.belief.size:   # a large support: whole-plane shifts (a gather costs ~20 x a slice op per cell)
             lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
         else:
             lik = self.likelihood(support, disp_cells, outcome, goal_faces)
