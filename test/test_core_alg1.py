@@ -48,7 +48,7 @@ def test_first_proposal_is_zero_and_found_in_hole(socket):
     assert m.propose() is r            # idempotent until update
     m.update(r, TouchOutcome(height=0.002))   # hole bottom
     assert m.done and m.found and m.touches == 1
-    assert np.array_equal(m.estimate(), [0.0, 0.0])
+    assert np.allclose(m.estimate(), [0.0, 0.0], rtol=0, atol=1e-12)  # survivors: the goal, centred
 
 
 def test_bad_outcome_changes_nothing(socket):
@@ -80,10 +80,30 @@ def test_alg1_noise_free_finds_hole_truth_kept_and_set_shrinks(socket, seed):
         areas.append(m.candidate_area())
     assert m.found and o.in_goal and m.status == "found"
     assert all(b < a for a, b in zip(areas, areas[1:-1])), "S must shrink strictly"
-    # the estimate is the displacement of the touch that entered the hole
-    assert np.allclose(m.estimate(), m.history[-1].request.point)
+    # the estimate is the survivors' mean hole: every survivor's hole, the truth's too, lies
+    # within the felt goal's radius (1.25 mm) of the touch that entered it, so the mean does
     hole = socket.goal_centroid() - p0
+    r_goal = np.sqrt(socket.felt().goal_area() / np.pi) + socket.resolution
+    assert np.linalg.norm(m.estimate() - m.history[-1].request.point) <= r_goal
     assert np.linalg.norm(m.estimate() - hole) < 0.00175
+
+
+def test_hole_estimate_beats_the_entering_touch_point(socket):
+    # noise-free the truth is uniform over the survivors, so their mean is closer to it on
+    # average than the touch that happened to enter the hole (measured 0.50 vs 0.69 mm)
+    err_mean, err_touch = [], []
+    for seed in range(40):
+        rng = np.random.default_rng([11, seed])
+        p0 = draw_first_touch(socket, rng)
+        m = make_method("alg1", socket, max_touches=200)
+        o = TouchOracle(socket, p0, rng=rng)
+        while not m.done:
+            r = m.propose()
+            m.update(r, o.execute(r))
+        hole = socket.goal_centroid() - p0
+        err_mean.append(np.linalg.norm(m.estimate() - hole))
+        err_touch.append(np.linalg.norm(m.history[-1].request.point - hole))
+    assert np.mean(err_mean) < 0.9 * np.mean(err_touch)
 
 
 def test_inconsistent_reading_is_the_edge_class_not_a_crash(socket):

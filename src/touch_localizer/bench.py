@@ -45,6 +45,7 @@ class TrialResult:
     update_s: list = field(default_factory=list)
     propose_s: list = field(default_factory=list)
     p0: np.ndarray | None = None
+    hole_error: float | None = None  # m: reported hole position vs the true one (found trials)
     masks: list | None = None        # per touch (H, W) candidate masks, when recorded
     executed: list | None = None     # per request (M, 2) true positions, map frame
 
@@ -97,9 +98,14 @@ def run_trial(name: str, region_map: RegionMap, seed: int, index: int, *,
         times.append(time.perf_counter() - t)
         if record:
             masks.append(method.candidate_mask())
+    hole_error = None
+    if method.found:
+        # the commanded displacement (from the first touch) that reaches the true hole centre
+        true_hole = (region_map.goal_centroid() - p_oracle) / knobs.displacement_scale
+        hole_error = float(np.linalg.norm(method.estimate() - true_hole))
     return TrialResult(touches=method.touches, success=bool(method.found and oracle.in_goal),
                        status=method.status, path_length=oracle.path_length, update_s=times,
-                       propose_s=ptimes,
+                       propose_s=ptimes, hole_error=hole_error,
                        p0=p0, masks=masks, executed=oracle.executed if record else None)
 
 
@@ -112,6 +118,7 @@ def summarise(results: list) -> dict:
     pr = np.concatenate([np.asarray(r.propose_s) for r in results]) * 1e3
     dec = np.concatenate([np.asarray(r.update_s)[:-1] + np.asarray(r.propose_s)[1:]
                           for r in results if len(r.update_s) > 1] or [np.zeros(0)]) * 1e3
+    err = np.array([r.hole_error for r in results if r.success and r.hole_error is not None])
     statuses = {}
     for r in results:
         statuses[r.status] = statuses.get(r.status, 0) + 1
@@ -126,10 +133,15 @@ def summarise(results: list) -> dict:
         "decide_ms_p50": float(np.median(dec)) if dec.size else 0.0,
         "decide_ms_p95": float(np.percentile(dec, 95)) if dec.size else 0.0,
         "path_length_mean": float(np.mean([r.path_length for r in results])),
+        # how far the reported hole position is from the true centre (successful trials)
+        "hole_error_mean": float(err.mean()) if err.size else None,
+        "hole_error_p95": float(np.percentile(err, 95)) if err.size else None,
         "touches_mean_successful": float(t[ok].mean()) if ok.any() else None,
         "status_counts": statuses,
         "per_trial": [{"touches": int(r.touches), "success": bool(r.success),
-                       "path_length": round(float(r.path_length), 6)} for r in results],
+                       "path_length": round(float(r.path_length), 6),
+                       "hole_error": None if r.hole_error is None else round(r.hole_error, 7)}
+                      for r in results],
     }
 
 

@@ -32,7 +32,8 @@ class Alg1(CandidateSetMethod):
         else:                                             # step 4
             self.candidates.keep_consistent(shift, label)
         if label == self.felt.goal_label:
-            self._finish("found", found_at=request.point)
+            self._finish("found", found_at=self._hole_of_cells(self.candidates.cells(),
+                                                               fallback=request.point))
         elif len(self.candidates) == 0:
             self._finish("inconsistent")
         return label

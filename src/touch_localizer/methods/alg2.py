@@ -101,7 +101,10 @@ class Alg2(CandidateSetMethod):
         if np.all(here == goal) or aimed_hit or lab == goal:
             if self.base is None:
                 self.base = float(np.mean(offsets))
-            self._finish("found", found_at=request.point)
+            cells = self.candidates.cells()
+            in_goal = here == goal
+            self._finish("found", found_at=self._hole_of_cells(cells[in_goal] if in_goal.any() else cells,
+                                                               fallback=request.point))
             return goal
         return lab
 

@@ -204,6 +204,20 @@ class Method:
         s = np.asarray(shift, dtype=float)
         return s[..., ::-1] * self.map.resolution
 
+    def _hole_of_cells(self, cells, weights=None, fallback=None) -> np.ndarray:
+        """(2,) m: the hole position relative to the first touch predicted by first-touch
+        hypotheses ``cells`` (N, 2) [row, col], averaged with ``weights``: goal centroid
+        minus the cell's centre. Reported once the hole is found: noise-free the truth is
+        uniform over the survivors, so their mean has the least expected squared error,
+        where the touch that entered the hole can be a goal radius from the centre.
+        ``fallback`` (2,) m when there is no survivor."""
+        cells = np.asarray(cells).reshape(-1, 2)
+        w = None if weights is None else np.asarray(weights, float).reshape(-1)
+        if len(cells) == 0 or (w is not None and not w.sum() > 0):
+            return np.asarray(fallback, float)
+        xy = self.map.xy_of_cells(cells)
+        return self.map.goal_centroid() - np.average(xy, axis=0, weights=w)
+
     def _goal_shift_from(self, cell) -> np.ndarray:
         """Cell shift from hypothesis ``cell`` to the goal target p_g (Alg. 1 step 3)."""
         return self.felt.goal_target_cell() - np.asarray(cell)

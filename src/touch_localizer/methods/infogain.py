@@ -28,6 +28,7 @@ from collections import OrderedDict
 import numpy as np
 
 from touch_localizer import decision_stopping as ds
+from touch_localizer.expected_information import touched_labels
 from touch_localizer.felt_map import EDGE
 from touch_localizer.height_outcomes import outcome_table
 from touch_localizer.infogain import InfoGainPlanner, planner_statics
@@ -118,6 +119,7 @@ class InfoGain(Method):
         self.goal_target = ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc,
                                            m.resolution, None) if not self.base_height_known else None
         self._h0 = None
+        self._goal_ind = None       # (Y, H, W) uint8 goal indicator, built when the hole is found
         self._ambiguous = []        # unknown base: touches that were probably in the hole
         # argmax policy: aims already tried (cells), skipped within half the goal's radius
         self._tried = []
@@ -163,12 +165,12 @@ class InfoGain(Method):
             return label
         if self.base_height_known:
             if label == self.felt.goal_label:
-                self._finish("found", found_at=request.point)
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
                 return label
             k, goal_faces, dz = self._stack_label(label), None, None
         else:
             if outcome.height is None:
-                self._finish("found", found_at=request.point)
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
                 return label
             z = self.map.region_heights
             k = self.table.classify(outcome.height, self._h0, z, self.map.height_tolerance)
@@ -195,10 +197,34 @@ class InfoGain(Method):
             # touch, the more likely explanation is accepted at the second identical touch.
             repeat = any(np.abs(np.asarray(t) - d).max() < 1.0 for t in self._ambiguous)
             if gm >= 1.0 - self.planner.epsilon - 1e-12 or (gm >= 0.5 and repeat):
-                self._finish("found", found_at=request.point)
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
             elif gm >= 0.5:
                 self._ambiguous.append(d)
         return label
+
+    def _hole_estimate(self, d: np.ndarray, fallback) -> np.ndarray:
+        """(2,) m: the hole position relative to the first touch once a touch at d (cells)
+        entered it: the mean hole of the survivors whose touch at d lands in the goal,
+        weighted by their mass and by the chance (over the displacement scales) that it
+        does; probabilistic: only hypotheses within 1 % of the best weight (a contradicted
+        one keeps the floor's weight). See ``Method._hole_of_cells``."""
+        st = self.stack
+        if self._goal_ind is None:
+            self._goal_ind = (st.labels == st.goal_label).astype(np.uint8)
+        disp = np.asarray(d, float)[None, :] * self.hyp.scales[:, None]
+        hit = touched_labels(self._goal_ind, 0, self.hyp.support, disp, st.bin_scale)  # (S, N)
+        w = self.hyp.mass * (self.hyp.scale_weights @ hit)
+        if not w.max(initial=0.0) > 0:
+            return np.asarray(fallback, float)
+        keep = w >= (1e-2 * w.max() if self.hyp.probabilistic else 0.0)
+        keep &= w > 0
+        flat = self.hyp.support[keep]
+        HW, W = st.shape[1] * st.shape[2], st.shape[2]
+        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
+        moves = (st.goal_rc - rc) / st.bin_scale[flat // HW][:, None]
+        # the stack pivots on the goal target cell; the hole is the goal's centroid
+        return st.cells_to_disp(np.average(moves, axis=0, weights=w[keep])) + \
+            (self.map.goal_centroid() - st.goal_xy)
 
     def _estimate(self) -> np.ndarray:
         if self.hyp.belief is None:

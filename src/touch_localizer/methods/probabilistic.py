@@ -81,6 +81,10 @@ class Probabilistic(Method):
         if not self.observe_at(request.point, label):
             self._finish("inconsistent")
         elif label == self.felt.goal_label:
+            # the touch point itself: the posterior mean of the hole (as alg1 / infogain
+            # report) was measured worse here (0.71 vs 0.70 mm noise-free, 0.90 vs 0.67 mm at
+            # displacement scale 1.2), the per-touch length model cannot explain a systematic
+            # scale error, so its survivors are biased
             self._finish("found", found_at=request.point)
         return label
 
