@@ -103,3 +103,7 @@ def test_dense_and_sparse_likelihoods_agree():
         for k in range(table.n_outcomes):
             dense = b.dense_likelihood(np.array(d), k).reshape(-1)
             assert np.allclose(dense, b.likelihood(flat, np.array(d), k))
+            # the general path (per-face classes, goal landings that read as a face)
+            gf = np.array([True, False, False, True, False][: st.n_labels])
+            dense = b.dense_likelihood(np.array(d), k, gf).reshape(-1)
+            assert np.allclose(dense, b.likelihood(flat, np.array(d), k, gf))
