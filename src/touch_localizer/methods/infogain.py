@@ -204,10 +204,13 @@ class InfoGain(Method):
 
     def _hole_estimate(self, d: np.ndarray, fallback) -> np.ndarray:
         """(2,) m: the hole position relative to the first touch once a touch at d (cells)
-        entered it: the mean hole of the survivors whose touch at d lands in the goal,
-        weighted by their mass and by the chance (over the displacement scales) that it
-        does; probabilistic: only hypotheses within 1 % of the best weight (a contradicted
-        one keeps the floor's weight). See ``Method._hole_of_cells``."""
+        entered it: the mean hole of the survivors whose touch at d lands in the goal (see
+        ``Method._hole_of_cells``). A probabilistic belief reports the touch point instead, as
+        the core probabilistic method does: its per-touch length model spreads the survivors
+        over +-25 % of the displacement (hole errors of 2-4 mm were measured in the long
+        trials of the unknown-yaw benchmark)."""
+        if self.hyp.probabilistic:
+            return np.asarray(fallback, float)
         st = self.stack
         if self._goal_ind is None:
             self._goal_ind = (st.labels == st.goal_label).astype(np.uint8)
@@ -216,8 +219,7 @@ class InfoGain(Method):
         w = self.hyp.mass * (self.hyp.scale_weights @ hit)
         if not w.max(initial=0.0) > 0:
             return np.asarray(fallback, float)
-        keep = w >= (1e-2 * w.max() if self.hyp.probabilistic else 0.0)
-        keep &= w > 0
+        keep = w > 0
         flat = self.hyp.support[keep]
         HW, W = st.shape[1] * st.shape[2], st.shape[2]
         rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
