@@ -99,8 +99,12 @@ def main(argv=None) -> int:
                         continue
                     if not client.wait_for_server(timeout=10.0):
                         raise RuntimeError("no localizer server")
+                    # the method's own randomness seeded as touch-bench's trial k, so each run
+                    # is the oracle trial k played by the sim
+                    mseed = int(np.random.default_rng([args.seed, k, 2]).integers(2 ** 31))
                     goal = make_goal(args.map, method, GUESS, base_height=BASE,
-                                     max_touches=args.max_touches, touch_timeout=args.touch_timeout)
+                                     max_touches=args.max_touches, touch_timeout=args.touch_timeout,
+                                     method_params={"seed": mseed})
                     t0 = time.monotonic()
                     if not client.send_goal(goal):
                         raise RuntimeError("goal rejected")
