@@ -103,9 +103,9 @@ class StackBelief:
 
         With the base height known the outcome class depends on the touched label only, so
         each bin's plane of "label gives this outcome" is built once and its shifted copies
-        are summed with the scale weights (scales that round to the same shift merged):
-        about 0.1 ms per shift on 400 x 400, which keeps the probabilistic belief over 36 yaw
-        bins x 20 scales near 0.1 s per touch.
+        are summed with the scale weights (scales that round to the same shift merged).
+        Measured on stepped_block with 36 yaw bins x 20 scales: 0.29-0.36 s per touch, 2.6 x
+        faster than shifting the label planes per scale and classifying each copy.
         """
         labels = self.stack.labels
         Y, H, W = labels.shape
