@@ -170,24 +170,20 @@ def _run(args) -> int:
     return 0
 
 
-def format_table(map_name, trials, bound, summary, tree=None) -> str:
+def format_table(map_name, trials, bound, summary, tree) -> str:
     head = (f"map {map_name}: {trials} trials per method; information bound "
-            f"{bound:.2f} touches (log(hypotheses/goal cells)/log(outcomes))")
-    if tree is not None:
-        head += (f"\ndecision-tree bound {tree:.2f} touches (no noise-free search averages fewer: "
-                 f"a touch lands in the goal for at most its area, in a label for at most that "
-                 f"label's area)")
-    cols = ("method", "success", "touches mean", "std", "max", "vs bound") + \
-        (("vs tree",) if tree is not None else ()) + ("upd p50 ms", "upd p95 ms", "dec p50 ms", "path m",
-                                                             "hole err mm")
+            f"{bound:.2f} touches (log(hypotheses/goal cells)/log(outcomes))\n"
+            f"decision-tree bound {tree:.2f} touches (no noise-free search averages fewer: "
+            f"a touch lands in the goal for at most its area, in a label for at most that "
+            f"label's area)")
+    cols = ("method", "success", "touches mean", "std", "max", "vs bound", "vs tree", "upd p50 ms",
+            "upd p95 ms", "dec p50 ms", "path m", "hole err mm")
     rows = [cols]
     for m, s in summary.items():
         rows.append((m, f"{100 * s['success_rate']:.1f} %", f"{s['touches_mean']:.2f}",
                      f"{s['touches_std']:.2f}", str(s["touches_max"]),
-                     f"{s['touches_mean'] / bound:.2f} x")
-                    + ((f"{s['touches_mean'] / tree:.2f} x",) if tree is not None else ())
-                    + (f"{s['update_ms_p50']:.3f}",
-                     f"{s['update_ms_p95']:.3f}", f"{s.get('decide_ms_p50', 0.0):.1f}",
+                     f"{s['touches_mean'] / bound:.2f} x", f"{s['touches_mean'] / tree:.2f} x",
+                     f"{s['update_ms_p50']:.3f}", f"{s['update_ms_p95']:.3f}", f"{s.get('decide_ms_p50', 0.0):.1f}",
                      f"{s['path_length_mean']:.3f}",
                      "-" if s.get("hole_error_mean") is None else f"{1e3 * s['hole_error_mean']:.2f}"))
     widths = [max(len(r[i]) for r in rows) for i in range(len(cols))]

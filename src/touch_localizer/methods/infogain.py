@@ -214,18 +214,17 @@ class InfoGain(Method):
         st = self.stack
         if self._goal_ind is None:
             self._goal_ind = (st.labels == st.goal_label).astype(np.uint8)
-        disp = np.asarray(d, float)[None, :] * self.hyp.scales[:, None]
-        hit = touched_labels(self._goal_ind, 0, self.hyp.support, disp, st.bin_scale)  # (S, N)
-        w = self.hyp.mass * (self.hyp.scale_weights @ hit)
-        if not w.max(initial=0.0) > 0:
+        hit = touched_labels(self._goal_ind, 0, self.hyp.support, np.asarray(d, float),
+                             st.bin_scale)  # (N,): 1 where the touch at d lands in the goal
+        keep = hit > 0
+        if not keep.any():
             return np.asarray(fallback, float)
-        keep = w > 0
         flat = self.hyp.support[keep]
         HW, W = st.shape[1] * st.shape[2], st.shape[2]
         rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
         moves = (st.goal_rc - rc) / st.bin_scale[flat // HW][:, None]
         # the stack pivots on the goal target cell; the hole is the goal's centroid
-        return st.cells_to_disp(np.average(moves, axis=0, weights=w[keep])) + \
+        return st.cells_to_disp(np.average(moves, axis=0, weights=self.hyp.mass[keep])) + \
             (self.map.goal_centroid() - st.goal_xy)
 
     def _estimate(self) -> np.ndarray:
