@@ -45,14 +45,14 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'localizer_node = touch_localizer.localizer_node:main',
-            'sim_node = touch_sim_fr3.sim_node:main',
-            'touch-map = touch_localizer.map_cli:main',
-            'touch-bench = touch_localizer.bench_cli:main',
+            'localizer_node = touch_localizer.ros.localizer_node:main',
+            'sim_node = touch_sim_fr3.ros.sim_node:main',
+            'touch-map = touch_localizer.cli.map:main',
+            'touch-bench = touch_localizer.cli.bench:main',
             'touch-sim-bench = touch_sim_fr3.bench_cli:main',
-            'touch-localize = touch_localizer.localize_cli:main',
-            'touch-record = touch_localizer.recorder:main',
-            'touch-replay = touch_localizer.replay_cli:main',
+            'touch-localize = touch_localizer.ros.localize_cli:main',
+            'touch-record = touch_localizer.ros.recorder:main',
+            'touch-replay = touch_localizer.cli.replay:main',
         ],
     },
 )

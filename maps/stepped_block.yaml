@@ -2,7 +2,7 @@ format: touch_map/1
 name: stepped_block
 description: 'synthetic stepped block: panel, plate (+3 mm), step (+6 mm), round boss (+9 mm) and a 4
   mm hole (bottom +1.5 mm) off the map centre'
-source: 'Synthetic (touch_localizer.synthetic_maps.stepped_block): a test part with more faces than the
+source: 'Synthetic (touch_localizer.mapping.synthetic.stepped_block): a test part with more faces than the
   audio socket; plate 30 x 24 mm, step 15 x 15 mm, boss 8 mm diameter at (-8, -5) mm, hole 4 mm diameter
   at (7, 5) mm.'
 resolution: 0.0001

@@ -8,7 +8,7 @@
 # Starts the recorder (touch-record), the sim (sim_node) and the localizer (localizer_node) in
 # the background as console scripts -- what `ros2 run touch_localization <exe>` runs -- then
 # sends one Localize goal with touch-localize. The sim places the object so that the
-# localizer's initial guess lands on a map point drawn from --seed (touch_localizer.trials,
+# localizer's initial guess lands on a map point drawn from --seed (touch_localizer.core.trials,
 # the same draw as touch-bench). Prints every touch and the result (touches, success,
 # localization error in mm against the sim's ground truth, wall time), stops everything it
 # started, and leaves the MCAP recording, the result and a summary in the output folder.

@@ -7,7 +7,7 @@
 #   scripts/run_localizer.sh                                   # config/localizer.yaml
 #   scripts/run_localizer.sh config/localizer.yaml -p force_threshold:=5.0
 #
-# Then send goals with touch-localize (or the Python client, touch_localizer.client).
+# Then send goals with touch-localize (or the Python client, touch_localizer.ros.client).
 # Discovery stays on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless you set it;
 # set ROS_DOMAIN_ID to keep runs apart. Stop with Ctrl-C (or SIGTERM).
 set -euo pipefail

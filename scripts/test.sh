@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Run the test suite: sets up the environment when needed (scripts/setup.sh), then pytest.
+# Run the test suite: sets up the environment when needed (scripts/setup.sh), runs ruff
+# (check and format --check, failing on any finding), then pytest.
 #   scripts/test.sh                  every test in test/ except those marked slow
 #   scripts/test.sh -m slow          only the slow ones;  scripts/test.sh -m ""  all of them
 #   scripts/test.sh test/test_x.py -k name -x    any pytest arguments
@@ -25,6 +26,10 @@ for a in "$@"; do
 done
 [[ $have_path == 1 ]] || args+=("$REPO/test")
 cd "$REPO"
+
+# Lint and format first: any finding fails the run (configuration: ruff.toml).
+ruff check src test
+ruff format --check src test
 
 set +e
 python -m pytest -m "not slow" -ra "${args[@]}"

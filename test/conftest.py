@@ -8,6 +8,7 @@
 - ``rclpy_context`` fixture: a fresh rclpy Context on that domain, shut down afterwards.
 - ``spin_until`` fixture: ``spin_until(executor, predicate, timeout)`` spins with a deadline.
 """
+
 import fcntl
 import os
 import tempfile
@@ -16,8 +17,8 @@ import time
 import pytest
 
 # Discovery stays on this machine for the test process and everything it starts.
-os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 
 # With LOCALHOST discovery on Linux, ROS_DOMAIN_ID must be in 0..101; 0 is the default
 # every stray process uses, so tests take 1..101.
@@ -25,7 +26,9 @@ _DOMAIN_MIN, _DOMAIN_MAX = 1, 101
 
 
 def pytest_configure(config):
-    config.addinivalue_line('markers', 'slow: takes more than about a minute; excluded by scripts/test.sh by default')
+    config.addinivalue_line(
+        "markers", "slow: takes more than about a minute; excluded by scripts/test.sh by default"
+    )
 
 
 def claim_ros_domain_id():
@@ -35,13 +38,13 @@ def claim_ros_domain_id():
     the temp dir keeps them from sharing a domain, so their topics never mix. The lock is
     released by ``release()`` or when the process ends.
     """
-    lock_dir = os.path.join(tempfile.gettempdir(), 'touch-ros-domain-locks')
+    lock_dir = os.path.join(tempfile.gettempdir(), "touch-ros-domain-locks")
     os.makedirs(lock_dir, exist_ok=True)
     span = _DOMAIN_MAX - _DOMAIN_MIN + 1
     start = os.getpid() % span
     for k in range(span):
         domain = _DOMAIN_MIN + (start + k) % span
-        fd = os.open(os.path.join(lock_dir, f'{domain}.lock'), os.O_CREAT | os.O_RDWR, 0o666)
+        fd = os.open(os.path.join(lock_dir, f"{domain}.lock"), os.O_CREAT | os.O_RDWR, 0o666)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -51,8 +54,11 @@ def claim_ros_domain_id():
         def release(fd=fd):
             fcntl.flock(fd, fcntl.LOCK_UN)
             os.close(fd)
+
         return domain, release
-    raise RuntimeError(f'all ROS domain ids {_DOMAIN_MIN}..{_DOMAIN_MAX} are held by other test processes')
+    raise RuntimeError(
+        f"all ROS domain ids {_DOMAIN_MIN}..{_DOMAIN_MAX} are held by other test processes"
+    )
 
 
 @pytest.fixture
@@ -67,9 +73,9 @@ def ros_domain_id():
 def ros_env(ros_domain_id):
     """Environment for child processes of this test: LOCALHOST discovery, this test's domain."""
     env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(ros_domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONUNBUFFERED'] = '1'
+    env["ROS_DOMAIN_ID"] = str(ros_domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["PYTHONUNBUFFERED"] = "1"
     return env
 
 
@@ -77,6 +83,7 @@ def ros_env(ros_domain_id):
 def rclpy_context(ros_domain_id):
     """A fresh rclpy Context on this test's domain; shut down after the test."""
     import rclpy
+
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=ros_domain_id)
     yield context
@@ -84,7 +91,7 @@ def rclpy_context(ros_domain_id):
 
 
 def _spin_until(executor, predicate, timeout, step=0.05):
-    """Spin ``executor`` until ``predicate()`` is true or ``timeout`` seconds pass; return predicate()."""
+    """Spin ``executor`` until ``predicate()`` holds or ``timeout`` s pass; return predicate()."""
     deadline = time.monotonic() + timeout
     while not predicate():
         remaining = deadline - time.monotonic()

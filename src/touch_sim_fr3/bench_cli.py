@@ -23,21 +23,33 @@ import numpy as np
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="touch-sim-bench", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="touch-sim-bench",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     p.add_argument("--map", default="audio_socket", help="map name (maps/) or path to its .yaml")
     p.add_argument("--touches", type=int, default=20, help="number of touches on faces")
-    p.add_argument("--seed", type=int, default=0, help="seed of the object placement and touch points")
+    p.add_argument(
+        "--seed", type=int, default=0, help="seed of the object placement and touch points"
+    )
     p.add_argument("--json", metavar="FILE", help="write the figures to this JSON file")
     p.add_argument("--config", metavar="YAML", help="sim params file (default: config/sim.yaml)")
     p.add_argument("--tip-radius", type=float, default=0.0, help="m; 0 = the map's")
     p.add_argument("--speed", type=float, default=0.02, help="m/s approach speed")
     p.add_argument("--threshold", type=float, default=4.0, help="N force threshold")
-    p.add_argument("--clearance", type=float, default=0.003,
-                   help="m: start this far above the highest face")
-    p.add_argument("--edge-margin", type=float, default=0.0005,
-                   help="m: touch points stay this much beyond the tip radius from other faces")
-    p.add_argument("--normal-axis", default=None, help="map normal in the robot frame (+z, -x, ...)")
+    p.add_argument(
+        "--clearance", type=float, default=0.003, help="m: start this far above the highest face"
+    )
+    p.add_argument(
+        "--edge-margin",
+        type=float,
+        default=0.0005,
+        help="m: touch points stay this much beyond the tip radius from other faces",
+    )
+    p.add_argument(
+        "--normal-axis", default=None, help="map normal in the robot frame (+z, -x, ...)"
+    )
     p.add_argument("--yaw", type=float, default=None, help="rad: object yaw about its normal")
     p.add_argument("--render", metavar="DIR", help="write PNG snapshots of the touches here")
     p.add_argument("--plot", metavar="PNG", help="plot the errors per touch")
@@ -46,7 +58,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _config(args):
-    from .config import SimConfig, default_config_path, from_flat, load_params_file
+    from touch_sim_fr3.config import SimConfig, default_config_path, from_flat, load_params_file
 
     path = args.config or default_config_path()
     flat = load_params_file(path) if path else {}
@@ -63,12 +75,14 @@ def _config(args):
         cfg.yaw = args.yaw
     if cfg.normal_axis != "+z":
         # A sideways object in front of the robot at a comfortable height (reach, joint 6).
-        from .scene import NORMAL_AXES
+        from touch_sim_fr3.scene import NORMAL_AXES
 
         n = NORMAL_AXES[cfg.normal_axis][:, 2]
         centre = np.array([0.56, 0.0, 0.5])
         cfg.guess = tuple(centre)
-        cfg.base_height = float(centre @ n) if abs(n[0]) > 0.5 else float(0.3 * np.sign(n @ [0, 1, 0]))
+        cfg.base_height = (
+            float(centre @ n) if abs(n[0]) > 0.5 else float(0.3 * np.sign(n @ [0, 1, 0]))
+        )
     return cfg, path
 
 
@@ -106,10 +120,9 @@ def run(args) -> dict:
     import mujoco
     import pinocchio
 
-    from touch_localizer.region_map import load_map
-
-    from .sim import Simulation
-    from .touch_robot import CONTACT, NO_CONTACT
+    from touch_localizer.core.region_map import load_map
+    from touch_sim_fr3.sim import Simulation
+    from touch_sim_fr3.touch_robot import CONTACT, NO_CONTACT
 
     cfg, cfg_path = _config(args)
     region_map = load_map(cfg.map_name)
@@ -118,9 +131,11 @@ def run(args) -> dict:
     build_s = time.perf_counter() - t_build
     renderer = None
     if args.render:
-        from .render import SnapshotRenderer
+        from touch_sim_fr3.render import SnapshotRenderer
 
-        renderer = SnapshotRenderer(sim.scene.model, args.render, log=lambda s: print(s, file=sys.stderr))
+        renderer = SnapshotRenderer(
+            sim.scene.model, args.render, log=lambda s: print(s, file=sys.stderr)
+        )
     rng = np.random.default_rng([args.seed, 1])
     r_tip = sim.probe.tip_radius
     pts, labs = _face_points(region_map, args.touches, rng, r_tip, args.edge_margin)
@@ -143,6 +158,7 @@ def run(args) -> dict:
     cpu0 = time.process_time()
     try:
         from tqdm import tqdm
+
         it = tqdm(range(len(pts)), desc="touches", disable=args.quiet, file=sys.stderr)
     except ImportError:  # pragma: no cover
         it = range(len(pts))
@@ -150,11 +166,19 @@ def run(args) -> dict:
         h_face = float(region_map.region_heights[labs[k]])
         res = sim.touch(start_of(pts[k]), a, max_travel_for(h_face), args.speed, args.threshold)
         h_meas = float(res.point @ n) - datum
-        rows.append({"face": region_map.region_names[labs[k]], "status": res.status_name,
-                     "height_error_um": (h_meas - h_face) * 1e6 if res.status == CONTACT else None,
-                     "lateral_error_mm": res.lateral_error * 1e3, "sim_s": res.sim_time,
-                     "force_n": res.force, "phases": res.phases, "reason": res.reason,
-                     "map_xy_mm": (pts[k] * 1e3).round(3).tolist()})
+        rows.append(
+            {
+                "face": region_map.region_names[labs[k]],
+                "status": res.status_name,
+                "height_error_um": (h_meas - h_face) * 1e6 if res.status == CONTACT else None,
+                "lateral_error_mm": res.lateral_error * 1e3,
+                "sim_s": res.sim_time,
+                "force_n": res.force,
+                "phases": res.phases,
+                "reason": res.reason,
+                "map_xy_mm": (pts[k] * 1e3).round(3).tolist(),
+            }
+        )
         if renderer is not None and renderer.ok:
             renderer.snapshot(robot.data, f"touch_{k:03d}")
     wall = time.perf_counter() - wall0
@@ -179,18 +203,29 @@ def run(args) -> dict:
     lat = np.array([r["lateral_error_mm"] for r in ok]) if ok else np.array([np.nan])
     simt = np.array([r["sim_s"] for r in rows])
     faces = sorted({r["face"] for r in ok})
-    per_face = {f: {"n": sum(r["face"] == f for r in ok),
-                    "height_error_um_mean": float(np.mean([r["height_error_um"] for r in ok
-                                                           if r["face"] == f]))} for f in faces}
+    per_face = {
+        f: {
+            "n": sum(r["face"] == f for r in ok),
+            "height_error_um_mean": float(
+                np.mean([r["height_error_um"] for r in ok if r["face"] == f])
+            ),
+        }
+        for f in faces
+    }
     phases = {}
     for r in rows:
         for kk, v in r["phases"].items():
             phases.setdefault(kk, []).append(v)
     out = {
-        "map": region_map.name, "touches": len(rows), "seed": args.seed,
-        "contacts": len(ok), "status_counts": {s: sum(r["status"] == s for r in rows)
-                                               for s in ("CONTACT", "NO_CONTACT", "FAULT")},
-        "faces_touched": len(faces), "per_face": per_face,
+        "map": region_map.name,
+        "touches": len(rows),
+        "seed": args.seed,
+        "contacts": len(ok),
+        "status_counts": {
+            s: sum(r["status"] == s for r in rows) for s in ("CONTACT", "NO_CONTACT", "FAULT")
+        },
+        "faces_touched": len(faces),
+        "per_face": per_face,
         "height_error_um_mean_abs": float(np.mean(herr)),
         "height_error_um_max_abs": float(np.max(herr)),
         "lateral_error_mm_max": float(np.max(lat)),
@@ -205,20 +240,32 @@ def run(args) -> dict:
         "real_time_factor_cpu": sim_time / cpu if cpu > 0 else None,
         "wall_s_per_touch": wall / len(rows),
         "steps_per_wall_s": steps / wall,
-        "physics_share": physics / wall, "controller_share": control / wall,
+        "physics_share": physics / wall,
+        "controller_share": control / wall,
         "other_share": max(0.0, 1.0 - (physics + control) / wall),
-        "physics_us_per_step": physics / steps * 1e6, "controller_us_per_step": control / steps * 1e6,
-        "hole_touch_status": res_hole.status_name, "hole_touch_reason": res_hole.reason,
+        "physics_us_per_step": physics / steps * 1e6,
+        "controller_us_per_step": control / steps * 1e6,
+        "hole_touch_status": res_hole.status_name,
+        "hole_touch_reason": res_hole.reason,
         "hole_bottom_error_um": hole_err if res_hole.status == CONTACT else None,
         "hole_reached_bottom": bool(res_hole.status == CONTACT and abs(hole_err) < 10.0),
         "off_object_status": res_off.status_name,
         "off_object_no_contact": bool(res_off.status == NO_CONTACT),
-        "tip_radius_mm": r_tip * 1e3, "approach_speed": args.speed,
-        "force_threshold": args.threshold, "normal_axis": cfg.normal_axis, "yaw": cfg.yaw,
-        "dt": float(sim.scene.model.opt.timestep), "n_boxes": sim.scene.info["n_boxes"],
-        "scene_build_s": build_s, "config": str(cfg_path) if cfg_path else None,
-        "versions": {"mujoco": mujoco.__version__, "pinocchio": pinocchio.__version__,
-                     "numpy": np.__version__, "python": platform.python_version()},
+        "tip_radius_mm": r_tip * 1e3,
+        "approach_speed": args.speed,
+        "force_threshold": args.threshold,
+        "normal_axis": cfg.normal_axis,
+        "yaw": cfg.yaw,
+        "dt": float(sim.scene.model.opt.timestep),
+        "n_boxes": sim.scene.info["n_boxes"],
+        "scene_build_s": build_s,
+        "config": str(cfg_path) if cfg_path else None,
+        "versions": {
+            "mujoco": mujoco.__version__,
+            "pinocchio": pinocchio.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
         "cpu_count": os.cpu_count(),
         "note": "wall-clock figures are from a shared machine and are noisy",
         "per_touch": rows,
@@ -229,29 +276,44 @@ def run(args) -> dict:
 
 
 def _print(out: dict) -> None:
-    print(f"touch-sim-bench: map {out['map']}, {out['touches']} touches on {out['faces_touched']} "
-          f"faces, tip r = {out['tip_radius_mm']:.2f} mm, seed {out['seed']}")
+    print(
+        f"touch-sim-bench: map {out['map']}, {out['touches']} touches on {out['faces_touched']} "
+        f"faces, tip r = {out['tip_radius_mm']:.2f} mm, seed {out['seed']}"
+    )
     print(f"  status           {out['status_counts']}")
-    print(f"  height error     mean |e| {out['height_error_um_mean_abs']:.3f} um, "
-          f"max |e| {out['height_error_um_max_abs']:.3f} um")
-    print(f"  lateral error    max {out['lateral_error_mm_max'] * 1e3:.1f} um, "
-          f"mean {out['lateral_error_mm_mean'] * 1e3:.1f} um (tip at trigger vs commanded)")
+    print(
+        f"  height error     mean |e| {out['height_error_um_mean_abs']:.3f} um, "
+        f"max |e| {out['height_error_um_max_abs']:.3f} um"
+    )
+    print(
+        f"  lateral error    max {out['lateral_error_mm_max'] * 1e3:.1f} um, "
+        f"mean {out['lateral_error_mm_mean'] * 1e3:.1f} um (tip at trigger vs commanded)"
+    )
     ph = ", ".join(f"{k} {v:.2f}" for k, v in out["sim_s_per_phase"].items())
-    print(f"  sim time/touch   {out['sim_s_per_touch']:.2f} s (max {out['sim_s_per_touch_max']:.2f};"
-          f" {ph})")
-    print(f"  real-time factor {out['real_time_factor']:.1f} x wall, "
-          f"{out['real_time_factor_cpu']:.1f} x per CPU second ({out['steps_per_wall_s']:.0f} steps/s;"
-          f" physics {out['physics_share'] * 100:.0f} %, controller {out['controller_share'] * 100:.0f} %,"
-          f" other {out['other_share'] * 100:.0f} % of wall; {out['physics_us_per_step']:.1f} + "
-          f"{out['controller_us_per_step']:.1f} us/step)")
+    print(
+        f"  sim time/touch   {out['sim_s_per_touch']:.2f} s (max {out['sim_s_per_touch_max']:.2f};"
+        f" {ph})"
+    )
+    print(
+        f"  real-time factor {out['real_time_factor']:.1f} x wall, "
+        f"{out['real_time_factor_cpu']:.1f} x per CPU second "
+        f"({out['steps_per_wall_s']:.0f} steps/s;"
+        f" physics {out['physics_share'] * 100:.0f} %, "
+        f"controller {out['controller_share'] * 100:.0f} %,"
+        f" other {out['other_share'] * 100:.0f} % of wall; {out['physics_us_per_step']:.1f} + "
+        f"{out['controller_us_per_step']:.1f} us/step)"
+    )
     he = out["hole_bottom_error_um"]
-    print(f"  hole             {out['hole_touch_status']}, bottom error "
-          f"{'n/a' if he is None else f'{he:.3f} um'} -> reached: {out['hole_reached_bottom']}")
+    print(
+        f"  hole             {out['hole_touch_status']}, bottom error "
+        f"{'n/a' if he is None else f'{he:.3f} um'} -> reached: {out['hole_reached_bottom']}"
+    )
     print(f"  off the object   {out['off_object_status']}")
 
 
 def _plot(out: dict, path: str) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

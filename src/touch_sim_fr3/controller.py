@@ -1,7 +1,8 @@
 """Cartesian impedance control of the probe tip on the controller's own Pinocchio model.
 
 The law (libfranka / franka_ros2 Cartesian impedance example, plus the terms measured in
-shared/notes/sim-facts.md to reach 0.1 mm against the FR3's joint friction):
+src/touch_sim_fr3/README.md, "Things learnt on the way", to reach 0.1 mm against the FR3's
+joint friction):
 
     tau = J^T [ -K e - D (J dq - v_d) - K_i int(e) ]
           + N (k_n (q_n - q) - 2 sqrt(k_n) dq)          nullspace posture
@@ -21,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .robot_model import TORQUE_LIMITS, TORQUE_RATE_LIMIT, PinocchioModel
-
+from touch_sim_fr3.robot_model import TORQUE_LIMITS, TORQUE_RATE_LIMIT, PinocchioModel
 
 _NEG_TORQUE_LIMITS = -TORQUE_LIMITS
 
@@ -49,8 +49,9 @@ class ImpedanceGains:
 class CartesianImpedance:
     """Tip-frame impedance controller; call ``torque(q, dq)`` once per 1 ms control cycle."""
 
-    def __init__(self, pmodel: PinocchioModel, gains: ImpedanceGains, friction: np.ndarray,
-                 dt: float = 0.001):
+    def __init__(
+        self, pmodel: PinocchioModel, gains: ImpedanceGains, friction: np.ndarray, dt: float = 0.001
+    ):
         self.pm = pmodel
         self.model, self.data, self.fid = pmodel.model, pmodel.data, pmodel.tip_frame
         self.gains = gains
@@ -98,8 +99,9 @@ class CartesianImpedance:
         """Task-space inertia Lambda = (J M^-1 J^T)^-1 at q (for the damping design)."""
         M = pin.crba(self.model, self.data, q)
         M = np.triu(M) + np.triu(M, 1).T
-        J = pin.computeFrameJacobian(self.model, self.data, q, self.fid,
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.computeFrameJacobian(
+            self.model, self.data, q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         self.lam = np.linalg.inv(J @ np.linalg.solve(M, J.T) + 1e-9 * np.eye(6))
         self._design()
 
@@ -140,8 +142,11 @@ class CartesianImpedance:
         m_a = float(a @ lam_p @ a)
         m_l = float(np.trace(Pl @ lam_p) / 2)
         D = np.zeros((6, 6))
-        D[:3, :3] = 2 * g.damping_ratio * (np.sqrt(g.k_lateral * m_l) * Pl
-                                           + np.sqrt(self.k_normal * m_a) * Pa)
+        D[:3, :3] = (
+            2
+            * g.damping_ratio
+            * (np.sqrt(g.k_lateral * m_l) * Pl + np.sqrt(self.k_normal * m_a) * Pa)
+        )
         m_r = float(np.trace(self.lam[3:, 3:]) / 3)
         D[3:, 3:] = 2 * g.damping_ratio * np.sqrt(g.k_rot * m_r) * np.eye(3)
         self.K, self.D = K, D
@@ -156,8 +161,13 @@ class CartesianImpedance:
         self._neg_i_limit = -self.i_limit
         self.f_c = self.f_ff + self.D @ self.v_d  # the damping changed: refresh the feed-forward
 
-    def set_target(self, p_d: np.ndarray, R_d: np.ndarray, v_d: np.ndarray | None = None,
-                   a_d: np.ndarray | None = None) -> None:
+    def set_target(
+        self,
+        p_d: np.ndarray,
+        R_d: np.ndarray,
+        v_d: np.ndarray | None = None,
+        a_d: np.ndarray | None = None,
+    ) -> None:
         """Tip setpoint: position, orientation, linear velocity and acceleration (world)."""
         self.p_d = p_d
         self.R_d = R_d
@@ -183,8 +193,9 @@ class CartesianImpedance:
         """Joint torques (7,) Nm for joint positions q and velocities dq; integrate=False
         holds the integrator (while a setpoint moves)."""
         model, data, g = self.model, self.data, self.gains
-        J = pin.computeFrameJacobian(model, data, q, self.fid,
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        J = pin.computeFrameJacobian(
+            model, data, q, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         oMf = data.oMf[self.fid]
         self.p = p = oMf.translation
         self.R = R = oMf.rotation
@@ -222,8 +233,11 @@ class CartesianImpedance:
         tau += pin.nonLinearEffects(model, data, q, dq)
         prev = self.tau_prev
         if prev is not None:
-            np.minimum(np.maximum(tau, prev - TORQUE_RATE_LIMIT, out=tau),
-                       prev + TORQUE_RATE_LIMIT, out=tau)
+            np.minimum(
+                np.maximum(tau, prev - TORQUE_RATE_LIMIT, out=tau),
+                prev + TORQUE_RATE_LIMIT,
+                out=tau,
+            )
         np.minimum(np.maximum(tau, _NEG_TORQUE_LIMITS, out=tau), TORQUE_LIMITS, out=tau)
         self.tau_prev = tau
         return tau

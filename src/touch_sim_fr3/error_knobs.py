@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .surface import SurfaceGrid
+from touch_sim_fr3.surface import SurfaceGrid
 
 
 @dataclass(frozen=True)
@@ -39,8 +39,13 @@ class ErrorKnobs:
 
     @property
     def active(self) -> bool:
-        return (self.displacement_scale != 1.0 or self.lateral_noise > 0 or self.height_noise > 0
-                or self.object_scale != 1.0 or self.region_height_noise > 0)
+        return (
+            self.displacement_scale != 1.0
+            or self.lateral_noise > 0
+            or self.height_noise > 0
+            or self.object_scale != 1.0
+            or self.region_height_noise > 0
+        )
 
 
 def perturbed_grid(grid: SurfaceGrid, labels: np.ndarray | None, knobs: ErrorKnobs) -> SurfaceGrid:
@@ -53,8 +58,13 @@ def perturbed_grid(grid: SurfaceGrid, labels: np.ndarray | None, knobs: ErrorKno
         heights = heights + offsets[labels]
     res = grid.resolution * knobs.object_scale
     origin = grid.origin * knobs.object_scale
-    return SurfaceGrid(heights=heights, resolution=res, origin=origin, outside_height=outside,
-                       name=grid.name + ("+perturbed" if knobs.active else ""))
+    return SurfaceGrid(
+        heights=heights,
+        resolution=res,
+        origin=origin,
+        outside_height=outside,
+        name=grid.name + ("+perturbed" if knobs.active else ""),
+    )
 
 
 class DisplacementModel:

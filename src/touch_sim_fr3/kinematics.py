@@ -28,8 +28,14 @@ def tool_rotation(approach: np.ndarray) -> np.ndarray:
     return np.column_stack([x, y, a])
 
 
-def solve_ik(pm, p_target: np.ndarray, R_target: np.ndarray, q0: np.ndarray,
-             iters: int = 200, tol: float = 1e-6) -> tuple[np.ndarray, bool, str]:
+def solve_ik(
+    pm,
+    p_target: np.ndarray,
+    R_target: np.ndarray,
+    q0: np.ndarray,
+    iters: int = 200,
+    tol: float = 1e-6,
+) -> tuple[np.ndarray, bool, str]:
     """Damped least-squares IK of the tip frame; returns (q, ok, reason).
 
     ok requires convergence and every joint at least JOINT_MARGIN inside its limits.
@@ -43,8 +49,9 @@ def solve_ik(pm, p_target: np.ndarray, R_target: np.ndarray, q0: np.ndarray,
     for _ in range(iters):
         pin.framesForwardKinematics(model, data, q)
         cur = data.oMf[fid]
-        e = np.concatenate([cur.translation - target.translation,
-                            pin.log3(cur.rotation @ target.rotation.T)])
+        e = np.concatenate(
+            [cur.translation - target.translation, pin.log3(cur.rotation @ target.rotation.T)]
+        )
         err = float(np.linalg.norm(e[:3]) + 0.1 * np.linalg.norm(e[3:]))
         if err < tol:
             break
@@ -59,15 +66,22 @@ def solve_ik(pm, p_target: np.ndarray, R_target: np.ndarray, q0: np.ndarray,
     return q, True, ""
 
 
-def check_reachable(pm, p_tip: np.ndarray, R_tool: np.ndarray, q0: np.ndarray,
-                    probe_length: float) -> tuple[bool, str, np.ndarray]:
+def check_reachable(
+    pm, p_tip: np.ndarray, R_tool: np.ndarray, q0: np.ndarray, probe_length: float
+) -> tuple[bool, str, np.ndarray]:
     """Is the tip pose reachable (workspace sphere, then IK within the joint limits)?"""
     p_tip = np.asarray(p_tip, dtype=float)
     flange = p_tip - probe_length * R_tool[:, 2]
     dist = float(np.linalg.norm(flange - SHOULDER))
     if dist > REACH:
-        return False, (f"unreachable: flange {dist:.3f} m from the shoulder, beyond the FR3's "
-                       f"{REACH} m reach"), q0
+        return (
+            False,
+            (
+                f"unreachable: flange {dist:.3f} m from the shoulder, beyond the FR3's "
+                f"{REACH} m reach"
+            ),
+            q0,
+        )
     q, ok, why = solve_ik(pm, p_tip, R_tool, q0)
     if not ok:
         return False, f"unreachable: {why}", q0

@@ -2,7 +2,7 @@
 
 docs/ARCHITECTURE.md "Trials": the sim is told where the localizer's first touch will go
 (the initial guess, robot frame), draws the map point p0 that this touch lands on with
-``touch_localizer.trials.draw_first_touch`` and places the object so that the guess lands on
+``touch_localizer.core.trials.draw_first_touch`` and places the object so that the guess lands on
 p0. The localizer never learns the placement; the sim publishes it as ground truth.
 """
 
@@ -10,18 +10,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from .scene import Placement
+from touch_sim_fr3.scene import Placement
 
 
-def place_for_trial(region_map, guess: np.ndarray, map_rotation: np.ndarray, base_height: float,
-                    yaw: float, rng: np.random.Generator,
-                    initial_error: float | None = None) -> tuple[Placement, np.ndarray]:
+def place_for_trial(
+    region_map,
+    guess: np.ndarray,
+    map_rotation: np.ndarray,
+    base_height: float,
+    yaw: float,
+    rng: np.random.Generator,
+    initial_error: float | None = None,
+) -> tuple[Placement, np.ndarray]:
     """Placement such that the guess (robot frame) lies over map point p0 (drawn with ``rng``).
 
     base_height: coordinate of the map's height datum along the map normal, robot frame.
     Returns (placement, p0 (2,) m map frame).
     """
-    from touch_localizer.trials import draw_first_touch
+    from touch_localizer.core.trials import draw_first_touch
 
     guess = np.asarray(guess, dtype=float).reshape(3)
     if not np.all(np.isfinite(guess)) or not np.isfinite(base_height) or not np.isfinite(yaw):
@@ -30,8 +36,9 @@ def place_for_trial(region_map, guess: np.ndarray, map_rotation: np.ndarray, bas
     return placement_from_p0(p0, guess, map_rotation, base_height, yaw), p0
 
 
-def placement_from_p0(p0: np.ndarray, guess: np.ndarray, map_rotation: np.ndarray,
-                      base_height: float, yaw: float) -> Placement:
+def placement_from_p0(
+    p0: np.ndarray, guess: np.ndarray, map_rotation: np.ndarray, base_height: float, yaw: float
+) -> Placement:
     """t = guess - R [p0, 0], then its component along the normal set to base_height."""
     R_map = np.asarray(map_rotation, dtype=float)
     tmp = Placement(map_rotation=R_map, yaw=float(yaw), translation=np.zeros(3))
@@ -52,7 +59,10 @@ def hole_opening_map(region_map) -> np.ndarray:
     border[:, :-1] |= goal[:, 1:]
     border &= ~goal
     heights = region_map.surface_heights()
-    top = float(heights[border].max()) if border.any() else float(
-        region_map.region_heights[region_map.goal_label])
+    top = (
+        float(heights[border].max())
+        if border.any()
+        else float(region_map.region_heights[region_map.goal_label])
+    )
     c = region_map.goal_centroid()
     return np.array([c[0], c[1], top])

@@ -16,8 +16,9 @@ import numpy as np
 class SnapshotRenderer:
     """Renders the scene's cameras into PNG files (and collects frames for a GIF)."""
 
-    def __init__(self, model, out_dir, width: int = 480, height: int = 360,
-                 max_frames: int = 300, log=print):
+    def __init__(
+        self, model, out_dir, width: int = 480, height: int = 360, max_frames: int = 300, log=print
+    ):
         self.out_dir = Path(out_dir)
         self.log = log
         self.frames: list[np.ndarray] = []
@@ -34,8 +35,10 @@ class SnapshotRenderer:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             self.ok = True
         except Exception as exc:  # noqa: BLE001 - any GL failure means "no pictures"
-            self.reason = (f"rendering disabled: no usable OpenGL (MUJOCO_GL="
-                           f"{os.environ.get('MUJOCO_GL')}): {exc}")
+            self.reason = (
+                f"rendering disabled: no usable OpenGL (MUJOCO_GL="
+                f"{os.environ.get('MUJOCO_GL')}): {exc}"
+            )
             self.log(self.reason)
 
     def _render(self, data, camera: str) -> np.ndarray | None:

@@ -7,7 +7,7 @@ motors with the FR3's limits, and weld a probe (stem + spherical tip) to the fla
 
 Pinocchio is built from the robot-only MJCF exported from the edited spec, so the
 controller's model and the simulated plant are the same rigid bodies (see
-shared/notes/sim-facts.md: gravity/bias agree to 1e-10 Nm). Pinocchio's MJCF parser rejects
+measured: gravity/bias agree to 1e-10 Nm). Pinocchio's MJCF parser rejects
 heightfields and does not need the object, hence the robot-only export.
 """
 
@@ -80,7 +80,7 @@ def _strip_hand(spec: mujoco.MjSpec) -> None:
 
 
 def _add_torque_motors(spec: mujoco.MjSpec) -> None:
-    for name, limit in zip(JOINT_NAMES, TORQUE_LIMITS):
+    for name, limit in zip(JOINT_NAMES, TORQUE_LIMITS, strict=False):
         act = spec.add_actuator()
         act.name = name
         act.target = name
@@ -256,8 +256,9 @@ def pinocchio_model(probe: ProbeGeometry, dt: float = 0.001) -> PinocchioModel:
     # The tip frame: link7 joint placement x probe mount x tip offset (computed, not parsed,
     # so that we do not depend on how the parser names sites).
     jid = model.getJointId("fr3_joint7")
-    mount = pin.SE3(pin.Quaternion(PROBE_QUAT[0], *PROBE_QUAT[1:]).matrix(),
-                    np.array([0.0, 0.0, FLANGE_OFFSET]))
+    mount = pin.SE3(
+        pin.Quaternion(PROBE_QUAT[0], *PROBE_QUAT[1:]).matrix(), np.array([0.0, 0.0, FLANGE_OFFSET])
+    )
     tip_local = mount * pin.SE3(np.eye(3), np.array([0.0, 0.0, probe.length]))
     parent_frame = model.getFrameId("fr3_link7") if model.existFrame("fr3_link7") else 0
     flange = model.addFrame(pin.Frame("flange", jid, parent_frame, mount, pin.FrameType.OP_FRAME))

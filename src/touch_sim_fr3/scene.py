@@ -12,18 +12,21 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from .robot_model import ProbeGeometry, robot_spec
-from .surface import Boxes, SurfaceGrid, merge_boxes
+from touch_sim_fr3.robot_model import ProbeGeometry, robot_spec
+from touch_sim_fr3.surface import Boxes, SurfaceGrid, merge_boxes
+
 
 def _normal_axes() -> dict:
     """Map orientations by the direction of the map normal in the robot frame, the same
-    matrices as the core's ``touch_localizer.frames.frame_for_insertion(-normal)`` (so a
+    matrices as the core's ``touch_localizer.core.frames.frame_for_insertion(-normal)`` (so a
     localizer told that frame agrees with the sim). "-x": the object faces the robot, the
     probe moves along +x (the Task Board probe holder as its map was made)."""
-    from touch_localizer.frames import frame_for_insertion
+    from touch_localizer.core.frames import frame_for_insertion
 
-    return {n: frame_for_insertion(i) for n, i in
-            (("+z", "-z"), ("-x", "+x"), ("+x", "-x"), ("-y", "+y"), ("+y", "-y"))}
+    return {
+        n: frame_for_insertion(i)
+        for n, i in (("+z", "-z"), ("-x", "+x"), ("+x", "-x"), ("-y", "+y"), ("+y", "-y"))
+    }
 
 
 NORMAL_AXES = _normal_axes()
@@ -117,8 +120,12 @@ def _object_colors(top: np.ndarray) -> np.ndarray:
     return np.stack([0.25 + 0.5 * s, 0.35 + 0.3 * s, 0.45 + 0.1 * s, np.ones_like(s)], axis=1)
 
 
-def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
-                options: SceneOptions = SceneOptions()) -> Scene:
+def build_scene(
+    grid: SurfaceGrid,
+    placement: Placement,
+    probe: ProbeGeometry,
+    options: SceneOptions = SceneOptions(),
+) -> Scene:
     """Compile the arm, probe and object (boxes merged from the grid) into one model."""
     rot = placement.rotation
     if not np.allclose(rot @ rot.T, np.eye(3), atol=1e-6) or np.linalg.det(rot) < 0:
@@ -141,8 +148,13 @@ def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
     colors = _object_colors(boxes.top)
     for i in range(len(boxes.top)):
         top = boxes.top[i]
-        _add_box(obj, f"obj_{i}", [boxes.center[i, 0], boxes.center[i, 1], (top + bottom) / 2],
-                 [boxes.half[i, 0], boxes.half[i, 1], (top - bottom) / 2], colors[i].tolist())
+        _add_box(
+            obj,
+            f"obj_{i}",
+            [boxes.center[i, 0], boxes.center[i, 1], (top + bottom) / 2],
+            [boxes.half[i, 0], boxes.half[i, 1], (top - bottom) / 2],
+            colors[i].tolist(),
+        )
     # The outside region's surface around the grid, as the map promises (a frame of 4 boxes).
     xmin, xmax, ymin, ymax = grid.extent()
     mg = options.outside_margin
@@ -150,14 +162,34 @@ def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
     zc, zh = (h_out + bottom) / 2, (h_out - bottom) / 2
     gray = [0.55, 0.55, 0.6, 1]
     if mg > 0:
-        _add_box(obj, "outside_w", [xmin - mg / 2, (ymin + ymax) / 2, zc],
-                 [mg / 2, (ymax - ymin) / 2 + mg, zh], gray)
-        _add_box(obj, "outside_e", [xmax + mg / 2, (ymin + ymax) / 2, zc],
-                 [mg / 2, (ymax - ymin) / 2 + mg, zh], gray)
-        _add_box(obj, "outside_s", [(xmin + xmax) / 2, ymin - mg / 2, zc],
-                 [(xmax - xmin) / 2, mg / 2, zh], gray)
-        _add_box(obj, "outside_n", [(xmin + xmax) / 2, ymax + mg / 2, zc],
-                 [(xmax - xmin) / 2, mg / 2, zh], gray)
+        _add_box(
+            obj,
+            "outside_w",
+            [xmin - mg / 2, (ymin + ymax) / 2, zc],
+            [mg / 2, (ymax - ymin) / 2 + mg, zh],
+            gray,
+        )
+        _add_box(
+            obj,
+            "outside_e",
+            [xmax + mg / 2, (ymin + ymax) / 2, zc],
+            [mg / 2, (ymax - ymin) / 2 + mg, zh],
+            gray,
+        )
+        _add_box(
+            obj,
+            "outside_s",
+            [(xmin + xmax) / 2, ymin - mg / 2, zc],
+            [(xmax - xmin) / 2, mg / 2, zh],
+            gray,
+        )
+        _add_box(
+            obj,
+            "outside_n",
+            [(xmin + xmax) / 2, ymax + mg / 2, zc],
+            [(xmax - xmin) / 2, mg / 2, zh],
+            gray,
+        )
     # Backing plate (the table under a socket; the wall behind a sideways object).
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
     half = options.plate_half or max(xmax - xmin, ymax - ymin) / 2 + mg + 0.02
@@ -185,8 +217,14 @@ def build_scene(grid: SurfaceGrid, placement: Placement, probe: ProbeGeometry,
     cam2.name = "closeup"
     cam2.mode = mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY
     cam2.targetbody = "object"
-    cam2.pos = (centre_robot + 0.06 * np.array([1.0, -1.5, 1.2])
-                + 0.05 * placement.normal).tolist()
+    cam2.pos = (centre_robot + 0.06 * np.array([1.0, -1.5, 1.2]) + 0.05 * placement.normal).tolist()
     model = spec.compile()
-    return Scene(model=model, grid=grid, placement=placement, probe=probe, boxes=boxes,
-                 plate_height=bottom, info={"n_boxes": int(len(boxes.top))})
+    return Scene(
+        model=model,
+        grid=grid,
+        placement=placement,
+        probe=probe,
+        boxes=boxes,
+        plate_height=bottom,
+        info={"n_boxes": int(len(boxes.top))},
+    )

@@ -9,14 +9,13 @@ import dataclasses
 
 import numpy as np
 
-from .config import SimConfig
-from .error_knobs import DisplacementModel, perturbed_grid
-from .placement import hole_opening_map, place_for_trial, placement_from_p0
-from .robot_model import ProbeGeometry
-from .scene import NORMAL_AXES, build_scene, quat_wxyz
-from .surface import grid_from_map
-from .touch_robot import FAULT, TouchResult, TouchRobot
-
+from touch_sim_fr3.config import SimConfig
+from touch_sim_fr3.error_knobs import DisplacementModel, perturbed_grid
+from touch_sim_fr3.placement import hole_opening_map, place_for_trial, placement_from_p0
+from touch_sim_fr3.robot_model import ProbeGeometry
+from touch_sim_fr3.scene import NORMAL_AXES, build_scene, quat_wxyz
+from touch_sim_fr3.surface import grid_from_map
+from touch_sim_fr3.touch_robot import FAULT, TouchResult, TouchRobot
 
 POINT_TIP_RADIUS = 0.0005  # m: the sim's tip for maps that assume a point contact
 
@@ -25,19 +24,23 @@ class Simulation:
     """One placed object and the arm that touches it."""
 
     def __init__(self, cfg: SimConfig, hook=None, region_map=None):
-        from touch_localizer.region_map import load_map
+        from touch_localizer.core.region_map import load_map
 
         cfg.errors.validate()
         if cfg.normal_axis not in NORMAL_AXES:
-            raise ValueError(f"normal_axis must be one of {sorted(NORMAL_AXES)}, got "
-                             f"{cfg.normal_axis!r}")
+            raise ValueError(
+                f"normal_axis must be one of {sorted(NORMAL_AXES)}, got {cfg.normal_axis!r}"
+            )
         self.cfg = cfg
         self.region_map = region_map if region_map is not None else load_map(cfg.map_name)
         rm = self.region_map
         # A map made for a point contact (tip_radius 0, e.g. a plug modelled as a point with
         # the goal grown by its radius) is touched with a small sphere.
-        tip = cfg.tip_radius if cfg.tip_radius > 0 else (rm.tip_radius if rm.tip_radius > 0
-                                                          else POINT_TIP_RADIUS)
+        tip = (
+            cfg.tip_radius
+            if cfg.tip_radius > 0
+            else (rm.tip_radius if rm.tip_radius > 0 else POINT_TIP_RADIUS)
+        )
         self.probe = ProbeGeometry(tip_radius=float(tip), length=float(cfg.probe_length))
         R_map = NORMAL_AXES[cfg.normal_axis]
         guess = np.asarray(cfg.guess, dtype=float)
@@ -49,8 +52,9 @@ class Simulation:
             # the same generator here makes a sim run reproduce that trial.
             rng = np.random.default_rng([int(cfg.seed), int(cfg.trial)])
             err = cfg.initial_error if cfg.initial_error > 0 else None
-            self.placement, self.p0 = place_for_trial(rm, guess, R_map, cfg.base_height, cfg.yaw,
-                                                      rng, err)
+            self.placement, self.p0 = place_for_trial(
+                rm, guess, R_map, cfg.base_height, cfg.yaw, rng, err
+            )
         self.grid = perturbed_grid(grid_from_map(rm), rm.labels, cfg.errors)
         scene_options = cfg.scene
         if cfg.render and not scene_options.visual_meshes:  # pictures show the arm
@@ -81,7 +85,7 @@ class Simulation:
         h = self.grid.height_at(pm[:2])[0]
         return float(self.placement.to_robot(np.array([pm[0], pm[1], h])) @ self.placement.normal)
 
-    # ---- requests ---------------------------------------------------------------------------------
+    # ---- requests -------------------------------------------------------------------------------
     def new_run(self) -> None:
         """A new localizer run: the displacement knob re-anchors at the next first target."""
         self.displacement.reset()
@@ -98,20 +102,46 @@ class Simulation:
             res.point = self.displacement.report(res.point, a_unit)
         return res
 
-    def sweep(self, start, approach, max_travel, speed, force_threshold, waypoints, press_force,
-              sample_spacing, drop_depth) -> TouchResult:
+    def sweep(
+        self,
+        start,
+        approach,
+        max_travel,
+        speed,
+        force_threshold,
+        waypoints,
+        press_force,
+        sample_spacing,
+        drop_depth,
+    ) -> TouchResult:
         start = np.asarray(start, dtype=float).reshape(3)
         a = np.asarray(approach, dtype=float).reshape(3)
         wps = np.asarray(waypoints, dtype=float).reshape(-1, 3)
-        if not (np.all(np.isfinite(start)) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0
-                and np.all(np.isfinite(wps))):
-            return TouchResult(status=FAULT, reason="invalid target: non-finite value in start, "
-                               "approach or waypoints", stamp=self.robot.time)
+        if not (
+            np.all(np.isfinite(start))
+            and np.all(np.isfinite(a))
+            and np.linalg.norm(a) > 0
+            and np.all(np.isfinite(wps))
+        ):
+            return TouchResult(
+                status=FAULT,
+                reason="invalid target: non-finite value in start, approach or waypoints",
+                stamp=self.robot.time,
+            )
         a_unit = a / np.linalg.norm(a)
         executed = self.displacement.command(start, a_unit)
         wps_exec = np.array([self.displacement.command(w, a_unit) for w in wps]).reshape(-1, 3)
-        res = self.robot.sweep(executed, a, max_travel, speed, force_threshold, wps_exec,
-                               press_force, sample_spacing, drop_depth)
+        res = self.robot.sweep(
+            executed,
+            a,
+            max_travel,
+            speed,
+            force_threshold,
+            wps_exec,
+            press_force,
+            sample_spacing,
+            drop_depth,
+        )
         if res.status != FAULT:
             res.point = self.displacement.report(res.point, a_unit)
             if len(res.samples):

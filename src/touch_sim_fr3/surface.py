@@ -47,8 +47,12 @@ class SurfaceGrid:
         """(xmin, xmax, ymin, ymax) of the cell edges, map frame."""
         h, w = self.heights.shape
         half = self.resolution / 2
-        return (self.origin[0] - half, self.origin[0] + (w - 0.5) * self.resolution,
-                self.origin[1] - half, self.origin[1] + (h - 0.5) * self.resolution)
+        return (
+            self.origin[0] - half,
+            self.origin[0] + (w - 0.5) * self.resolution,
+            self.origin[1] - half,
+            self.origin[1] + (h - 0.5) * self.resolution,
+        )
 
     def height_at(self, xy: np.ndarray) -> np.ndarray:
         """Bare height under map-frame points (N, 2); outside the grid: outside_height."""
@@ -75,7 +79,7 @@ def _row_runs(row: np.ndarray) -> list[tuple[int, int, float]]:
     change = np.flatnonzero(np.diff(row) != 0) + 1
     starts = np.concatenate(([0], change))
     ends = np.concatenate((change, [len(row)]))
-    return list(zip(starts.tolist(), ends.tolist(), row[starts].tolist()))
+    return list(zip(starts.tolist(), ends.tolist(), row[starts].tolist(), strict=False))
 
 
 def merge_boxes(grid: SurfaceGrid) -> Boxes:
@@ -99,8 +103,9 @@ def merge_boxes(grid: SurfaceGrid) -> Boxes:
     res = grid.resolution
     x0 = grid.origin[0] - res / 2
     y0 = grid.origin[1] - res / 2
-    center = np.stack([x0 + (arr[:, 0] + arr[:, 1]) * res / 2,
-                       y0 + (arr[:, 2] + arr[:, 3]) * res / 2], axis=1)
+    center = np.stack(
+        [x0 + (arr[:, 0] + arr[:, 1]) * res / 2, y0 + (arr[:, 2] + arr[:, 3]) * res / 2], axis=1
+    )
     half = np.stack([(arr[:, 1] - arr[:, 0]) * res / 2, (arr[:, 3] - arr[:, 2]) * res / 2], axis=1)
     return Boxes(center=center, half=half, top=arr[:, 4].copy())
 
@@ -114,14 +119,22 @@ def step_test_grid(resolution: float = 0.0001) -> SurfaceGrid:
     h = np.zeros((n, n))
     h[(np.abs(x) <= 0.005) & (np.abs(y) <= 0.005)] = 0.006
     h[np.hypot(x, y) <= 0.00175] = 0.002
-    return SurfaceGrid(heights=h, resolution=resolution, origin=np.array([c[0], c[0]]),
-                       outside_height=0.0, name="step_test")
+    return SurfaceGrid(
+        heights=h,
+        resolution=resolution,
+        origin=np.array([c[0], c[0]]),
+        outside_height=0.0,
+        name="step_test",
+    )
 
 
 def grid_from_map(region_map) -> SurfaceGrid:
-    """The BARE surface of a ``touch_localizer.region_map.RegionMap`` (no tip dilation: the
+    """The BARE surface of a ``touch_localizer.core.region_map.RegionMap`` (no tip dilation: the
     physics of the spherical tip does that)."""
-    return SurfaceGrid(heights=region_map.surface_heights(), resolution=region_map.resolution,
-                       origin=np.asarray(region_map.origin, dtype=float),
-                       outside_height=float(region_map.region_heights[region_map.outside_label]),
-                       name=region_map.name)
+    return SurfaceGrid(
+        heights=region_map.surface_heights(),
+        resolution=region_map.resolution,
+        origin=np.asarray(region_map.origin, dtype=float),
+        outside_height=float(region_map.region_heights[region_map.outside_label]),
+        name=region_map.name,
+    )

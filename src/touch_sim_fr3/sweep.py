@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import check_reachable
-from .touch_robot import CONTACT, FAULT, TouchFault, TouchResult
+from touch_sim_fr3.kinematics import check_reachable
+from touch_sim_fr3.touch_robot import CONTACT, FAULT, TouchFault, TouchResult
 
 MAX_WAYPOINTS = 20000
 MAX_PATH = 0.3  # m
@@ -23,8 +23,11 @@ def _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a, R_go
         raise TouchFault("invalid sweep: no waypoints")
     if len(wps) > MAX_WAYPOINTS:
         raise TouchFault(f"invalid sweep: {len(wps)} waypoints (limit {MAX_WAYPOINTS})")
-    for name, v, hi in (("press_force", press_force, robot.motion.max_force_threshold),
-                        ("sample_spacing", sample_spacing, 0.05), ("drop_depth", drop_depth, 0.05)):
+    for name, v, hi in (
+        ("press_force", press_force, robot.motion.max_force_threshold),
+        ("sample_spacing", sample_spacing, 0.05),
+        ("drop_depth", drop_depth, 0.05),
+    ):
         if not (np.isfinite(v) and 0 < v <= hi):
             raise TouchFault(f"invalid sweep: {name} {v!r} not in (0, {hi}]")
     # Lateral path: the waypoints projected onto the plane through c0 normal to the approach.
@@ -36,34 +39,70 @@ def _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a, R_go
     idx = np.unique(np.linspace(0, len(lat) - 1, min(len(lat), 8)).astype(int))
     q_seed = robot.data.qpos[:7].copy()
     for i in idx:
-        ok, why, q_seed = check_reachable(robot.pm, lat[i], R_goal, q_seed, robot.scene.probe.length)
+        ok, why, q_seed = check_reachable(
+            robot.pm, lat[i], R_goal, q_seed, robot.scene.probe.length
+        )
         if not ok:
             raise TouchFault(f"{why} (waypoint {i})")
     return path, length
 
 
-def run_sweep(robot, start, approach, max_travel, speed, force_threshold, waypoints, press_force,
-              sample_spacing, drop_depth) -> TouchResult:
+def run_sweep(
+    robot,
+    start,
+    approach,
+    max_travel,
+    speed,
+    force_threshold,
+    waypoints,
+    press_force,
+    sample_spacing,
+    drop_depth,
+) -> TouchResult:
     t_begin = robot.time
     try:
         start, a, c0, R_goal = robot._validate(start, approach, max_travel, speed, force_threshold)
-        path, length = _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a,
-                                 R_goal, c0)
+        path, length = _validate(
+            robot, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0
+        )
     except TouchFault as exc:
         return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time)
     try:
-        res = _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press_force,
-                     sample_spacing, drop_depth)
+        res = _sweep(
+            robot,
+            a,
+            c0,
+            R_goal,
+            max_travel,
+            speed,
+            force_threshold,
+            path,
+            press_force,
+            sample_spacing,
+            drop_depth,
+        )
     except TouchFault as exc:
         robot._recover()
-        return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time,
-                           sim_time=robot.time - t_begin)
+        return TouchResult(
+            status=FAULT, reason=str(exc), stamp=robot.time, sim_time=robot.time - t_begin
+        )
     res.sim_time = robot.time - t_begin
     return res
 
 
-def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press_force,
-           sample_spacing, drop_depth) -> TouchResult:
+def _sweep(
+    robot,
+    a,
+    c0,
+    R_goal,
+    max_travel,
+    speed,
+    force_threshold,
+    path,
+    press_force,
+    sample_spacing,
+    drop_depth,
+) -> TouchResult:
     ctrl, m, r, dt = robot.ctrl, robot.motion, robot.tip_radius, robot.dt
     down, phases = robot._touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
     if down.status != CONTACT:
@@ -98,6 +137,7 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
     forces = []
     s = 0.0  # path length done (the lateral setpoint pauses while climbing)
     climbing = False
+    climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
     lift = 0.0
     n_max = int(np.ceil((total / v + m.sweep_climb_time_max) / dt))
     for k in range(1, n_max + 1):
@@ -112,8 +152,7 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
             # step stopped the tip; the lateral setpoint waits ahead of it.
             lift += m.sweep_climb_speed * dt
             depth = climb_from - lift
-            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal,
-                            -a * m.sweep_climb_speed)
+            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, -a * m.sweep_climb_speed)
         else:
             depth = min(float((tip - c0) @ a) + offset, max_travel)
             ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
@@ -160,7 +199,14 @@ def _sweep(robot, a, c0, R_goal, max_travel, speed, force_threshold, path, press
     # Retract along the approach to the start's level above where the sweep ended.
     robot._retract(P @ (p_end - r * a) + a * (a @ c0), a, R_goal)
     phases["retract"] = robot.time - t
-    return TouchResult(status=CONTACT, point=p_end, force=float(np.mean(forces)) if forces else 0.0,
-                       travel=down.travel, stamp=down.stamp, samples=np.array(samples),
-                       dropped=dropped, phases=phases, lateral_error=down.lateral_error)
-
+    return TouchResult(
+        status=CONTACT,
+        point=p_end,
+        force=float(np.mean(forces)) if forces else 0.0,
+        travel=down.travel,
+        stamp=down.stamp,
+        samples=np.array(samples),
+        dropped=dropped,
+        phases=phases,
+        lateral_error=down.lateral_error,
+    )

@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from .controller import CartesianImpedance, ImpedanceGains
-from .kinematics import READY_Q, check_reachable, solve_ik, tool_rotation
-from .robot_model import FT_SITE, pinocchio_model
-from .scene import Scene
+from touch_sim_fr3.controller import CartesianImpedance, ImpedanceGains
+from touch_sim_fr3.kinematics import READY_Q, check_reachable, solve_ik, tool_rotation
+from touch_sim_fr3.robot_model import FT_SITE, pinocchio_model
+from touch_sim_fr3.scene import Scene
 
 CONTACT, NO_CONTACT, FAULT = 0, 1, 2  # = touch_msgs/Contact status values
 STATUS_NAMES = {CONTACT: "CONTACT", NO_CONTACT: "NO_CONTACT", FAULT: "FAULT"}
@@ -67,7 +67,9 @@ class TouchResult:
     dropped: bool = False
     sim_time: float = 0.0  # s of sim time the request took (approach .. retract)
     phases: dict = field(default_factory=dict)  # s of sim time per phase
-    lateral_error: float = float("nan")  # m: tip vs commanded start, across the approach, at trigger
+    lateral_error: float = float(
+        "nan"
+    )  # m: tip vs commanded start, across the approach, at trigger
     diagnostics: dict = field(default_factory=dict)
 
     @property
@@ -82,16 +84,25 @@ class TouchFault(Exception):
 def _min_jerk(s: float) -> tuple[float, float, float]:
     """Min-jerk profile: position, velocity and acceleration factors for s in [0, 1]."""
     s = min(max(s, 0.0), 1.0)
-    return (s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2,
-            60 * s * (1 - s) * (1 - 2 * s))
+    return (
+        s**3 * (10 - 15 * s + 6 * s * s),
+        30 * s * s * (1 - s) ** 2,
+        60 * s * (1 - s) * (1 - 2 * s),
+    )
 
 
 class TouchRobot:
     """The simulated arm + probe + object. Not thread-safe: one request at a time."""
 
-    def __init__(self, scene: Scene, gains: ImpedanceGains | None = None,
-                 motion: MotionConfig | None = None, real_time_factor: float = 0.0,
-                 hook=None, hook_period: float = 0.01):
+    def __init__(
+        self,
+        scene: Scene,
+        gains: ImpedanceGains | None = None,
+        motion: MotionConfig | None = None,
+        real_time_factor: float = 0.0,
+        hook=None,
+        hook_period: float = 0.01,
+    ):
         self.scene = scene
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
@@ -111,10 +122,16 @@ class TouchRobot:
         self._sim0 = 0.0
         ft = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, FT_SITE)
         self._ft_site = ft
-        self._force_adr = int(self.model.sensor_adr[mujoco.mj_name2id(
-            self.model, mujoco.mjtObj.mjOBJ_SENSOR, "probe_force")])
-        self._torque_adr = int(self.model.sensor_adr[mujoco.mj_name2id(
-            self.model, mujoco.mjtObj.mjOBJ_SENSOR, "probe_torque")])
+        self._force_adr = int(
+            self.model.sensor_adr[
+                mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, "probe_force")
+            ]
+        )
+        self._torque_adr = int(
+            self.model.sensor_adr[
+                mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, "probe_torque")
+            ]
+        )
         self.tare = np.zeros(6)
         self._physics_s = 0.0
         self._control_s = 0.0
@@ -123,14 +140,15 @@ class TouchRobot:
         self.R_tool = tool_rotation(self.approach)
         self._home(scene)
 
-    # ---- set-up --------------------------------------------------------------------------------
+    # ---- set-up ---------------------------------------------------------------------------------
     def _home(self, scene: Scene) -> None:
         """Start resting above the object's centre, probe along the map's approach axis."""
         grid = scene.grid
         xmin, xmax, ymin, ymax = grid.extent()
         top = float(max(grid.heights.max(), grid.outside_height))
-        centre = scene.placement.to_robot(np.array([(xmin + xmax) / 2, (ymin + ymax) / 2,
-                                                    top + 0.03]))
+        centre = scene.placement.to_robot(
+            np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, top + 0.03])
+        )
         seed = READY_Q.copy()
         if abs(self.approach[2]) < 0.5:  # sideways approach: wrist pitched up
             seed = np.array([0.0, -0.14, 0.0, -2.6, 0.0, 4.03, -3 * np.pi / 4])
@@ -159,7 +177,7 @@ class TouchRobot:
     def time(self) -> float:
         return float(self.data.time)
 
-    # ---- sensing ---------------------------------------------------------------------------------
+    # ---- sensing --------------------------------------------------------------------------------
     def tip_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Tip centre and orientation from the robot's own (Pinocchio) forward kinematics."""
         return self.ctrl.tip_pose(self.data.qpos[:7])
@@ -170,8 +188,8 @@ class TouchRobot:
         ``wrench()`` subtracts the tare taken in free space, leaving the contact wrench."""
         R = self.data.site_xmat[self._ft_site].reshape(3, 3)
         sd = self.data.sensordata
-        f = R @ sd[self._force_adr:self._force_adr + 3]
-        t = R @ sd[self._torque_adr:self._torque_adr + 3]
+        f = R @ sd[self._force_adr : self._force_adr + 3]
+        t = R @ sd[self._torque_adr : self._torque_adr + 3]
         return np.concatenate([f, t])
 
     def wrench(self) -> np.ndarray:
@@ -205,12 +223,17 @@ class TouchRobot:
         """Tared F/T force: (component along a, squared magnitude); the fast path of
         wrench() for the per-step checks."""
         sd = self.data.sensordata
-        f = self.data.site_xmat[self._ft_site].reshape(3, 3) @ sd[self._force_adr:self._force_adr + 3]
+        f = (
+            self.data.site_xmat[self._ft_site].reshape(3, 3)
+            @ sd[self._force_adr : self._force_adr + 3]
+        )
         f -= self._tare_f
         return float(f @ a), float(f @ f)
 
     def _pace_and_hook(self) -> None:
-        if not np.all(np.isfinite(self.data.qpos[:7])) or not np.all(np.isfinite(self.data.qvel[:7])):
+        if not np.all(np.isfinite(self.data.qpos[:7])) or not np.all(
+            np.isfinite(self.data.qvel[:7])
+        ):
             raise TouchFault("controller fault: the simulation diverged (non-finite joint state)")
         if self.real_time_factor > 0:
             now = time.perf_counter()
@@ -239,22 +262,33 @@ class TouchRobot:
             self._over_force = 0
             limit = f"(limit {self.motion.max_move_force:.0f} N)"
             if retracting:
-                raise TouchFault(f"probe stuck: {f:.0f} N pulling it back to the start {limit}; "
-                                 f"jammed in a hole narrower than the tip?")
-            raise TouchFault(f"collision: {f:.0f} N on the probe while moving to the start point "
-                             f"{limit}; is the start clear of the object?")
+                raise TouchFault(
+                    f"probe stuck: {f:.0f} N pulling it back to the start {limit}; "
+                    f"jammed in a hole narrower than the tip?"
+                )
+            raise TouchFault(
+                f"collision: {f:.0f} N on the probe while moving to the start point "
+                f"{limit}; is the start clear of the object?"
+            )
 
     def _check_tracking(self) -> None:
         err = float(np.linalg.norm(self.ctrl.e[:3]))
         if err > self.motion.max_tracking_error:
             f = float(np.linalg.norm(self.wrench()[:3]))
-            why = (f"the probe is blocked (force {f:.0f} N): the path to the start point runs "
-                   f"into the object?" if f > 5.0 else "controller fault")
-            raise TouchFault(f"{why}: tracking error {err * 1e3:.1f} mm "
-                             f"(limit {self.motion.max_tracking_error * 1e3:.0f} mm)")
+            why = (
+                f"the probe is blocked (force {f:.0f} N): the path to the start point runs "
+                f"into the object?"
+                if f > 5.0
+                else "controller fault"
+            )
+            raise TouchFault(
+                f"{why}: tracking error {err * 1e3:.1f} mm "
+                f"(limit {self.motion.max_tracking_error * 1e3:.0f} mm)"
+            )
 
-    def _move_to(self, p_goal: np.ndarray, R_goal: np.ndarray, speed: float,
-                 retracting: bool = False) -> float:
+    def _move_to(
+        self, p_goal: np.ndarray, R_goal: np.ndarray, speed: float, retracting: bool = False
+    ) -> float:
         """Min-jerk move of the tip setpoint, stiff on every axis; returns the sim time used."""
         ctrl, m = self.ctrl, self.motion
         p0 = ctrl.p_d.copy()
@@ -305,28 +339,38 @@ class TouchRobot:
         self.tare = acc / n
         self._tare_f = self.tare[:3].copy()
 
-    # ---- validation -------------------------------------------------------------------------
+    # ---- validation -----------------------------------------------------------------------------
     def _validate(self, start, approach, max_travel, speed, force_threshold):
         m = self.motion
-        vals = np.concatenate([np.ravel(start), np.ravel(approach),
-                               [max_travel, speed, force_threshold]]).astype(float)
+        vals = np.concatenate(
+            [np.ravel(start), np.ravel(approach), [max_travel, speed, force_threshold]]
+        ).astype(float)
         if not np.all(np.isfinite(vals)):
-            raise TouchFault("invalid target: non-finite value (NaN or inf) in start, approach, "
-                             "max_travel, approach_speed or force_threshold")
+            raise TouchFault(
+                "invalid target: non-finite value (NaN or inf) in start, approach, "
+                "max_travel, approach_speed or force_threshold"
+            )
         start = np.asarray(start, dtype=float).reshape(3)
         a = np.asarray(approach, dtype=float).reshape(3)
         na = float(np.linalg.norm(a))
         if abs(na - 1.0) > 0.01:
-            raise TouchFault(f"invalid target: approach must be a unit vector, |approach| = {na:.4g}")
+            raise TouchFault(
+                f"invalid target: approach must be a unit vector, |approach| = {na:.4g}"
+            )
         a = a / na
         if not 0 < max_travel <= m.max_travel_limit:
-            raise TouchFault(f"invalid target: max_travel {max_travel!r} m not in (0, "
-                             f"{m.max_travel_limit}]")
+            raise TouchFault(
+                f"invalid target: max_travel {max_travel!r} m not in (0, {m.max_travel_limit}]"
+            )
         if not 0 < speed <= m.max_speed:
-            raise TouchFault(f"invalid target: approach_speed {speed!r} m/s not in (0, {m.max_speed}]")
+            raise TouchFault(
+                f"invalid target: approach_speed {speed!r} m/s not in (0, {m.max_speed}]"
+            )
         if not 0 < force_threshold <= m.max_force_threshold:
-            raise TouchFault(f"invalid target: force_threshold {force_threshold!r} N not in (0, "
-                             f"{m.max_force_threshold}]")
+            raise TouchFault(
+                f"invalid target: force_threshold {force_threshold!r} N not in (0, "
+                f"{m.max_force_threshold}]"
+            )
         R_goal = tool_rotation(a)
         c0 = start - self.tip_radius * a
         q_seed = self.data.qpos[:7].copy()
@@ -344,22 +388,25 @@ class TouchRobot:
         self.ctrl.velocity_friction = True
         self.reset_state(self.q_home)
 
-    # ---- the discrete touch -----------------------------------------------------------------------
-    def touch(self, start, approach, max_travel: float, speed: float,
-              force_threshold: float) -> TouchResult:
+    # ---- the discrete touch ---------------------------------------------------------------------
+    def touch(
+        self, start, approach, max_travel: float, speed: float, force_threshold: float
+    ) -> TouchResult:
         """One discrete touch; never raises for bad requests (FAULT with a reason instead)."""
         t_begin = self.time
         try:
-            start, a, c0, R_goal = self._validate(start, approach, max_travel, speed,
-                                                  force_threshold)
+            start, a, c0, R_goal = self._validate(
+                start, approach, max_travel, speed, force_threshold
+            )
         except TouchFault as exc:
             return TouchResult(status=FAULT, reason=str(exc), stamp=self.time)
         try:
             res = self._touch(start, a, c0, R_goal, max_travel, speed, force_threshold)
         except TouchFault as exc:
             self._recover()
-            return TouchResult(status=FAULT, reason=str(exc), stamp=self.time,
-                               sim_time=self.time - t_begin)
+            return TouchResult(
+                status=FAULT, reason=str(exc), stamp=self.time, sim_time=self.time - t_begin
+            )
         res.sim_time = self.time - t_begin
         return res
 
@@ -418,7 +465,7 @@ class TouchRobot:
                 ctrl.set_target(c0 + a * s_end, R_goal)
             self._step()
             f, f2 = self.force_along(a)  # f: against the approach (sensor: probe on flange)
-            if ctrl.velocity_friction and f2 > m.contact_onset_force ** 2:
+            if ctrl.velocity_friction and f2 > m.contact_onset_force**2:
                 # Contact (face, edge or a hole's wall): from here on no velocity friction
                 # term (it chatters against a stiff contact) and no integration.
                 ctrl.velocity_friction = False
@@ -427,9 +474,14 @@ class TouchRobot:
             above = above + 1 if f > force_threshold else 0
             if above >= n_debounce:
                 p_tip, _ = self.tip_pose()
-                result = TouchResult(status=CONTACT, point=p_tip + r * a, force=float(f),
-                                     travel=float((p_tip - c0) @ a), stamp=self.time,
-                                     lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
+                result = TouchResult(
+                    status=CONTACT,
+                    point=p_tip + r * a,
+                    force=float(f),
+                    travel=float((p_tip - c0) @ a),
+                    stamp=self.time,
+                    lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))),
+                )
                 break
             if (ctrl.p - c0) @ a >= max_travel:
                 break  # the tip used up max_travel: NO_CONTACT
@@ -437,10 +489,14 @@ class TouchRobot:
                 self._check_tracking_touch(a)
         if result is None:
             p_tip, _ = self.tip_pose()
-            result = TouchResult(status=NO_CONTACT, point=p_tip + r * a,
-                                 force=float(self.wrench()[:3] @ a),
-                                 travel=float(min((p_tip - c0) @ a, max_travel)), stamp=self.time,
-                                 lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))))
+            result = TouchResult(
+                status=NO_CONTACT,
+                point=p_tip + r * a,
+                force=float(self.wrench()[:3] @ a),
+                travel=float(min((p_tip - c0) @ a, max_travel)),
+                stamp=self.time,
+                lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))),
+            )
         result.diagnostics = diag
         if self.on_trigger is not None:
             self.on_trigger(self)
@@ -480,20 +536,41 @@ class TouchRobot:
                 held = 0
             self._step()
         err = float(np.linalg.norm(ctrl.e[:3]))
-        raise TouchFault(f"probe stuck: {err * 1e3:.2f} mm short of the start point after the "
-                         f"retract (force {np.linalg.norm(self.wrench()[:3]):.1f} N); jammed in a "
-                         f"hole?")
+        raise TouchFault(
+            f"probe stuck: {err * 1e3:.2f} mm short of the start point after the "
+            f"retract (force {np.linalg.norm(self.wrench()[:3]):.1f} N); jammed in a "
+            f"hole?"
+        )
 
-    # ---- the sweep --------------------------------------------------------------------------------
-    def sweep(self, start, approach, max_travel: float, speed: float, force_threshold: float,
-              waypoints, press_force: float, sample_spacing: float,
-              drop_depth: float) -> TouchResult:
+    # ---- the sweep ------------------------------------------------------------------------------
+    def sweep(
+        self,
+        start,
+        approach,
+        max_travel: float,
+        speed: float,
+        force_threshold: float,
+        waypoints,
+        press_force: float,
+        sample_spacing: float,
+        drop_depth: float,
+    ) -> TouchResult:
         """Touch down at start, then slide pressed through the waypoints (spiral method).
 
         Heights (the tip's lowest point) are sampled every ``sample_spacing`` of lateral
         motion; the sweep ends early when the tip falls ``drop_depth`` below the last sample.
         """
-        from .sweep import run_sweep
+        from touch_sim_fr3.sweep import run_sweep
 
-        return run_sweep(self, start, approach, max_travel, speed, force_threshold, waypoints,
-                         press_force, sample_spacing, drop_depth)
+        return run_sweep(
+            self,
+            start,
+            approach,
+            max_travel,
+            speed,
+            force_threshold,
+            waypoints,
+            press_force,
+            sample_spacing,
+            drop_depth,
+        )

@@ -29,8 +29,14 @@ from __future__ import annotations
 
 import importlib
 
-from touch_localizer.methods.base import (SWEEP, TOUCH, Method, TouchOutcome, TouchRecord,
-                                          TouchRequest)
+from touch_localizer.methods.base import (
+    SWEEP,
+    TOUCH,
+    Method,
+    TouchOutcome,
+    TouchRecord,
+    TouchRequest,
+)
 
 REGISTRY = {
     "alg1": "touch_localizer.methods.alg1:Alg1",
@@ -39,7 +45,7 @@ REGISTRY = {
     "spiral_registration": "touch_localizer.methods.spiral_registration:SpiralRegistration",
     "random": "touch_localizer.methods.baselines:RandomSearch",
     "spiral": "touch_localizer.methods.baselines:SpiralSearch",
-    "infogain": "touch_localizer.methods.infogain:InfoGain",
+    "infogain": "touch_localizer.methods.infogain.method:InfoGain",
 }
 
 #: Method names in a stable order (the paper's methods, then the baselines, then additions).
@@ -60,7 +66,10 @@ def make_method(name: str, region_map, **params) -> Method:
     Unknown names and parameters, and impossible values, raise ValueError naming the valid
     choices.
     """
-    from touch_localizer.methods.infogain import yaw_variant  # issue 6: alg1/probabilistic, unknown yaw
+    from touch_localizer.methods.infogain.method import (
+        yaw_variant,  # alg1/probabilistic with an unknown yaw
+    )
+
     name, params = yaw_variant(name, params)
     cls = method_class(name)
     try:
@@ -68,23 +77,38 @@ def make_method(name: str, region_map, **params) -> Method:
     except TypeError as e:
         if "unexpected keyword" in str(e):
             valid = sorted(_params_of(cls))
-            raise ValueError(f"method {name!r}: {e}; valid parameters: {', '.join(valid)}") \
-                from None
+            raise ValueError(
+                f"method {name!r}: {e}; valid parameters: {', '.join(valid)}"
+            ) from None
         raise
 
 
 def _params_of(cls) -> set:
     import inspect
+
     names = set()
     for c in cls.__mro__:
         if c is object:
             continue
         sig = inspect.signature(c.__init__)
-        names |= {p.name for p in sig.parameters.values()
-                  if p.kind == p.KEYWORD_ONLY or (p.kind == p.POSITIONAL_OR_KEYWORD
-                                                  and p.name not in ("self", "region_map"))}
+        names |= {
+            p.name
+            for p in sig.parameters.values()
+            if p.kind == p.KEYWORD_ONLY
+            or (p.kind == p.POSITIONAL_OR_KEYWORD and p.name not in ("self", "region_map"))
+        }
     return names
 
 
-__all__ = ["METHOD_NAMES", "REGISTRY", "Method", "TouchOutcome", "TouchRecord", "TouchRequest",
-           "SWEEP", "TOUCH", "make_method", "method_class"]
+__all__ = [
+    "METHOD_NAMES",
+    "REGISTRY",
+    "Method",
+    "TouchOutcome",
+    "TouchRecord",
+    "TouchRequest",
+    "SWEEP",
+    "TOUCH",
+    "make_method",
+    "method_class",
+]

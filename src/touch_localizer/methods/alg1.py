@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.hypotheses import CandidateSet
 from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
+from touch_localizer.methods.candidate_set import CandidateSet
 
 
 class Alg1(CandidateSetMethod):
@@ -27,13 +27,15 @@ class Alg1(CandidateSetMethod):
 
     def _observe(self, request, outcome, label):
         shift = self.shift_of(request.point)
-        if self.candidates is None:                       # step 1: S(0)
+        if self.candidates is None:  # step 1: S(0)
             self.candidates = CandidateSet.of_label(self.felt, label)
-        else:                                             # step 4
+        else:  # step 4
             self.candidates.keep_consistent(shift, label)
         if label == self.felt.goal_label:
-            self._finish("found", found_at=self._hole_of_cells(self.candidates.cells(),
-                                                               fallback=request.point))
+            self._finish(
+                "found",
+                found_at=self._hole_of_cells(self.candidates.cells(), fallback=request.point),
+            )
         elif len(self.candidates) == 0:
             self._finish("inconsistent")
         return label

@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.felt_map import EDGE
-from touch_localizer.hypotheses import CandidateSet
+from touch_localizer.core.felt_map import EDGE
 from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
+from touch_localizer.methods.candidate_set import CandidateSet
 
 
 class Alg2(CandidateSetMethod):
@@ -43,9 +43,9 @@ class Alg2(CandidateSetMethod):
             raise ValueError(f"explore must be 'random_aim' or 'random', got {explore!r}")
         self.explore = explore
         self.z0 = None
-        self.base = None              # resolved base offset (m): map height = raw - base
+        self.base = None  # resolved base offset (m): map height = raw - base
         self.candidates: CandidateSet | None = None
-        self._aimed_from = None       # p_e of the pending phase-B touch
+        self._aimed_from = None  # p_e of the pending phase-B touch
 
     @property
     def base_height_resolved(self) -> bool:
@@ -96,15 +96,23 @@ class Alg2(CandidateSetMethod):
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
         p_e = self._aimed_from
         # p_e surviving its own goal touch proves the goal only once the base is known
-        aimed_hit = (resolved_before and p_e is not None and self.candidates.contains(p_e)
-                     and self.felt.labels_at_cells(p_e + shift) == goal)
+        aimed_hit = (
+            resolved_before
+            and p_e is not None
+            and self.candidates.contains(p_e)
+            and self.felt.labels_at_cells(p_e + shift) == goal
+        )
         if np.all(here == goal) or aimed_hit or lab == goal:
             if self.base is None:
                 self.base = float(np.mean(offsets))
             cells = self.candidates.cells()
             in_goal = here == goal
-            self._finish("found", found_at=self._hole_of_cells(cells[in_goal] if in_goal.any() else cells,
-                                                               fallback=request.point))
+            self._finish(
+                "found",
+                found_at=self._hole_of_cells(
+                    cells[in_goal] if in_goal.any() else cells, fallback=request.point
+                ),
+            )
             return goal
         return lab
 

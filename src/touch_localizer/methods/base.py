@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from touch_localizer.felt_map import EDGE
+from touch_localizer.core.felt_map import EDGE
 
 TOUCH = "touch"
 SWEEP = "sweep"
@@ -37,11 +37,11 @@ class TouchRequest:
     points: np.ndarray
 
     @staticmethod
-    def touch(d) -> "TouchRequest":
+    def touch(d) -> TouchRequest:
         return TouchRequest(TOUCH, np.asarray(d, dtype=float).reshape(1, 2))
 
     @staticmethod
-    def sweep(points) -> "TouchRequest":
+    def sweep(points) -> TouchRequest:
         return TouchRequest(SWEEP, np.asarray(points, dtype=float).reshape(-1, 2))
 
     @property
@@ -90,19 +90,32 @@ class Method:
     #: False for methods that need the base height (heights in the map datum).
     works_without_base_height = False
 
-    def __init__(self, region_map, *, max_touches: int = 100, base_height_known: bool = True,
-                 seed: int | None = None, yaw_min: float = 0.0, yaw_max: float = 0.0,
-                 yaw_bins: int = 0):
+    def __init__(
+        self,
+        region_map,
+        *,
+        max_touches: int = 100,
+        base_height_known: bool = True,
+        seed: int | None = None,
+        yaw_min: float = 0.0,
+        yaw_max: float = 0.0,
+        yaw_bins: int = 0,
+    ):
         # A known yaw (the action goal's defaults) is accepted by every method; an unknown
-        # yaw range is for methods that model it (issue 6), which route around this class.
+        # yaw range is for methods that model it (docs/ARCHITECTURE.md, "Unknown yaw"), which
+        # route around this class.
         if yaw_min != 0 or yaw_max != 0 or yaw_bins not in (0, 1):
-            raise ValueError(f"method '{self.name}' assumes a known yaw (yaw_min = yaw_max = 0, "
-                             f"yaw_bins 0 or 1), got [{yaw_min}, {yaw_max}] in {yaw_bins} bins")
+            raise ValueError(
+                f"method '{self.name}' assumes a known yaw (yaw_min = yaw_max = 0, "
+                f"yaw_bins 0 or 1), got [{yaw_min}, {yaw_max}] in {yaw_bins} bins"
+            )
         if not isinstance(max_touches, (int, np.integer)) or max_touches < 1:
             raise ValueError(f"max_touches must be a positive integer, got {max_touches!r}")
         if not base_height_known and not self.works_without_base_height:
-            raise ValueError(f"method '{self.name}' needs the base height "
-                             "(base_height_known=True); use alg2 when it is unknown")
+            raise ValueError(
+                f"method '{self.name}' needs the base height "
+                "(base_height_known=True); use alg2 when it is unknown"
+            )
         self.map = region_map
         self.felt = region_map.felt()
         self.max_touches = int(max_touches)
@@ -111,7 +124,7 @@ class Method:
         self.touches = 0
         self.done = False
         self.found = False
-        self.status = "searching"      # "found", "inconsistent", "max_touches", "exhausted"
+        self.status = "searching"  # "found", "inconsistent", "max_touches", "exhausted"
         self.history: list[TouchRecord] = []
         self._pending: TouchRequest | None = None
         self._found_at = None
@@ -122,8 +135,7 @@ class Method:
         if self.done:
             raise RuntimeError(f"method '{self.name}' is done ({self.status}); nothing to propose")
         if self._pending is None:
-            self._pending = (TouchRequest.touch((0.0, 0.0)) if self.touches == 0
-                             else self._propose())
+            self._pending = TouchRequest.touch((0.0, 0.0)) if self.touches == 0 else self._propose()
         return self._pending
 
     def update(self, request: TouchRequest, outcome: TouchOutcome) -> None:
@@ -227,8 +239,11 @@ def _same_request(a, b) -> bool:
     """The pending request itself, or an equal one (e.g. rebuilt when replaying a log)."""
     if b is None or not isinstance(a, TouchRequest):
         return False
-    return a is b or (a.kind == b.kind and np.shape(a.points) == np.shape(b.points)
-                      and np.allclose(a.points, b.points, rtol=0, atol=1e-12))
+    return a is b or (
+        a.kind == b.kind
+        and np.shape(a.points) == np.shape(b.points)
+        and np.allclose(a.points, b.points, rtol=0, atol=1e-12)
+    )
 
 
 def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
@@ -251,8 +266,8 @@ def _checked(request: TouchRequest, outcome: TouchOutcome) -> TouchOutcome:
 
 class CandidateSetMethod(Method):
     """A method whose belief is a deterministic set S of first-touch cells in
-    ``self.candidates`` (a :class:`~touch_localizer.hypotheses.CandidateSet`, None before the
-    first touch): Algorithm 1 and Algorithm 2 (paper, Sec. 3.1-3.2)."""
+    ``self.candidates`` (a :class:`~touch_localizer.methods.candidate_set.CandidateSet`,
+    None before the first touch): Algorithm 1 and Algorithm 2 (paper, Sec. 3.1-3.2)."""
 
     candidates = None
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.methods.base import Method, TouchRequest
-from touch_localizer.spiral_path import arc_length_to_radius, spiral_points
+from touch_localizer.methods.spiral_path import arc_length_to_radius, spiral_points
 
 
 def search_area(region_map) -> tuple:
@@ -78,15 +78,27 @@ class RandomSearch(_GoalOnly):
 class SpiralSearch(_GoalOnly):
     name = "spiral"
 
-    def __init__(self, region_map, *, pitch: float | None = None, step: float | None = None,
-                 sweep: bool = False, sample_spacing: float = 0.0005, **kw):
+    def __init__(
+        self,
+        region_map,
+        *,
+        pitch: float | None = None,
+        step: float | None = None,
+        sweep: bool = False,
+        sample_spacing: float = 0.0005,
+        **kw,
+    ):
         super().__init__(region_map, **kw)
         # Default spacing w / sqrt(2) along and across the path: then every point of the plane
         # is within w / 2 of a touch, so a goal of width w cannot slip between touches.
         w = goal_width(self.felt) / np.sqrt(2)
         self.pitch = float(pitch) if pitch is not None else w
         self.step = float(step) if step is not None else self.pitch
-        for k, v in (("pitch", self.pitch), ("step", self.step), ("sample_spacing", sample_spacing)):
+        for k, v in (
+            ("pitch", self.pitch),
+            ("step", self.step),
+            ("sample_spacing", sample_spacing),
+        ):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{k} must be > 0 m, got {v!r}")
         self.sweep = bool(sweep)

@@ -5,22 +5,31 @@ p_e of P at the goal (d = p_g - p_e, as Alg. 1). The executed displacement's len
 uncertain: N(mu_d = |d|, sigma_d) over N_d bins; the update marginalises over them,
 P'(p) = P(p) (sum_n w_n [label(p + d_n) = t] + floor), then normalises. The floor likelihood
 keeps one wrong reading from wiping out the truth (the extracted formula in the paper is
-garbled; this is the marginalisation its text describes, see ../shared/notes/paper.md).
+garbled; this is the marginalisation its text in Sec. 3.3 describes).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.belief import Belief, length_bins
 from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.methods.grid_belief import Belief, length_bins
 
 
 class Probabilistic(Method):
     name = "probabilistic"
 
-    def __init__(self, region_map, *, n_d: int = 20, sigma_d: float | None = None,
-                 sigma_rel: float = 0.1, floor: float = 1e-3, epsilon: float = 0.01, **kw):
+    def __init__(
+        self,
+        region_map,
+        *,
+        n_d: int = 20,
+        sigma_d: float | None = None,
+        sigma_rel: float = 0.1,
+        floor: float = 1e-3,
+        epsilon: float = 0.01,
+        **kw,
+    ):
         if not isinstance(n_d, (int, np.integer)) or isinstance(n_d, bool) or n_d < 1:
             raise ValueError(f"n_d must be a positive integer (number of length bins), got {n_d!r}")
         if sigma_d is not None and not (np.isfinite(sigma_d) and sigma_d >= 0):
@@ -43,8 +52,8 @@ class Probabilistic(Method):
         self._tried = np.zeros(self.felt.shape, dtype=bool)
         r = 0.5 * np.sqrt(self.felt.goal_area() / np.pi) / region_map.resolution
         k = int(np.floor(r))
-        ii, jj = np.mgrid[-k:k + 1, -k:k + 1]
-        self._tried_disk = np.argwhere(ii ** 2 + jj ** 2 <= max(r * r, 0.25)) - k
+        ii, jj = np.mgrid[-k : k + 1, -k : k + 1]
+        self._tried_disk = np.argwhere(ii**2 + jj**2 <= max(r * r, 0.25)) - k
 
     def displacement_model(self, d: np.ndarray):
         """Cell shifts (K, 2) and weights (K,) for a commanded displacement d (2,) m."""
@@ -68,8 +77,12 @@ class Probabilistic(Method):
 
     def _mark_tried(self, shift) -> None:
         cells = self.felt.goal_target_cell() - np.asarray(shift) + self._tried_disk
-        ok = ((cells[:, 0] >= 0) & (cells[:, 0] < self._tried.shape[0])
-              & (cells[:, 1] >= 0) & (cells[:, 1] < self._tried.shape[1]))
+        ok = (
+            (cells[:, 0] >= 0)
+            & (cells[:, 0] < self._tried.shape[0])
+            & (cells[:, 1] >= 0)
+            & (cells[:, 1] < self._tried.shape[1])
+        )
         self._tried[cells[ok, 0], cells[ok, 1]] = True
 
     def observe_at(self, d, label: int) -> bool:

@@ -17,22 +17,38 @@ import numpy as np
 from touch_localizer.methods.base import SWEEP, Method, TouchRequest
 from touch_localizer.methods.baselines import goal_width, search_area
 from touch_localizer.methods.probabilistic import Probabilistic
-from touch_localizer.spiral_path import arc_length_to_radius, spiral_points
+from touch_localizer.methods.spiral_path import arc_length_to_radius, spiral_points
 
 
 class SpiralRegistration(Method):
     name = "spiral_registration"
 
-    def __init__(self, region_map, *, pitch: float | None = None, delta_min: float = 0.001,
-                 chunk: float = 0.02, sample_spacing: float = 0.0005, n_d: int = 5,
-                 sigma_d: float | None = None, sigma_rel: float = 0.1, floor: float = 1e-3,
-                 epsilon: float = 0.01, **kw):
+    def __init__(
+        self,
+        region_map,
+        *,
+        pitch: float | None = None,
+        delta_min: float = 0.001,
+        chunk: float = 0.02,
+        sample_spacing: float = 0.0005,
+        n_d: int = 5,
+        sigma_d: float | None = None,
+        sigma_rel: float = 0.1,
+        floor: float = 1e-3,
+        epsilon: float = 0.01,
+        **kw,
+    ):
         super().__init__(region_map, **kw)
-        self.reg = Probabilistic(region_map, n_d=n_d, sigma_d=sigma_d, sigma_rel=sigma_rel,
-                                 floor=floor, epsilon=epsilon)
+        self.reg = Probabilistic(
+            region_map, n_d=n_d, sigma_d=sigma_d, sigma_rel=sigma_rel, floor=floor, epsilon=epsilon
+        )
         self.pitch = float(pitch) if pitch is not None else goal_width(self.felt)
-        for k, v in (("pitch", self.pitch), ("delta_min", delta_min), ("chunk", chunk),
-                     ("sample_spacing", sample_spacing)):
+        for k, v in (
+            ("pitch", self.pitch),
+            ("delta_min", delta_min),
+            ("chunk", chunk),
+            ("sample_spacing", sample_spacing),
+        ):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{k} must be > 0 m, got {v!r}")
         self.delta_min = float(delta_min)
@@ -42,10 +58,10 @@ class SpiralRegistration(Method):
         xmin, xmax, ymin, ymax = search_area(region_map)
         r_max = np.hypot(max(abs(xmin), abs(xmax)), max(abs(ymin), abs(ymax)))
         self._s_end = arc_length_to_radius(self.pitch, r_max + self.pitch)
-        self._s = 0.0                       # arc length reached on the spiral
-        self._here = np.zeros(2)            # last commanded position, rel. first touch
-        self._last_used = None              # position of the last sample fed to the belief
-        self._aims: list[np.ndarray] = []   # straight approaches already tried
+        self._s = 0.0  # arc length reached on the spiral
+        self._here = np.zeros(2)  # last commanded position, rel. first touch
+        self._last_used = None  # position of the last sample fed to the belief
+        self._aims: list[np.ndarray] = []  # straight approaches already tried
         self.left_spiral = False
 
     # ---------------------------------------------------------------- propose
@@ -59,20 +75,20 @@ class SpiralRegistration(Method):
         s1 = min(self._s + self.chunk, self._s_end)
         pts = spiral_points(self.pitch, self.sample_spacing, self._s, s1)
         if not np.allclose(pts[0], self._here):
-            pts = np.vstack([self._here, pts])     # slide back onto the spiral
+            pts = np.vstack([self._here, pts])  # slide back onto the spiral
         self._s = s1
         return TouchRequest.sweep(pts)
 
     # ---------------------------------------------------------------- observe
     def _observe(self, request, outcome, label):
-        if request.kind != SWEEP:                  # the first touch
+        if request.kind != SWEEP:  # the first touch
             self._feed(request.point, label)
             self._last_used = request.point
             if label == self.felt.goal_label:
                 self._finish("found", found_at=request.point)
             return label
         lab = label
-        for p, h in zip(outcome.points, outcome.heights):
+        for p, h in zip(outcome.points, outcome.heights, strict=False):
             if self._last_used is not None and np.hypot(*(p - self._last_used)) < self.delta_min:
                 continue
             lab = self.felt.classify(h)

@@ -1,0 +1,1 @@
+"""Touch-oracle benchmark: the oracle, the trial runner, bounds and plots (ROS-free)."""

@@ -1,0 +1,102 @@
+"""A true lower bound on the expected number of touches of ANY search on a map.
+
+``touch-bench`` prints the issue's information bound log(hypotheses / goal cells) /
+log(outcomes). That figure assumes every touch can split the hypotheses evenly among all
+outcomes, the goal included; but one touch can land in the goal for at most G hypotheses
+(G = the felt goal's area in cells), and a touch reads label k for at most A_k hypotheses
+(label k's area), so on a map like the audio socket (panel / housing / hole) most touches
+are nearly binary and the information bound is out of reach for every strategy.
+
+This module computes the bound that respects those two limits and nothing else (any
+partition of the surviving set is allowed, the map's shapes are ignored), for the noise-free
+deterministic search with a known yaw and base height:
+
+- the first touch lands uniformly on the grid (as in ``touch-bench``); its face f leaves
+  the A_f cells of that face as hypotheses (the goal face ends the search);
+- a touch splits a set of n equally likely hypotheses into a goal part of at most G (the
+  search ends there) and parts of at most A_k for each other outcome (unbounded for the
+  outside label: a touch off the map reads it);
+- T(n), the least expected number of further touches, satisfies
+  n T(n) = n + min over such splits of sum_k n_k T(n_k), T(n <= G) = 1.
+
+With g(n) = n T(n) convex the minimum is a water-filling (the goal part full, the others as
+equal as their caps allow), and the convexity of the computed g is checked, so the result
+is exact for the relaxed problem; the bound is 1 + sum_f (A_f / N) T(A_f). No search,
+ours or anyone's, can need fewer touches on average.
+
+Arrays in, numbers out: labels (H, W) int (the felt map, EDGE cells included), cells only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def cost_to_go(n_max: int, goal_cells: int, caps) -> np.ndarray:
+    """(n_max + 1,) T(n): least expected touches to end the search from n equally likely
+    hypotheses, each touch covering <= goal_cells in the goal and <= caps[k] in outcome k
+    (np.inf for an unbounded outcome). T[0] = 0. Raises ValueError if the relaxation's
+    g(n) = n T(n) is not convex (the water-filling would not be the minimum then)."""
+    if goal_cells < 1:
+        raise ValueError(f"goal_cells must be >= 1, got {goal_cells}")
+    caps = np.sort(np.asarray(caps, dtype=float))
+    if caps.size == 0 or np.any(caps < 0):
+        raise ValueError(f"need at least one non-goal outcome with a cap >= 0, got {caps}")
+    n_max = int(n_max)
+    big = n_max + 1
+    caps_i = np.where(np.isfinite(caps), np.minimum(caps, big), big).astype(np.int64)
+    g = np.zeros(n_max + 1)
+    G = int(goal_cells)
+    g[: min(G, n_max) + 1] = np.arange(min(G, n_max) + 1)
+    # g(n) needs g below n - G + 1 only (every part is at most n - G), so blocks of G
+    # consecutive n are computed at once
+    start = G + 1
+    while start <= n_max:
+        n = np.arange(start, min(start + G, n_max + 1))
+        left = n - G  # hypotheses to share among the non-goal outcomes
+        k_left = np.full(n.shape, caps_i.size)
+        cost = np.zeros(n.shape)
+        done = np.zeros(n.shape, bool)
+        for c in caps_i:  # outcomes in ascending cap: saturate, then share
+            q = left // np.maximum(k_left, 1)
+            sat = ~done & (c <= q)
+            cost[sat] += g[c] if c <= n_max else 0.0
+            left = np.where(sat, left - c, left)
+            k_left = np.where(sat, k_left - 1, k_left)
+            share = ~done & ~sat
+            q = left // np.maximum(k_left, 1)
+            rem = left - q * k_left
+            qi = np.minimum(q, n_max)
+            q1 = np.minimum(q + 1, n_max)
+            cost[share] += ((k_left - rem) * g[qi] + rem * g[q1])[share]
+            done |= share
+        g[n] = n + cost
+        start += G
+    if n_max >= 2 and np.diff(g, 2).min() < -1e-6 * max(1.0, g[-1]):
+        raise ValueError(
+            "g(n) = n T(n) is not convex for these caps: the water-filling bound would not be exact"
+        )
+    T = np.zeros(n_max + 1)
+    T[1:] = g[1:] / np.arange(1, n_max + 1)
+    return T
+
+
+def decision_tree_bound(labels: np.ndarray, goal_label: int, outside_label: int) -> float:
+    """Least expected touches (the first and the one into the hole included) of any
+    noise-free search on the felt map ``labels`` (H, W), with the first touch uniform over
+    the grid. See the module docstring."""
+    labels = np.asarray(labels)
+    if labels.ndim != 2 or labels.size == 0:
+        raise ValueError(f"labels must be a non-empty (H, W) array, got shape {labels.shape}")
+    vals, counts = np.unique(labels, return_counts=True)
+    area = dict(zip(vals.tolist(), counts.tolist(), strict=False))
+    G = area.get(int(goal_label), 0)
+    if G == 0:
+        raise ValueError(f"the map has no goal cells (label {goal_label})")
+    others = [v for v in area if v != goal_label]
+    if outside_label not in others:
+        others.append(int(outside_label))
+    caps = [np.inf if v == outside_label else area[v] for v in others]
+    T = cost_to_go(max(area[v] for v in others if v in area), G, caps)
+    N = labels.size
+    return 1.0 + sum(area[v] / N * T[area[v]] for v in others if v in area)

@@ -1,0 +1,85 @@
+"""Plots for ``touch-bench``: P(found) vs touches (paper Figs. 8-11) and one trial's search
+region evolution (paper Figs. 3 and 6). Matplotlib with the Agg backend (no display)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def found_curve(per_trial: list, n_max: int) -> np.ndarray:
+    """(n_max,) fraction of trials that found the hole within 1..n_max touches."""
+    t = np.array([r["touches"] for r in per_trial if r["success"]], dtype=int)
+    n = np.arange(1, n_max + 1)
+    return (t[None, :] <= n[:, None]).sum(axis=1) / max(len(per_trial), 1)
+
+
+def plot_found_vs_touches(summary: dict, map_name: str, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    n_max = max(s["touches_max"] for s in summary.values())
+    for m, s in summary.items():
+        y = found_curve(s["per_trial"], n_max)
+        ax.step(
+            np.arange(1, n_max + 1), y, where="post", label=f"{m} (mean {s['touches_mean']:.1f})"
+        )
+    ax.set_xscale("log" if n_max > 60 else "linear")
+    ax.set_xlabel("touches (first and final included)")
+    ax.set_ylabel("P(hole found)")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{map_name}: probability of having found the hole")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_search_evolution(region_map, method: str, trial, path: Path, max_panels: int = 8) -> Path:
+    """Candidate first-touch cells after each touch of one trial, touches overlaid."""
+    masks = trial.masks or []
+    k = min(len(masks), max_panels)
+    picks = np.unique(np.linspace(0, len(masks) - 1, k).round().astype(int)) if k else []
+    cols = min(4, max(1, len(picks)))
+    rows = int(np.ceil(max(1, len(picks)) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 3.2 * rows), squeeze=False)
+    ext = np.array(region_map.extent()) * 1e3
+    base = region_map.felt().labels
+    p0 = trial.p0 * 1e3
+    for ax in axes.ravel():
+        ax.axis("off")
+    for ax, i in zip(axes.ravel(), picks, strict=False):
+        ax.axis("on")
+        ax.imshow(
+            base, origin="lower", extent=ext, cmap="Greys", alpha=0.35, interpolation="nearest"
+        )
+        ax.imshow(
+            np.ma.masked_where(~masks[i], masks[i]),
+            origin="lower",
+            extent=ext,
+            cmap="autumn",
+            alpha=0.8,
+            interpolation="nearest",
+        )
+        pts = np.vstack(trial.executed[: i + 1]) * 1e3
+        ax.plot(pts[:, 0], pts[:, 1], "b.-", ms=3, lw=0.6)
+        ax.plot(*p0, "g*", ms=9)
+        ax.set_title(
+            f"after touch {i + 1}: {masks[i].sum() * region_map.resolution**2 * 1e6:.1f} mm²",
+            fontsize=8,
+        )
+        ax.tick_params(labelsize=6)
+    fig.suptitle(
+        f"{region_map.name}, {method}: candidate first-touch cells (orange), "
+        "touches (blue), true first touch (green)",
+        fontsize=8,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

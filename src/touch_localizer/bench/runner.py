@@ -1,0 +1,222 @@
+"""Monte Carlo benchmark of search methods against the touch oracle (``touch-bench``).
+
+Trial k of seed S draws the first touch with ``np.random.default_rng([S, k])`` (the same for
+every method: a paired comparison) and seeds the oracle's noise and the method's own
+randomness from ``[S, k, 1]`` and ``[S, k, 2]``.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from touch_localizer.bench.oracle import TouchOracle, perturbed_map
+from touch_localizer.core.region_map import RegionMap
+from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.methods import make_method, method_class
+
+#: Range (m) of the hidden base offset added to heights for methods without the base height.
+BASE_OFFSET_RANGE = 0.05
+
+
+@dataclass
+class OracleKnobs:
+    """Error knobs of the oracle (all off by default)."""
+
+    displacement_scale: float = 1.0
+    position_noise: float = 0.0
+    height_noise: float = 0.0
+    perturb_edges: int = 0  # cells: regions grow/shrink in the oracle's map
+    perturb_heights: float = 0.0  # m: sigma of region height errors in the oracle's map
+    oracle_map: RegionMap | None = None  # a different map for the oracle
+    true_yaw: float = 0.0  # rad: the object is yawed by U(-a, a) per trial
+
+
+@dataclass
+class TrialResult:
+    touches: int
+    success: bool
+    status: str
+    path_length: float
+    update_s: list = field(default_factory=list)
+    propose_s: list = field(default_factory=list)
+    p0: np.ndarray | None = None
+    hole_error: float | None = None  # m: reported hole position vs the true one (found trials)
+    masks: list | None = None  # per touch (H, W) candidate masks, when recorded
+    executed: list | None = None  # per request (M, 2) true positions, map frame
+
+
+def base_height_known_for(name: str, params: dict) -> bool:
+    """Whether method ``name`` is benchmarked with the base height known (alg2: not)."""
+    if "base_height_known" in params:
+        return bool(params["base_height_known"])
+    return bool(getattr(method_class(name), "bench_base_height_known", True))
+
+
+def run_trial(
+    name: str,
+    region_map: RegionMap,
+    seed: int,
+    index: int,
+    *,
+    params: dict | None = None,
+    knobs: OracleKnobs | None = None,
+    initial_error: float | None = None,
+    max_touches: int = 3000,
+    record: bool = False,
+) -> TrialResult:
+    """Run one trial of method ``name``; ``record`` keeps candidate masks for plots."""
+    params = dict(params or {})
+    knobs = knobs or OracleKnobs()
+    p0 = draw_first_touch(region_map, np.random.default_rng([seed, index]), initial_error)
+    noise_rng = np.random.default_rng([seed, index, 1])
+    true_map = knobs.oracle_map or region_map
+    if knobs.perturb_edges or knobs.perturb_heights:
+        true_map = perturbed_map(
+            true_map,
+            np.random.default_rng([seed, index, 3]),
+            edge_cells=knobs.perturb_edges,
+            height_sigma=knobs.perturb_heights,
+        )
+    known = base_height_known_for(name, params)
+    params["base_height_known"] = known
+    params.setdefault("max_touches", max_touches)
+    params.setdefault("seed", int(np.random.default_rng([seed, index, 2]).integers(2**31)))
+    offset = 0.0 if known else float(noise_rng.uniform(-BASE_OFFSET_RANGE, BASE_OFFSET_RANGE))
+    p_oracle = p0
+    if knobs.true_yaw:
+        # the object yawed about its goal centroid; the same yaw for every method
+        from touch_localizer.methods.infogain.hypothesis_stack import yaw_point, yawed_map
+
+        th = float(np.random.default_rng([seed, index, 4]).uniform(-knobs.true_yaw, knobs.true_yaw))
+        g = region_map.goal_centroid()
+        true_map, p_oracle = yawed_map(true_map, th, g), yaw_point(p0, th, g)
+    oracle = TouchOracle(
+        true_map,
+        p_oracle,
+        rng=noise_rng,
+        displacement_scale=knobs.displacement_scale,
+        position_noise=knobs.position_noise,
+        height_noise=knobs.height_noise,
+        base_offset=offset,
+    )
+    method = make_method(name, region_map, **params)
+    times, ptimes, masks = [], [], [] if record else None
+    while not method.done:
+        t = time.perf_counter()
+        request = method.propose()
+        ptimes.append(time.perf_counter() - t)
+        outcome = oracle.execute(request)
+        t = time.perf_counter()
+        method.update(request, outcome)
+        times.append(time.perf_counter() - t)
+        if record:
+            masks.append(method.candidate_mask())
+    hole_error = None
+    if method.found:
+        # the commanded displacement (from the first touch) that reaches the true hole centre
+        true_hole = (region_map.goal_centroid() - p_oracle) / knobs.displacement_scale
+        hole_error = float(np.linalg.norm(method.estimate() - true_hole))
+    return TrialResult(
+        touches=method.touches,
+        success=bool(method.found and oracle.in_goal),
+        status=method.status,
+        path_length=oracle.path_length,
+        update_s=times,
+        propose_s=ptimes,
+        hole_error=hole_error,
+        p0=p0,
+        masks=masks,
+        executed=oracle.executed if record else None,
+    )
+
+
+def summarise(results: list) -> dict:
+    """Per-method figures in the ``touch-bench`` JSON schema (plus path lengths)."""
+    t = np.array([r.touches for r in results], dtype=float)
+    ok = np.array([r.success for r in results])
+    ms = np.concatenate([np.asarray(r.update_s) for r in results]) * 1e3
+    # decision time per touch update after a touch + propose of the next one
+    pr = np.concatenate([np.asarray(r.propose_s) for r in results]) * 1e3
+    dec = (
+        np.concatenate(
+            [
+                np.asarray(r.update_s)[:-1] + np.asarray(r.propose_s)[1:]
+                for r in results
+                if len(r.update_s) > 1
+            ]
+            or [np.zeros(0)]
+        )
+        * 1e3
+    )
+    err = np.array([r.hole_error for r in results if r.success and r.hole_error is not None])
+    statuses = {}
+    for r in results:
+        statuses[r.status] = statuses.get(r.status, 0) + 1
+    return {
+        "success_rate": float(ok.mean()),
+        "touches_mean": float(t.mean()),
+        "touches_std": float(t.std()),
+        "touches_max": int(t.max()),
+        "update_ms_p50": float(np.median(ms)),
+        "update_ms_p95": float(np.percentile(ms, 95)),
+        "propose_ms_p50": float(np.median(pr)),
+        "decide_ms_p50": float(np.median(dec)) if dec.size else 0.0,
+        "decide_ms_p95": float(np.percentile(dec, 95)) if dec.size else 0.0,
+        "path_length_mean": float(np.mean([r.path_length for r in results])),
+        # how far the reported hole position is from the true centre (successful trials)
+        "hole_error_mean": float(err.mean()) if err.size else None,
+        "hole_error_p95": float(np.percentile(err, 95)) if err.size else None,
+        "touches_mean_successful": float(t[ok].mean()) if ok.any() else None,
+        "status_counts": statuses,
+        "per_trial": [
+            {
+                "touches": int(r.touches),
+                "success": bool(r.success),
+                "path_length": round(float(r.path_length), 6),
+                "hole_error": None if r.hole_error is None else round(r.hole_error, 7),
+            }
+            for r in results
+        ],
+    }
+
+
+def information_bound(region_map: RegionMap) -> float:
+    """log(hypotheses / goal cells) / log(distinct touch outcomes), touches (paper's limit).
+
+    Hypotheses are the grid's cells (the first touch lands anywhere on it); goal cells and
+    outcomes are those of the felt map.
+    """
+    felt = region_map.felt()
+    h, w = felt.shape
+    goal = int(felt.goal_mask().sum())
+    k = felt.n_outcomes()
+    return math.log(h * w / goal) / math.log(k) if k > 1 else float("inf")
+
+
+def tree_bound(region_map: RegionMap) -> float:
+    """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
+    unlike :func:`information_bound`, it knows that one touch lands in the goal for at
+    most G hypotheses and reads label k for at most label k's area."""
+    from touch_localizer.bench.bounds import decision_tree_bound
+
+    felt = region_map.felt()
+    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
+
+
+def versions() -> dict:
+    import scipy
+
+    from touch_localizer import __version__ as tl_version
+
+    return {
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "touch_localizer": tl_version,
+        "machine": platform.machine(),
+    }

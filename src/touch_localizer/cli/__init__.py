@@ -1,0 +1,1 @@
+"""The ROS-free console scripts: touch-map, touch-bench, touch-replay."""

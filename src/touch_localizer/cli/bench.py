@@ -1,0 +1,331 @@
+"""``touch-bench``: Monte Carlo comparison of search methods against the touch oracle.
+
+Example::
+
+    touch-bench --map audio_socket --methods alg1,alg2,random --trials 500 --seed 1 \\
+        --json out/bench.json --plots out/plots
+
+Prints a table like the paper's Table 1 (success, touches mean / std / max, time per update)
+with the information bound beside it, writes JSON (schema in docs/ARCHITECTURE.md) and plots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+from touch_localizer.methods import METHOD_NAMES, method_class
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(
+        prog="touch-bench",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--map", required=True, help="map name (installed) or path to a map .yaml")
+    p.add_argument(
+        "--methods",
+        default="alg1,alg2,probabilistic,random",
+        help=f"comma-separated method names (valid: {', '.join(METHOD_NAMES)}); "
+        "LABEL=METHOD names a row, e.g. ig_prob=infogain with "
+        "--param ig_prob.belief=probabilistic (several rows of one method)",
+    )
+    p.add_argument("--trials", type=int, default=100, help="trials per method (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed: same seed, same trials")
+    p.add_argument(
+        "--max-touches",
+        type=int,
+        default=3000,
+        help="touches before a trial counts as failed (default 3000)",
+    )
+    p.add_argument(
+        "--initial-error",
+        type=float,
+        default=None,
+        metavar="M",
+        help="first touch within this half-width (m) of the goal instead of anywhere on the grid",
+    )
+    p.add_argument(
+        "--displacement-scale",
+        type=float,
+        default=1.0,
+        help="the robot moves this times the commanded displacement (paper: 1.2)",
+    )
+    p.add_argument(
+        "--position-noise",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="Gaussian lateral noise (m, per axis) on executed touches",
+    )
+    p.add_argument(
+        "--height-noise",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="Gaussian noise (m) on measured heights",
+    )
+    p.add_argument(
+        "--oracle-map",
+        default=None,
+        help="map (name or path) the oracle answers from; methods use --map",
+    )
+    p.add_argument(
+        "--perturb-edges",
+        type=int,
+        default=0,
+        metavar="CELLS",
+        help="oracle map: each region grows or shrinks by up to this many cells",
+    )
+    p.add_argument(
+        "--perturb-heights",
+        type=float,
+        default=0.0,
+        metavar="M",
+        help="oracle map: sigma of region height errors (m)",
+    )
+    p.add_argument(
+        "--true-yaw",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="the object is yawed by a uniform angle within +-DEG per trial "
+        "(same for every method); methods get yaw_min/yaw_max/yaw_bins via --param",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="METHOD.KEY=VALUE",
+        help="a method parameter, e.g. probabilistic.n_d=20 or spiral.sweep=true "
+        "(repeatable; VALUE is YAML)",
+    )
+    p.add_argument("--json", type=Path, default=None, help="write results as JSON here")
+    p.add_argument("--plots", type=Path, default=None, help="write plots (PNG) to this directory")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p.parse_args(argv)
+
+
+def parse_params(items, methods) -> dict:
+    out = {m: {} for m in methods}
+    for item in items:
+        key, sep, value = item.partition("=")
+        name, dot, param = key.partition(".")
+        if not sep or not dot or not param:
+            raise ValueError(f"--param {item!r}: expected METHOD.KEY=VALUE")
+        if name not in out:
+            raise ValueError(
+                f"--param {item!r}: method {name!r} is not in --methods ({', '.join(methods)})"
+            )
+        out[name][param] = yaml.safe_load(value)
+    return out
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        return _run(args)
+    except (ValueError, OSError) as e:
+        print(f"touch-bench: error: {e}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
+    import math
+
+    from tqdm import tqdm
+
+    from touch_localizer.bench.runner import (
+        OracleKnobs,
+        base_height_known_for,
+        information_bound,
+        run_trial,
+        summarise,
+        tree_bound,
+        versions,
+    )
+    from touch_localizer.core.region_map import load_map
+    from touch_localizer.methods import make_method
+
+    rows = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if not rows:
+        raise ValueError("--methods is empty")
+    # LABEL=METHOD rows: kind[label] is the method name
+    kind = {r.partition("=")[0].strip(): (r.partition("=")[2].strip() or r) for r in rows}
+    if len(kind) != len(rows):
+        raise ValueError(f"--methods: row labels must be unique, got {', '.join(rows)}")
+    methods = list(kind)
+    for m in methods:
+        method_class(kind[m])  # unknown names: ValueError listing valid ones
+    if args.trials < 1:
+        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    if args.max_touches < 1:
+        raise ValueError(f"--max-touches must be >= 1, got {args.max_touches}")
+    params = parse_params(args.param, methods)
+    region_map = load_map(args.map)
+    region_map.felt()
+    knobs = OracleKnobs(
+        displacement_scale=args.displacement_scale,
+        position_noise=args.position_noise,
+        height_noise=args.height_noise,
+        perturb_edges=args.perturb_edges,
+        perturb_heights=args.perturb_heights,
+        oracle_map=load_map(args.oracle_map) if args.oracle_map else None,
+        true_yaw=math.radians(args.true_yaw),
+    )
+    if knobs.oracle_map is not None and knobs.oracle_map.shape != region_map.shape:
+        print(
+            "touch-bench: note: --oracle-map has a different grid; positions are compared "
+            "in metres",
+            file=sys.stderr,
+        )
+    for m in methods:  # refuse bad parameters before running anything
+        p = dict(params[m])
+        p.setdefault("max_touches", args.max_touches)
+        p["base_height_known"] = base_height_known_for(kind[m], p)
+        make_method(kind[m], region_map, **p)
+
+    results = {m: [] for m in methods}
+    bar = tqdm(
+        total=len(methods) * args.trials,
+        disable=args.no_progress,
+        unit="trial",
+        desc="touch-bench",
+        file=sys.stderr,
+    )
+    for m in methods:
+        bar.set_postfix_str(m)
+        for k in range(args.trials):
+            results[m].append(
+                run_trial(
+                    kind[m],
+                    region_map,
+                    args.seed,
+                    k,
+                    params=params[m],
+                    knobs=knobs,
+                    initial_error=args.initial_error,
+                    max_touches=args.max_touches,
+                )
+            )
+            bar.update()
+    bar.close()
+
+    summary = {m: summarise(r) for m, r in results.items()}
+    bound = information_bound(region_map)
+    tbound = tree_bound(region_map)
+    print(format_table(region_map.name, args.trials, bound, summary, tbound))
+
+    doc = {
+        "map": region_map.name,
+        "trials": args.trials,
+        "seed": args.seed,
+        "bound_touches": bound,
+        "tree_bound_touches": tbound,
+        "results": summary,
+        "params": {
+            "methods": params,
+            "method_of_row": kind,
+            "true_yaw_deg": args.true_yaw,
+            "max_touches": args.max_touches,
+            "initial_error": args.initial_error,
+            "displacement_scale": args.displacement_scale,
+            "position_noise": args.position_noise,
+            "height_noise": args.height_noise,
+            "oracle_map": args.oracle_map,
+            "perturb_edges": args.perturb_edges,
+            "perturb_heights": args.perturb_heights,
+            "map_path": str(args.map),
+        },
+        "versions": versions(),
+    }
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(doc, indent=1))
+        print(f"wrote {args.json}")
+    if args.plots:
+        from touch_localizer.bench.plots import plot_found_vs_touches, plot_search_evolution
+
+        args.plots.mkdir(parents=True, exist_ok=True)
+        f1 = plot_found_vs_touches(summary, region_map.name, args.plots / "found_vs_touches.png")
+        files = [f1]
+        for m in methods:
+            tr = run_trial(
+                kind[m],
+                region_map,
+                args.seed,
+                0,
+                params=params[m],
+                knobs=knobs,
+                initial_error=args.initial_error,
+                max_touches=args.max_touches,
+                record=True,
+            )
+            files.append(
+                plot_search_evolution(region_map, m, tr, args.plots / f"search_region_{m}.png")
+            )
+        print("wrote " + ", ".join(str(f) for f in files))
+    return 0
+
+
+def format_table(map_name, trials, bound, summary, tree) -> str:
+    head = (
+        f"map {map_name}: {trials} trials per method; information bound "
+        f"{bound:.2f} touches (log(hypotheses/goal cells)/log(outcomes))\n"
+        f"decision-tree bound {tree:.2f} touches (no noise-free search averages fewer: "
+        f"a touch lands in the goal for at most its area, in a label for at most that "
+        f"label's area)"
+    )
+    cols = (
+        "method",
+        "success",
+        "touches mean",
+        "std",
+        "max",
+        "vs bound",
+        "vs tree",
+        "upd p50 ms",
+        "upd p95 ms",
+        "dec p50 ms",
+        "path m",
+        "hole err mm",
+    )
+    rows = [cols]
+    for m, s in summary.items():
+        rows.append(
+            (
+                m,
+                f"{100 * s['success_rate']:.1f} %",
+                f"{s['touches_mean']:.2f}",
+                f"{s['touches_std']:.2f}",
+                str(s["touches_max"]),
+                f"{s['touches_mean'] / bound:.2f} x",
+                f"{s['touches_mean'] / tree:.2f} x",
+                f"{s['update_ms_p50']:.3f}",
+                f"{s['update_ms_p95']:.3f}",
+                f"{s.get('decide_ms_p50', 0.0):.1f}",
+                f"{s['path_length_mean']:.3f}",
+                "-" if s.get("hole_error_mean") is None else f"{1e3 * s['hole_error_mean']:.2f}",
+            )
+        )
+    widths = [max(len(r[i]) for r in rows) for i in range(len(cols))]
+    lines = [head]
+    for k, r in enumerate(rows):
+        lines.append(
+            "  ".join(
+                c.rjust(w) if i else c.ljust(w)
+                for i, (c, w) in enumerate(zip(r, widths, strict=False))
+            )
+        )
+        if k == 0:
+            lines.append("  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,372 @@
+"""`touch-replay`: offline analysis of touch-localization MCAP recordings.
+
+    touch-replay summary RUN.mcap [--map audio_socket] [--result result.json] [--json]
+    touch-replay plot    RUN.mcap --out DIR
+    touch-replay export  RUN.mcap --out DIR [--topic T ...]
+    touch-replay play    RUN.mcap [--rate 2.0] [--answer-targets]
+    touch-replay recover CUT.mcap -o FIXED.mcap
+
+Everything but `play` works without ROS (the `mcap` and `rosbags` packages decode the files
+with the schemas they carry). Cut files (recorder killed) are read up to their last flush.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+
+class UserError(Exception):
+    pass
+
+
+def _load(path: str, topics=None):
+    from touch_localizer.replay.recording import RecordingError, read_recording
+
+    try:
+        rec = read_recording(path, topics)
+    except RecordingError as e:
+        raise UserError(str(e)) from None
+    if not rec.complete:
+        print(
+            f"touch-replay: {path} is not finished ({rec.cut_reason}); reading up to its last "
+            "flush (`touch-replay recover` writes a finished copy)",
+            file=sys.stderr,
+        )
+    return rec
+
+
+def _goal_regions(map_name: str | None) -> set[str] | None:
+    if not map_name:
+        return None
+    from touch_localizer.core.region_map import load_map
+
+    try:
+        m = load_map(map_name)
+    except (ValueError, OSError) as e:
+        raise UserError(f"--map {map_name}: {e}") from None
+    return {m.region_names[m.goal_label]}
+
+
+def _analyse(args):
+    from touch_localizer.replay.summary import goal_summaries, summary_dict, touch_rows
+
+    rec = _load(args.file)
+    rows = touch_rows(rec)
+    result = None
+    if getattr(args, "result", None):
+        try:
+            result = json.loads(Path(args.result).read_text())
+        except (OSError, ValueError) as e:
+            raise UserError(f"--result {args.result}: {e}") from None
+    goals = goal_summaries(rec, rows, _goal_regions(getattr(args, "map", None)), result)
+    return rec, rows, goals, summary_dict(rec, rows, goals)
+
+
+# ---------------------------------------------------------------- summary
+def cmd_summary(args) -> int:
+    rec, rows, goals, d = _analyse(args)
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    print(
+        f"{rec.path}: {sum(d['counts'].values())} messages"
+        f"{'' if rec.complete else ' (cut: ' + rec.cut_reason + ')'}"
+    )
+    for topic, n in sorted(d["counts"].items()):
+        print(f"  {topic:<28s} {n:7d}")
+    if not rows:
+        print("no touches recorded")
+        return 0
+    print(
+        f"\n{'goal':8s} {'#':>3s} {'target':>10s} {'status':>10s} {'contact x,y,z (m)':>28s} "
+        f"{'region':>12s} {'cand mm^2':>10s} {'time s':>7s}"
+    )
+    for r in rows:
+        c = r.contact
+        print(
+            f"{r.goal_id[:8]:8s} {r.touch:3d} {r.target_id:10d} {r.status:>10s} "
+            f"{c[0]:9.4f},{c[1]:8.4f},{c[2]:8.4f} {r.region:>12s} "
+            f"{r.candidate_area_mm2:10.3f} {r.duration_s:7.2f}"
+        )
+    print()
+    for g in goals:
+        err = (
+            "n/a (no ground truth)"
+            if g.error_mm is None
+            else f"{g.error_mm:.2f} mm ({g.hole_used})"
+        )
+        print(
+            f"goal {g.goal_id[:8]} {g.method}: {g.touches} touches, {g.duration_s:.2f} s, "
+            f"final region {g.final_region}, error {err}"
+        )
+    if d["latency_ms_median"] is not None:
+        print(
+            f"contact -> next target (recorder clock): median {d['latency_ms_median']:.1f} ms, "
+            f"p95 {d['latency_ms_p95']:.1f} ms"
+        )
+    return 0
+
+
+# ---------------------------------------------------------------- export
+def _flatten(obj, prefix="", out=None, max_seq=64):
+    """Nested rosbags message -> flat {name: scalar}; long sequences are summarised by length."""
+    out = {} if out is None else out
+    if hasattr(obj, "__msgtype__") or hasattr(obj, "__dataclass_fields__"):
+        for name in obj.__dataclass_fields__:
+            if name == "__msgtype__":
+                continue
+            _flatten(getattr(obj, name), f"{prefix}{name}.", out, max_seq)
+    elif isinstance(obj, (list, tuple, np.ndarray)):
+        if len(obj) > max_seq:
+            out[f"{prefix}len"] = len(obj)
+        else:
+            for i, v in enumerate(obj):
+                _flatten(v, f"{prefix}{i}.", out, max_seq)
+    else:
+        out[prefix.rstrip(".")] = obj.item() if isinstance(obj, np.generic) else obj
+    return out
+
+
+def cmd_export(args) -> int:
+    rec, rows, goals, d = _analyse(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(d, indent=2))
+    if rows:
+        fields = list(asdict(rows[0]))
+        with open(out / "touches.csv", "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            for r in rows:
+                w.writerow(
+                    {k: (json.dumps(v) if isinstance(v, list) else v) for k, v in asdict(r).items()}
+                )
+    topics = args.topic or sorted(rec.counts())
+    unknown = [t for t in topics if t not in rec.counts()]
+    if unknown:
+        raise UserError(f"not in the recording: {', '.join(unknown)}")
+    written = []
+    for topic in topics:
+        msgs = rec.on(topic)
+        flat = []
+        for m in msgs:
+            row = {"log_time_ns": m.log_time}
+            row.update(_flatten(rec.decode(m)))
+            flat.append(row)
+        fields = list(dict.fromkeys(k for r in flat for k in r))
+        name = topic.strip("/").replace("/", "__") + ".csv"
+        with open(out / name, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=fields)
+            w.writeheader()
+            w.writerows(flat)
+        written.append(name)
+    print(f"wrote {out}/summary.json, touches.csv and {len(written)} topic CSVs")
+    return 0
+
+
+# ---------------------------------------------------------------- plot
+def cmd_plot(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rec, rows, goals, d = _analyse(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    grids = [(m.log_time, rec.decode(m)) for m in rec.on("/touch/belief")]
+    if grids:
+        # search-region evolution (paper, Figs. 3 and 6): the candidate hole positions after
+        # each touch, with the touches so far
+        n = min(len(grids), args.max_panels)
+        pick = np.unique(np.linspace(0, len(grids) - 1, n).round().astype(int))
+        cols = min(4, len(pick))
+        nrows = int(math.ceil(len(pick) / cols))
+        fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 3.2 * nrows), squeeze=False)
+        for ax in axes.ravel():
+            ax.set_axis_off()
+        for ax, k in zip(axes.ravel(), pick, strict=False):
+            t, g = grids[k]
+            W, H, res = g.info.width, g.info.height, g.info.resolution
+            ox, oy = g.info.origin.position.x, g.info.origin.position.y
+            img = np.asarray(g.data, dtype=float).reshape(H, W)
+            ax.set_axis_on()
+            ax.imshow(
+                np.ma.masked_equal(img, 0),
+                origin="lower",
+                cmap="viridis",
+                extent=[ox * 1e3, (ox + W * res) * 1e3, oy * 1e3, (oy + H * res) * 1e3],
+            )
+            done = [r for r in rows if (r.t_contact * 1e9 + rec.messages[0].log_time) <= t]
+            if done:
+                pts = np.array([r.contact for r in done]) * 1e3
+                ax.plot(pts[:, 0], pts[:, 1], "r.-", lw=0.5, ms=4)
+            ax.set_title(f"after touch {len(done)}", fontsize=9)
+            ax.set_xlabel("x (mm)", fontsize=8)
+            ax.set_ylabel("y (mm)", fontsize=8)
+            ax.tick_params(labelsize=7)
+        fig.suptitle("candidate hole positions (robot frame) and contact points")
+        fig.tight_layout()
+        files.append(out / "search_regions.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    poses = rec.on("/probe/tip_pose")
+    wrench = rec.on("/probe/wrench")
+    if poses or wrench:
+        t0 = rec.messages[0].log_time
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        if poses:
+            t = np.array([(m.log_time - t0) * 1e-9 for m in poses])
+            xyz = np.array(
+                [
+                    [p.pose.position.x, p.pose.position.y, p.pose.position.z]
+                    for p in (rec.decode(m) for m in poses)
+                ]
+            )
+            for i, lab in enumerate("xyz"):
+                axes[0].plot(
+                    t, (xyz[:, i] - xyz[0, i]) * 1e3, label=f"{lab} - {xyz[0, i] * 1e3:.1f}"
+                )
+            axes[0].set_ylabel("tip centre, relative (mm)")
+            axes[0].legend(fontsize=8)
+        if wrench:
+            t = np.array([(m.log_time - t0) * 1e-9 for m in wrench])
+            f = np.array(
+                [
+                    [w.wrench.force.x, w.wrench.force.y, w.wrench.force.z]
+                    for w in (rec.decode(m) for m in wrench)
+                ]
+            )
+            axes[1].plot(t, np.linalg.norm(f, axis=1), "k", lw=0.8)
+            axes[1].set_ylabel("|force| (N)")
+        for r in rows:
+            for ax in axes:
+                ax.axvline(r.t_contact, color="r", lw=0.4, alpha=0.6)
+        if rows:  # the search, not the idle time around it
+            axes[1].set_xlim(max(0.0, rows[0].t_target - 0.5), rows[-1].t_contact + 0.5)
+        axes[1].set_xlabel("time (s); red: contacts")
+        fig.tight_layout()
+        files.append(out / "trajectory_force.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    if rows:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        ax.semilogy([r.touch for r in rows], [max(r.candidate_area_mm2, 1e-6) for r in rows], "o-")
+        ax.set_xlabel("touch")
+        ax.set_ylabel("candidate area (mm^2)")
+        fig.tight_layout()
+        files.append(out / "candidate_area.png")
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
+    if not files:
+        raise UserError("nothing to plot: no belief, tip pose, wrench or touches recorded")
+    for f in files:
+        print(f)
+    return 0
+
+
+# ---------------------------------------------------------------- recover
+def cmd_recover(args) -> int:
+    from touch_localizer.replay.recording import RecordingError, recover
+
+    if Path(args.output).exists() and not args.force:
+        raise UserError(f"{args.output} exists (use --force)")
+    try:
+        rec = recover(args.file, args.output)
+    except RecordingError as e:
+        raise UserError(str(e)) from None
+    state = "was finished" if rec.complete else f"was cut ({rec.cut_reason})"
+    print(
+        f"recovered {len(rec.messages)} messages on {len(rec.channels)} channels from "
+        f"{args.file} ({state}) -> {args.output}"
+    )
+    for topic, n in sorted(rec.counts().items()):
+        print(f"  {topic:<28s} {n:7d}")
+    return 0
+
+
+# ---------------------------------------------------------------- play
+def cmd_play(args) -> int:
+    if not args.rate > 0:
+        raise UserError("--rate must be > 0")
+    rec = _load(args.file)
+    if not rec.messages:
+        raise UserError("the recording holds no messages")
+    # rclpy and the message packages load only for this subcommand: the others stay ROS-free
+    from touch_localizer.ros.replay_play import play_recording
+
+    try:
+        return play_recording(args, rec)
+    except ValueError as e:
+        raise UserError(str(e)) from None
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="touch-replay", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("summary", help="per-touch table, totals, error against ground truth")
+    s.add_argument("file")
+    s.add_argument("--map", help="map name: a final touch in its goal region counts as found")
+    s.add_argument("--result", help="touch-localize --json-out file: error of its hole position")
+    s.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    s.set_defaults(func=cmd_summary)
+    s = sub.add_parser("plot", help="search regions after each touch, tip trajectory, force")
+    s.add_argument("file")
+    s.add_argument("--out", required=True, help="folder for the PNG files")
+    s.add_argument("--map")
+    s.add_argument("--max-panels", type=int, default=8)
+    s.set_defaults(func=cmd_plot)
+    s = sub.add_parser("export", help="touches.csv, summary.json and one CSV per topic")
+    s.add_argument("file")
+    s.add_argument("--out", required=True)
+    s.add_argument("--map")
+    s.add_argument("--result")
+    s.add_argument("--topic", action="append", default=[], help="only these topics (repeatable)")
+    s.set_defaults(func=cmd_export)
+    s = sub.add_parser("play", help="republish a recording onto its topics")
+    s.add_argument("file")
+    s.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    s.add_argument("--topic", action="append", default=[], help="only these topics (repeatable)")
+    s.add_argument("--exclude", action="append", default=[], help="skip these topics")
+    s.add_argument(
+        "--answer-targets",
+        action="store_true",
+        help="act as the robot: answer live ProbeTargets with the recorded Contacts",
+    )
+    s.add_argument(
+        "--wait-subscribers",
+        type=float,
+        default=2.0,
+        help="s to wait for subscribers before playing",
+    )
+    s.set_defaults(func=cmd_play)
+    s = sub.add_parser(
+        "recover", help="finish a cut recording (recorder killed) up to its last flush"
+    )
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True)
+    s.add_argument("--force", action="store_true")
+    s.set_defaults(func=cmd_recover)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except UserError as e:
+        print(f"touch-replay {args.cmd}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

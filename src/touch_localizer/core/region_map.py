@@ -1,0 +1,429 @@
+"""Region maps: a labelled grid of flat faces in the map plane, and its on-disk format.
+
+A region map is the paper's map M (Section 2): a 2-D grid in the plane normal to the
+insertion axis, one label per cell, one height per label (the "quasi-iso-height regions"),
+one goal region (the hole opening) and an explicit region for everything outside the grid.
+The on-disk format is a YAML header plus a ``.npy`` label array; it is documented in
+``maps/README.md`` and docs/ARCHITECTURE.md ("Map file format").
+
+Conventions (docs/ARCHITECTURE.md): metres at every interface; cell ``[i, j]`` is row ``i``
+(the y index) and column ``j`` (the x index); ``origin`` is the map-frame (x, y) of the
+CENTRE of cell ``[0, 0]``; heights are along the map normal (pointing out of the object).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+FORMAT = "touch_map/1"
+
+#: Largest grid accepted (cells per side). 2000 x 2000 maps are supported and benchmarked;
+#: beyond 4096 x 4096 a float64 belief alone exceeds 128 MB, so we refuse such files.
+MAX_CELLS_PER_SIDE = 4096
+
+_REQUIRED_KEYS = (
+    "format",
+    "name",
+    "resolution",
+    "origin",
+    "labels_file",
+    "tip_radius",
+    "height_tolerance",
+    "regions",
+    "outside",
+)
+_OPTIONAL_KEYS = ("description", "source", "goal_grown_by")
+
+
+class MapError(ValueError):
+    """A map file or map object is malformed; the message names the file and the problem."""
+
+
+@dataclass(eq=False)
+class RegionMap:
+    """A labelled grid of flat regions (see module docstring for the conventions).
+
+    Attributes:
+        name: short identifier (the file stem for shipped maps).
+        labels: (H, W) integer array, values in ``0 .. R-1``; row = y index, col = x index.
+        resolution: m per (square) cell.
+        origin: (2,) m, map-frame x, y of the centre of cell [0, 0].
+        region_names: R names, index = label.
+        region_heights: (R,) m along the map normal (relative datum).
+        goal_label: label of the goal region (the hole opening; its height = the hole bottom).
+        outside_label: label of the surface surrounding the grid.
+        tip_radius: m, radius of the spherical probe tip this map is meant for.
+        height_tolerance: m, a touch within this of a region's height is that region.
+        description, source: free text.
+        goal_grown_by: m, how much the goal in ``labels`` was grown beyond the bare hole
+            (0 for a bare CAD surface; the connector map models the plug as a point).
+    """
+
+    name: str
+    labels: np.ndarray
+    resolution: float
+    origin: np.ndarray
+    region_names: tuple
+    region_heights: np.ndarray
+    goal_label: int
+    outside_label: int
+    tip_radius: float
+    height_tolerance: float
+    description: str = ""
+    source: str = ""
+    goal_grown_by: float = 0.0
+    _felt: object = field(default=None, init=False, repr=False)
+
+    def __post_init__(self):
+        self.labels = np.asarray(self.labels)
+        self.origin = np.asarray(self.origin, dtype=float).reshape(-1)
+        self.region_heights = np.asarray(self.region_heights, dtype=float).reshape(-1)
+        self.region_names = tuple(str(n) for n in self.region_names)
+        self.resolution = float(self.resolution)
+        self.tip_radius = float(self.tip_radius)
+        self.height_tolerance = float(self.height_tolerance)
+        self.goal_grown_by = float(self.goal_grown_by)
+        self.goal_label = int(self.goal_label)
+        self.outside_label = int(self.outside_label)
+        validate(self, where=f"map '{self.name}'")
+
+    # ----------------------------------------------------------------- geometry
+    @property
+    def shape(self) -> tuple:
+        """(H, W): rows (y) and columns (x)."""
+        return self.labels.shape
+
+    @property
+    def n_regions(self) -> int:
+        return len(self.region_names)
+
+    def surface_heights(self) -> np.ndarray:
+        """(H, W) float: the bare surface height of every cell, m."""
+        return self.region_heights[self.labels]
+
+    def extent(self) -> tuple:
+        """(xmin, xmax, ymin, ymax) of the grid's cell EDGES, m, map frame."""
+        h, w = self.shape
+        half = 0.5 * self.resolution
+        x0, y0 = self.origin
+        return (
+            x0 - half,
+            x0 + (w - 1) * self.resolution + half,
+            y0 - half,
+            y0 + (h - 1) * self.resolution + half,
+        )
+
+    def xy_of_cells(self, ij) -> np.ndarray:
+        """(N, 2) int [row, col] -> (N, 2) float map-frame [x, y] of the cell centres, m."""
+        ij = np.asarray(ij)
+        return np.stack(
+            [
+                self.origin[0] + ij[..., 1] * self.resolution,
+                self.origin[1] + ij[..., 0] * self.resolution,
+            ],
+            axis=-1,
+        )
+
+    def cells_of_xy(self, xy) -> np.ndarray:
+        """(N, 2) map-frame [x, y] m -> (N, 2) int [row, col] of the nearest cell centre.
+
+        Indices may fall outside the grid; use :meth:`in_grid` to test.
+        """
+        xy = np.asarray(xy, dtype=float)
+        col = np.rint((xy[..., 0] - self.origin[0]) / self.resolution)
+        row = np.rint((xy[..., 1] - self.origin[1]) / self.resolution)
+        return np.stack([row, col], axis=-1).astype(np.int64)
+
+    def in_grid(self, ij) -> np.ndarray:
+        """(N, 2) int [row, col] -> (N,) bool: inside the grid."""
+        ij = np.asarray(ij)
+        h, w = self.shape
+        return (ij[..., 0] >= 0) & (ij[..., 0] < h) & (ij[..., 1] >= 0) & (ij[..., 1] < w)
+
+    def labels_at_xy(self, xy) -> np.ndarray:
+        """(N, 2) map-frame [x, y] m -> (N,) bare labels (``outside_label`` off the grid)."""
+        ij = self.cells_of_xy(xy)
+        ok = self.in_grid(ij)
+        out = np.full(ij.shape[:-1], self.outside_label, dtype=np.int64)
+        out[ok] = self.labels[ij[ok, 0], ij[ok, 1]]
+        return out
+
+    def region_areas(self) -> np.ndarray:
+        """(R,) m^2: bare area of every region inside the grid."""
+        counts = np.bincount(self.labels.ravel(), minlength=self.n_regions)
+        return counts * self.resolution**2
+
+    def goal_centroid(self) -> np.ndarray:
+        """(2,) m, map frame: the centroid of the (bare) goal region."""
+        ij = np.argwhere(self.labels == self.goal_label)
+        return self.xy_of_cells(ij).mean(axis=0)
+
+    def felt(self):
+        """The :class:`~touch_localizer.core.felt_map.FeltMap` for this map's tip radius
+
+        Cached: built once per map."""
+        if self._felt is None:
+            from touch_localizer.core.felt_map import FeltMap
+
+            self._felt = FeltMap.from_region_map(self)
+        return self._felt
+
+
+def validate(m: RegionMap, where: str) -> None:
+    """Raise :class:`MapError` (prefixed with ``where``) when ``m`` is not a usable map."""
+
+    def fail(problem):
+        raise MapError(f"{where}: {problem}")
+
+    lab = m.labels
+    if lab.ndim != 2:
+        fail(f"labels must be a 2-D (H, W) array, got shape {lab.shape}")
+    if not np.issubdtype(lab.dtype, np.integer):
+        fail(f"labels must have an integer dtype, got {lab.dtype}")
+    if lab.shape[0] < 1 or lab.shape[1] < 1:
+        fail(f"labels must not be empty, got shape {lab.shape}")
+    if max(lab.shape) > MAX_CELLS_PER_SIDE:
+        fail(
+            f"grid {lab.shape[0]} x {lab.shape[1]} exceeds the limit of "
+            f"{MAX_CELLS_PER_SIDE} cells per side"
+        )
+    if not (np.isfinite(m.resolution) and m.resolution > 0):
+        fail(f"resolution must be a positive number of metres, got {m.resolution}")
+    if m.origin.shape != (2,) or not np.all(np.isfinite(m.origin)):
+        fail(f"origin must be two finite numbers [x, y] in metres, got {m.origin.tolist()}")
+    if not (np.isfinite(m.tip_radius) and m.tip_radius >= 0):
+        fail(f"tip_radius must be >= 0 m, got {m.tip_radius}")
+    if not (np.isfinite(m.height_tolerance) and m.height_tolerance > 0):
+        fail(f"height_tolerance must be > 0 m, got {m.height_tolerance}")
+    if not (np.isfinite(m.goal_grown_by) and m.goal_grown_by >= 0):
+        fail(f"goal_grown_by must be >= 0 m, got {m.goal_grown_by}")
+    n = len(m.region_names)
+    if n < 2:
+        fail(f"a map needs at least two regions, got {n}")
+    if m.region_heights.shape != (n,):
+        fail(f"{n} region names but {m.region_heights.size} heights")
+    if not np.all(np.isfinite(m.region_heights)):
+        fail("region heights must be finite numbers")
+    if len(set(m.region_names)) != n:
+        fail(f"region names must be unique, got {list(m.region_names)}")
+    if lab.min() < 0 or lab.max() >= n:
+        bad = sorted(set(np.unique(lab).tolist()) - set(range(n)))
+        fail(f"labels array uses labels {bad[:10]} that no region defines (regions 0..{n - 1})")
+    for name, label in (("goal", m.goal_label), ("outside", m.outside_label)):
+        if not 0 <= label < n:
+            fail(f"{name} label {label} is not a region (0..{n - 1})")
+    if m.goal_label == m.outside_label:
+        fail("the goal region cannot be the outside region")
+    if not np.any(lab == m.goal_label):
+        fail(
+            f"goal region '{m.region_names[m.goal_label]}' (label {m.goal_label}) has no cell: "
+            "the goal lies outside the grid"
+        )
+    # Touch heights are classified by the nearest region height; the tolerance bands of two
+    # regions must not overlap or one reading would match both.
+    order = np.argsort(m.region_heights)
+    gaps = np.diff(m.region_heights[order])
+    for k in np.flatnonzero(gaps <= 2 * m.height_tolerance):
+        a, b = m.region_names[order[k]], m.region_names[order[k + 1]]
+        fail(
+            f"regions '{a}' and '{b}' are at heights {m.region_heights[order[k]]:.6g} and "
+            f"{m.region_heights[order[k + 1]]:.6g} m, within 2 x height_tolerance "
+            f"({2 * m.height_tolerance:.6g} m): a touch could not tell them apart "
+            "(merge them into one region)"
+        )
+
+
+# --------------------------------------------------------------------------- files
+def maps_dir() -> Path:
+    """Directory of the installed maps (docs/ARCHITECTURE.md, "Where installed data is found")."""
+    return _data_dir("maps", "TOUCH_MAPS_DIR")
+
+
+def config_dir() -> Path:
+    """Directory of the installed YAML params files (same rule as :func:`maps_dir`)."""
+    return _data_dir("config", "TOUCH_CONFIG_DIR")
+
+
+def _data_dir(sub: str, env: str) -> Path:
+    if os.environ.get(env):
+        return Path(os.environ[env])
+    # Source checkout or editable install: <repo>/src/touch_localizer/core/region_map.py
+    repo = Path(__file__).resolve().parents[3]
+    if (repo / sub).is_dir() and (repo / "src" / "touch_localizer").is_dir():
+        return repo / sub
+    try:  # an ament install; the lookup is plain file access, no ROS runtime needed
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("touch_localization")) / sub
+    except Exception:  # noqa: BLE001 - not found or ament_index absent: fall back
+        import sys
+
+        return Path(sys.prefix) / "share" / "touch_localization" / sub
+
+
+def resolve_map_path(name_or_path) -> Path:
+    """A bare name (no separator, no suffix) -> ``maps_dir()/<name>.yaml``; else the path."""
+    s = str(name_or_path)
+    p = Path(s)
+    if os.sep not in s and "/" not in s and not s.endswith((".yaml", ".yml")):
+        p = maps_dir() / f"{s}.yaml"
+    return p
+
+
+def available_maps() -> list:
+    """Names of the maps in :func:`maps_dir`."""
+    d = maps_dir()
+    return sorted(p.stem for p in d.glob("*.yaml")) if d.is_dir() else []
+
+
+def load_map(name_or_path) -> RegionMap:
+    """Load and validate a map; a bare name resolves in :func:`maps_dir`.
+
+    Raises :class:`MapError` naming the file and the problem.
+    """
+    path = resolve_map_path(name_or_path)
+    where = str(path)
+    if not path.is_file():
+        hint = ""
+        if path.parent == maps_dir():
+            hint = f" (installed maps: {', '.join(available_maps()) or 'none'})"
+        raise MapError(f"{where}: no such map file{hint}")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise MapError(f"{where}: not valid YAML: {e}") from None
+    if not isinstance(doc, dict):
+        raise MapError(f"{where}: expected a YAML mapping at the top level")
+    missing = [k for k in _REQUIRED_KEYS if k not in doc]
+    if missing:
+        raise MapError(f"{where}: missing required key(s): {', '.join(missing)}")
+    unknown = sorted(set(doc) - set(_REQUIRED_KEYS) - set(_OPTIONAL_KEYS))
+    if unknown:
+        raise MapError(f"{where}: unknown key(s): {', '.join(unknown)}")
+    if doc["format"] != FORMAT:
+        raise MapError(f"{where}: format must be '{FORMAT}', got {doc['format']!r}")
+
+    regions = doc["regions"]
+    if not isinstance(regions, list) or not regions:
+        raise MapError(f"{where}: 'regions' must be a non-empty list")
+    n = len(regions)
+    names = [None] * n
+    heights = [None] * n
+    goals = []
+    for k, r in enumerate(regions):
+        if not isinstance(r, dict) or not {"label", "name", "height"} <= set(r):
+            raise MapError(
+                f"{where}: region #{k} must be a mapping with label, name, height "
+                f"(and optional goal), got {r!r}"
+            )
+        extra = set(r) - {"label", "name", "height", "goal"}
+        if extra:
+            raise MapError(f"{where}: region #{k} has unknown key(s): {', '.join(sorted(extra))}")
+        label = r["label"]
+        if not isinstance(label, int) or isinstance(label, bool) or not 0 <= label < n:
+            raise MapError(
+                f"{where}: region #{k} label must be an integer in 0..{n - 1} "
+                f"(labels number the regions 0..R-1), got {label!r}"
+            )
+        if names[label] is not None:
+            raise MapError(f"{where}: label {label} is defined twice")
+        if not _is_number(r["height"]):
+            raise MapError(
+                f"{where}: region '{r['name']}' height must be a number in metres, "
+                f"got {r['height']!r}"
+            )
+        names[label] = str(r["name"])
+        heights[label] = float(r["height"])
+        if r.get("goal", False) is True:
+            goals.append(label)
+        elif r.get("goal", False) is not False:
+            raise MapError(f"{where}: region '{r['name']}' goal must be true or false")
+    if len(goals) != 1:
+        raise MapError(f"{where}: exactly one region must have 'goal: true', found {len(goals)}")
+
+    for key in ("resolution", "tip_radius", "height_tolerance"):
+        if not _is_number(doc[key]):
+            raise MapError(f"{where}: '{key}' must be a number in metres, got {doc[key]!r}")
+    origin = doc["origin"]
+    if not (isinstance(origin, list) and len(origin) == 2 and all(map(_is_number, origin))):
+        raise MapError(f"{where}: 'origin' must be [x, y] in metres, got {origin!r}")
+    outside = doc["outside"]
+    if not isinstance(outside, int) or isinstance(outside, bool):
+        raise MapError(f"{where}: 'outside' must be a region label (integer), got {outside!r}")
+
+    lpath = path.parent / str(doc["labels_file"])
+    if not lpath.is_file():
+        raise MapError(f"{where}: labels_file '{doc['labels_file']}' not found ({lpath})")
+    try:
+        labels = np.load(lpath, allow_pickle=False)
+    except Exception as e:  # noqa: BLE001 - any unreadable array is the same user error
+        raise MapError(
+            f"{where}: labels_file '{lpath.name}' is not a readable .npy array: {e}"
+        ) from None
+
+    try:
+        return RegionMap(
+            name=str(doc["name"]),
+            labels=labels,
+            resolution=doc["resolution"],
+            origin=origin,
+            region_names=names,
+            region_heights=heights,
+            goal_label=goals[0],
+            outside_label=outside,
+            tip_radius=doc["tip_radius"],
+            height_tolerance=doc["height_tolerance"],
+            description=str(doc.get("description", "")),
+            source=str(doc.get("source", "")),
+            goal_grown_by=doc.get("goal_grown_by", 0.0),
+        )
+    except MapError as e:
+        # re-prefix with the file name instead of the map name
+        msg = str(e).split(": ", 1)[-1]
+        raise MapError(f"{where}: {msg}") from None
+
+
+def save_map(m: RegionMap, yaml_path) -> Path:
+    """Write ``m`` as ``<stem>.yaml`` + ``<stem>.labels.npy``; returns the YAML path."""
+    path = Path(yaml_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = path.with_suffix(".yaml")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stem = path.name.rsplit(".", 1)[0]
+    lname = f"{stem}.labels.npy"
+    dtype = np.uint8 if m.n_regions <= 255 else np.int32
+    np.save(path.parent / lname, m.labels.astype(dtype), allow_pickle=False)
+    doc = {
+        "format": FORMAT,
+        "name": m.name,
+        "description": m.description,
+        "source": m.source,
+        "resolution": m.resolution,
+        "origin": [float(v) for v in m.origin],
+        "labels_file": lname,
+        "tip_radius": m.tip_radius,
+        "height_tolerance": m.height_tolerance,
+        "regions": [
+            dict(
+                label=k,
+                name=m.region_names[k],
+                height=float(m.region_heights[k]),
+                **({"goal": True} if k == m.goal_label else {}),
+            )
+            for k in range(m.n_regions)
+        ],
+        "outside": m.outside_label,
+    }
+    if m.goal_grown_by:
+        doc["goal_grown_by"] = m.goal_grown_by
+    path.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=100))
+    return path
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)

@@ -1,0 +1,1 @@
+"""Building region maps: ray-casting a mesh (touch-map build) and synthetic test parts."""

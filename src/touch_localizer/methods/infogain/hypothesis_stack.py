@@ -1,0 +1,398 @@
+"""Hypotheses over the first-touch cell AND the object's yaw (unknown orientation).
+
+The paper needs the map's orientation (its rotation R); it names unknown orientation as
+future work. We add a yaw about the map normal, unknown within [yaw_min, yaw_max], as
+``yaw_bins`` discrete hypotheses. Each yaw bin gets the felt map rotated by that yaw, by
+nearest-neighbour resampling, on one common canvas in the NOMINAL map frame (the frame the
+method commands displacements in). Then a hypothesis is (yaw bin y, canvas cell q): "the
+object is yawed by yaw_y and the first touch landed at q", and a touch at displacement d
+lands at q + d in bin y's map, exactly like the known-yaw case in every bin.
+
+Every bin is rotated about the goal centroid g, so the hole of hypothesis (y, q) is at
+g - q relative to the first touch whatever the yaw: the estimate of the hole never needs the
+yaw, and the hole belief is the sum of the bins.
+
+Rotational symmetry: two yaws whose rotated maps agree up to resampling jitter (one cell)
+predict the same outcome for every touch and the same hole, so they cannot and need not be
+told apart. Such bins are merged into one class (one representative map, the prior is the
+mean of the members' priors); a round socket with a centred hole collapses to a single bin.
+The yaw is reported when the surviving belief sits in one class of one yaw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def _rot(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass
+class HypothesisStack:
+    """Rotated felt maps of the yaw classes on a common canvas.
+
+    labels: (Y, H, W) int16, felt labels of each yaw class's representative on the canvas.
+    prior: (Y, H, W) float64, where the first touch can be (the rotated search area), the
+        mean of the member bins' indicator (so merged classes keep their prior weight).
+    yaws: (Y,) rad, each class's representative yaw.
+    class_yaws: list of Y arrays: all yaw bins merged into each class.
+    origin: (2,) m, map-frame (x, y) of canvas cell [0, 0]'s centre; resolution: m/cell.
+    goal_xy: (2,) m the pivot (goal centroid); goal_rc: (2,) its (row, col) on the canvas.
+    """
+
+    labels: np.ndarray
+    prior: np.ndarray
+    yaws: np.ndarray
+    class_yaws: list
+    origin: np.ndarray
+    resolution: float
+    goal_xy: np.ndarray
+    goal_rc: np.ndarray
+    outside_label: int
+    goal_label: int
+    n_labels: int
+    bin_scale: np.ndarray = None
+    bin_class: np.ndarray = None
+    heights: np.ndarray = None  # (Y, H, W) float32 felt heights (unknown base height only)
+    outside_height: float = 0.0
+
+    def __post_init__(self):
+        Y = self.labels.shape[0]
+        if self.bin_scale is None:
+            self.bin_scale = np.ones(Y)
+        if self.bin_class is None:
+            self.bin_class = np.arange(Y)
+
+    @property
+    def shape(self) -> tuple:
+        return self.labels.shape
+
+    @property
+    def edge_label(self) -> int:
+        """The stack's label for a felt height matching no region (the felt map's EDGE)."""
+        return self.n_labels - 1
+
+    @property
+    def yaw_observable(self) -> bool:
+        """False when every yaw of the range is equivalent (a symmetric map)."""
+        return len(self.class_yaws) > 1
+
+    def disp_to_cells(self, d_xy: np.ndarray) -> np.ndarray:
+        """(..., 2) displacement m (x, y) -> (..., 2) cells (row, col), float."""
+        d = np.asarray(d_xy, float)
+        return np.stack([d[..., 1], d[..., 0]], axis=-1) / self.resolution
+
+    def cells_to_disp(self, d_rc: np.ndarray) -> np.ndarray:
+        """(..., 2) cells (row, col) -> (..., 2) displacement m (x, y)."""
+        d = np.asarray(d_rc, float)
+        return np.stack([d[..., 1], d[..., 0]], axis=-1) * self.resolution
+
+    def hole_of_cells(self, rc: np.ndarray) -> np.ndarray:
+        """(..., 2) first-touch cells (row, col) -> (..., 2) hole relative to the first touch, m."""
+        return self.cells_to_disp(self.goal_rc - np.asarray(rc, float))
+
+    def yaw_estimate(self, belief: np.ndarray) -> tuple[float, float]:
+        """(yaw, std) rad: the belief-weighted mean yaw of the surviving hypotheses and its
+        spread. (NaN, NaN) when the yaw is not observable: some surviving class merges
+        several yaws (the map's symmetry makes them equivalent)."""
+        mass = np.bincount(
+            self.bin_class,
+            weights=belief.reshape(belief.shape[0], -1).sum(axis=1),
+            minlength=len(self.class_yaws),
+        )
+        mass = mass / mass.sum()
+        alive = np.flatnonzero(mass > 0)
+        if any(len(self.class_yaws[k]) > 1 for k in alive):
+            return float("nan"), float("nan")
+        yaws = np.array([self.class_yaws[k][0] for k in alive])
+        w = mass[alive]
+        # circular mean (the range may wrap), spread about it
+        mean = float(np.arctan2(w @ np.sin(yaws), w @ np.cos(yaws)))
+        dev = np.angle(np.exp(1j * (yaws - mean)))
+        return mean, float(np.sqrt(w @ dev**2))
+
+    def scale_estimate(self, belief: np.ndarray) -> float:
+        """Belief-weighted mean displacement scale (1 without scale hypotheses)."""
+        m = belief.reshape(belief.shape[0], -1).sum(axis=1)
+        return float(m @ self.bin_scale / m.sum())
+
+
+def with_scales(stack: HypothesisStack, scales: np.ndarray) -> HypothesisStack:
+    """Every bin of ``stack`` times every displacement scale (a systematic error: the robot
+    executes s d when d is commanded; the paper's 1.2 x test). Bin b * n + j is bin b at
+    scale j; the prior is shared equally."""
+    scales = np.asarray(scales, float).reshape(-1)
+    if scales.size == 0 or not np.all(np.isfinite(scales)) or np.any(scales <= 0):
+        raise ValueError(f"displacement scales must be positive numbers, got {scales}")
+    n = scales.size
+    return HypothesisStack(
+        np.repeat(stack.labels, n, axis=0),
+        np.repeat(stack.prior, n, axis=0) / n,
+        np.repeat(stack.yaws, n),
+        stack.class_yaws,
+        stack.origin,
+        stack.resolution,
+        stack.goal_xy,
+        stack.goal_rc,
+        stack.outside_label,
+        stack.goal_label,
+        stack.n_labels,
+        np.tile(scales, len(stack.labels)) * np.repeat(stack.bin_scale, n),
+        np.repeat(stack.bin_class, n),
+        None if stack.heights is None else np.repeat(stack.heights, n, axis=0),
+        stack.outside_height,
+    )
+
+
+def build_stack(
+    felt_labels: np.ndarray,
+    resolution: float,
+    origin: np.ndarray,
+    goal_xy: np.ndarray,
+    outside_label: int,
+    goal_label: int,
+    n_labels: int,
+    yaw_min: float = 0.0,
+    yaw_max: float = 0.0,
+    yaw_bins: int = 1,
+    merge_symmetric: bool = True,
+    felt_heights: np.ndarray | None = None,
+    outside_height: float = 0.0,
+) -> HypothesisStack:
+    """Rotate the felt map into every yaw bin (about the goal centroid) and merge equivalents.
+
+    felt_labels: (H, W) felt labels of the map (row = y, col = x; -1 = the felt map's EDGE,
+    stored as label ``n_labels`` so the stack has n_labels + 1 labels); n_labels: the map's
+    regions; origin: (2,) m of cell [0, 0]; goal_xy: (2,) m the pivot (the goal target).
+    Yaw bins: ``yaw_bins`` values evenly spaced over
+    [yaw_min, yaw_max] inclusive (one bin: the middle of the range).
+    """
+    yaw_bins = int(yaw_bins)
+    if yaw_bins < 1:
+        raise ValueError(f"yaw_bins must be >= 1, got {yaw_bins}")
+    if not (np.isfinite(yaw_min) and np.isfinite(yaw_max)) or yaw_max < yaw_min:
+        raise ValueError(f"need finite yaw_min <= yaw_max (rad), got {yaw_min}, {yaw_max}")
+    if yaw_max - yaw_min > 2 * np.pi + 1e-9:
+        raise ValueError(f"the yaw range may span at most 2 pi, got {yaw_max - yaw_min:.3f} rad")
+    if yaw_bins == 1:
+        yaws = np.array([0.5 * (yaw_min + yaw_max)])
+    elif np.isclose(yaw_max - yaw_min, 2 * np.pi):
+        yaws = yaw_min + np.arange(yaw_bins) * (
+            2 * np.pi / yaw_bins
+        )  # full circle: no duplicate end
+    else:
+        yaws = np.linspace(yaw_min, yaw_max, yaw_bins)
+    felt_labels = np.asarray(felt_labels).astype(np.int16)
+    # the felt map's EDGE (-1, a height matching no region) becomes label n_labels
+    felt_labels = np.where(felt_labels < 0, n_labels, felt_labels).astype(np.int16)
+    n_labels = int(n_labels) + 1
+    H, W = felt_labels.shape
+    origin = np.asarray(origin, float)
+    g = np.asarray(goal_xy, float)
+    if np.allclose(yaws, 0.0):
+        labels = felt_labels[None].astype(np.int16)
+        prior = np.ones((1, H, W))
+        goal_rc = np.array([(g[1] - origin[1]) / resolution, (g[0] - origin[0]) / resolution])
+        hs = None if felt_heights is None else np.asarray(felt_heights, np.float32)[None]
+        return HypothesisStack(
+            labels,
+            prior,
+            yaws,
+            [yaws.copy()],
+            origin,
+            float(resolution),
+            g,
+            goal_rc,
+            int(outside_label),
+            int(goal_label),
+            int(n_labels),
+            heights=hs,
+            outside_height=float(outside_height),
+        )
+
+    # canvas: the bounding box of the grid rotated about g by every yaw (and the grid itself)
+    corners = (
+        origin + np.array([[0, 0], [W - 1, 0], [0, H - 1], [W - 1, H - 1]], float) * resolution
+    )
+    pts = [corners] + [g + (corners - g) @ _rot(t).T for t in yaws]
+    pts = np.concatenate(pts)
+    lo = origin + np.floor((pts.min(axis=0) - origin) / resolution) * resolution
+    hi = origin + np.ceil((pts.max(axis=0) - origin) / resolution) * resolution
+    Wc = int(round((hi[0] - lo[0]) / resolution)) + 1
+    Hc = int(round((hi[1] - lo[1]) / resolution)) + 1
+    xs = lo[0] + np.arange(Wc) * resolution
+    ys = lo[1] + np.arange(Hc) * resolution
+    X, Y = np.meshgrid(xs - g[0], ys - g[1])  # (Hc, Wc)
+
+    stack = np.empty((len(yaws), Hc, Wc), np.int16)
+    inside = np.empty((len(yaws), Hc, Wc), bool)
+    hstack = None if felt_heights is None else np.empty((len(yaws), Hc, Wc), np.float32)
+    for b, t in enumerate(yaws):  # loop over yaw bins; each bin is one array resample
+        c, s = np.cos(t), np.sin(t)
+        # preimage of canvas point p in the unrotated map: g + R(-t) (p - g)
+        px = g[0] + c * X + s * Y
+        py = g[1] - s * X + c * Y
+        col = np.rint((px - origin[0]) / resolution).astype(np.int64)
+        row = np.rint((py - origin[1]) / resolution).astype(np.int64)
+        ok = (row >= 0) & (row < H) & (col >= 0) & (col < W)
+        stack[b] = np.where(
+            ok, felt_labels[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], outside_label
+        )
+        inside[b] = ok
+        if hstack is not None:
+            hstack[b] = np.where(
+                ok, felt_heights[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], outside_height
+            )
+
+    classes = (
+        _symmetry_classes(stack, outside_label)
+        if merge_symmetric
+        else [[b] for b in range(len(yaws))]
+    )
+    reps = [m[len(m) // 2] if _is_contiguous(m) else m[0] for m in classes]
+    labels = stack[reps]
+    prior = np.stack([inside[m].mean(axis=0) for m in classes])
+    goal_rc = np.array([(g[1] - lo[1]) / resolution, (g[0] - lo[0]) / resolution])
+    return HypothesisStack(
+        labels,
+        prior,
+        yaws[reps],
+        [yaws[m] for m in classes],
+        lo,
+        float(resolution),
+        g,
+        goal_rc,
+        int(outside_label),
+        int(goal_label),
+        int(n_labels),
+        heights=None if hstack is None else hstack[reps],
+        outside_height=float(outside_height),
+    )
+
+
+def _is_contiguous(members: list) -> bool:
+    return len(members) == 0 or members[-1] - members[0] == len(members) - 1
+
+
+def maps_equivalent(
+    a: np.ndarray, b: np.ndarray, outside_label: int, max_fraction: float = 1e-3
+) -> bool:
+    """True when label maps a and b (H, W) agree up to one-cell resampling jitter.
+
+    A cell counts as a real difference only if b's label there appears nowhere in a's 3 x 3
+    neighbourhood AND vice versa; the maps are equivalent when such cells are at most
+    ``max_fraction`` of the cells that are not ``outside`` in either map (and at most 2 cells
+    for small maps).
+    """
+    diff = a != b
+    if not diff.any():
+        return True
+    H, W = a.shape
+    pa = np.pad(a, 1, mode="edge")
+    pb = np.pad(b, 1, mode="edge")
+    in_a = np.zeros_like(diff)
+    in_b = np.zeros_like(diff)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            in_a |= pa[1 + dr : 1 + dr + H, 1 + dc : 1 + dc + W] == b
+            in_b |= pb[1 + dr : 1 + dr + H, 1 + dc : 1 + dc + W] == a
+    real = diff & ~(in_a & in_b)
+    body = int(((a != outside_label) | (b != outside_label)).sum())
+    return int(real.sum()) <= max(2, max_fraction * body)
+
+
+def _symmetry_classes(stack: np.ndarray, outside_label: int) -> list:
+    """Group yaw bins whose rotated maps are equivalent (greedy, in bin order).
+
+    A coarse pre-check (label histograms of 8 x 8 blocks) rejects most pairs cheaply.
+    """
+    Y, H, W = stack.shape
+    f = 8
+    Hp, Wp = H // f * f, W // f * f
+    labs = np.unique(stack)
+    coarse = np.stack(
+        [
+            (stack[:, :Hp, :Wp] == v).reshape(Y, Hp // f, f, Wp // f, f).mean(axis=(2, 4))
+            for v in labs
+        ],
+        axis=1,
+    )  # (Y, L, Hc, Wc)
+    body = np.maximum(1.0, (stack != outside_label).reshape(Y, -1).sum(axis=1) / (f * f))
+    classes: list = []
+    for b in range(Y):
+        for m in classes:
+            r = m[0]
+            cdiff = 0.5 * np.abs(coarse[b] - coarse[r]).sum() / max(body[b], body[r])
+            if cdiff < 0.05 and maps_equivalent(stack[r], stack[b], outside_label):
+                m.append(b)
+                break
+        else:
+            classes.append([b])
+    return classes
+
+
+# ---------------------------------------------------------------------- yawed objects
+def yaw_point(p_xy: np.ndarray, yaw: float, pivot_xy: np.ndarray) -> np.ndarray:
+    """(..., 2) object-frame points -> nominal-frame points of the object yawed by ``yaw``
+    about ``pivot_xy`` (m)."""
+    p = np.asarray(p_xy, float)
+    g = np.asarray(pivot_xy, float)
+    return g + (p - g) @ _rot(yaw).T
+
+
+def yawed_map(region_map, yaw: float, pivot_xy: np.ndarray | None = None, pad: float | None = None):
+    """A copy of ``region_map`` whose object is yawed by ``yaw`` (rad) about ``pivot_xy``
+    (default: the goal centroid), in the nominal map frame, by nearest-neighbour resampling
+    of the bare labels; the grid grows by ``pad`` m per side (default: enough to hold the
+    rotated grid) so no part of the object is cut off. For oracles and tests: the truth
+    of a yawed trial (the first touch: :func:`yaw_point` of the object-frame draw)."""
+    from touch_localizer.core.region_map import RegionMap
+
+    m = region_map
+    g = m.goal_centroid() if pivot_xy is None else np.asarray(pivot_xy, float)
+    H, W = m.shape
+    res = m.resolution
+    if pad is None:
+        corners = m.origin + np.array([[0, 0], [W - 1, 0], [0, H - 1], [W - 1, H - 1]], float) * res
+        rc = yaw_point(corners, yaw, g)
+        lo = np.minimum(rc.min(axis=0), corners.min(axis=0))
+        hi = np.maximum(rc.max(axis=0), corners.max(axis=0))
+        pad_cells = (
+            int(
+                np.ceil(
+                    max((corners.min(axis=0) - lo).max(), (hi - corners.max(axis=0)).max()) / res
+                )
+            )
+            + 1
+        )
+    else:
+        pad_cells = int(np.ceil(pad / res))
+    origin = m.origin - pad_cells * res
+    Hn, Wn = H + 2 * pad_cells, W + 2 * pad_cells
+    xs = origin[0] + np.arange(Wn) * res
+    ys = origin[1] + np.arange(Hn) * res
+    X, Y = np.meshgrid(xs, ys)
+    pre = yaw_point(np.stack([X, Y], axis=-1), -yaw, g)  # object-frame preimage
+    col = np.rint((pre[..., 0] - m.origin[0]) / res).astype(np.int64)
+    row = np.rint((pre[..., 1] - m.origin[1]) / res).astype(np.int64)
+    ok = (row >= 0) & (row < H) & (col >= 0) & (col < W)
+    labels = np.where(ok, m.labels[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], m.outside_label)
+    return RegionMap(
+        name=f"{m.name}@yaw{np.degrees(yaw):+.1f}",
+        labels=labels.astype(m.labels.dtype),
+        resolution=res,
+        origin=origin,
+        region_names=m.region_names,
+        region_heights=m.region_heights,
+        goal_label=m.goal_label,
+        outside_label=m.outside_label,
+        tip_radius=m.tip_radius,
+        height_tolerance=m.height_tolerance,
+        description=m.description,
+        source=m.source,
+        goal_grown_by=m.goal_grown_by,
+    )

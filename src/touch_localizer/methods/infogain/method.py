@@ -1,0 +1,394 @@
+"""``infogain``: information-gain touch selection, decision-region stopping, unknown yaw.
+
+A :class:`~touch_localizer.methods.base.Method` around :class:`StackBelief` (hypotheses over
+yaw class x displacement scale x first-touch cell) and :class:`InfoGainPlanner`
+(``touch_localizer.methods.infogain.planner``).
+The ``policy`` parameter picks how the next touch is chosen:
+
+- ``"infogain"`` (default): the expected cost-to-go over a candidate set, with the
+  decision-region rule (go to the hole as soon as one touch lands in it for every survivor);
+- ``"centroid"``: the paper's Algorithm 1 move p_g - p_e (deterministic belief) -- Algorithm 1
+  with unknown yaw;
+- ``"argmax"``: the paper's probabilistic move p_g - argmax P -- the probabilistic method
+  with unknown yaw.
+
+Parameters (keyword, metres and radians): ``belief`` "deterministic" | "probabilistic";
+``yaw_min``, ``yaw_max``, ``yaw_bins`` (unknown yaw; 1 bin = known); probabilistic: ``n_d``,
+``sigma_rel`` (per-touch length spread, fraction of |d|, as the core's probabilistic),
+``floor``, ``scale_min``,
+``scale_max``, ``scale_bins`` (hypotheses over a systematic displacement-scale error,
+default 0.8 .. 1.25 in 10 bins for the probabilistic belief); ``epsilon`` (decision rule,
+default 0 deterministic / 0.01 probabilistic), ``tolerance`` (m, largest disagreement of
+survivors at a decision; default: the felt goal region), ``branching``, ``n_samples``,
+``screen_cells``; shared ``max_touches``, ``base_height_known``, ``seed``.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+import touch_localizer.methods.infogain.stopping as ds
+from touch_localizer.core.felt_map import EDGE
+from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.methods.infogain.hypothesis_stack import build_stack, with_scales
+from touch_localizer.methods.infogain.outcomes import outcome_table
+from touch_localizer.methods.infogain.planner import InfoGainPlanner, planner_statics
+from touch_localizer.methods.infogain.scoring import touched_labels
+from touch_localizer.methods.infogain.stack_belief import StackBelief
+
+POLICIES = ("infogain", "centroid", "argmax")
+BELIEFS = ("deterministic", "probabilistic")
+
+# Stacks and planner precomputations, shared by the trials of a benchmark (building a
+# 36-bin stack and its FFTs takes about a second). Keyed by the felt map's identity.
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 4
+
+
+def _cached(key, owner, build):
+    """build() once per key; the entry keeps ``owner`` (the felt map whose id is in the key)
+    alive, so the id cannot be reused by another map while the entry exists."""
+    if key in _CACHE and _CACHE[key][0] is owner:
+        _CACHE.move_to_end(key)
+        return _CACHE[key][1]
+    value = build()
+    _CACHE[key] = (owner, value)
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return value
+
+
+class InfoGain(Method):
+    name = "infogain"
+    works_without_base_height = True
+
+    def __init__(
+        self,
+        region_map,
+        *,
+        policy: str = "infogain",
+        belief: str = "deterministic",
+        yaw_min: float = 0.0,
+        yaw_max: float = 0.0,
+        yaw_bins: int = 1,
+        n_d: int = 3,
+        sigma_rel: float = 0.02,
+        floor: float = 1e-3,
+        scale_min: float | None = None,
+        scale_max: float | None = None,
+        scale_bins: int | None = None,
+        epsilon: float | None = None,
+        tolerance: float | None = None,
+        branching: float = 2.0,
+        n_samples: int = 1024,
+        screen_cells: int = 80,
+        block_entropy: bool = False,
+        lookahead: int = 1,
+        end_game: bool = True,
+        **kw,
+    ):
+        super().__init__(region_map, **kw)
+        if policy not in POLICIES:
+            raise ValueError(f"policy must be one of {', '.join(POLICIES)}, got {policy!r}")
+        if belief not in BELIEFS:
+            raise ValueError(f"belief must be one of {', '.join(BELIEFS)}, got {belief!r}")
+        if not isinstance(yaw_bins, (int, np.integer)) or yaw_bins < 1:
+            raise ValueError(f"yaw_bins must be a positive integer, got {yaw_bins!r}")
+        probabilistic = belief == "probabilistic" or policy == "argmax"
+        if scale_bins is None:
+            scale_bins = 10 if probabilistic else 1
+        if scale_min is None:
+            scale_min = 0.8 if scale_bins > 1 else 1.0
+        if scale_max is None:
+            scale_max = 1.25 if scale_bins > 1 else 1.0
+        if not (0 < scale_min <= scale_max) or int(scale_bins) < 1:
+            raise ValueError(
+                f"need 0 < scale_min <= scale_max and scale_bins >= 1, got "
+                f"{scale_min}, {scale_max}, {scale_bins}"
+            )
+        self.policy = policy
+        m = region_map
+        felt = self.felt
+        pivot = m.xy_of_cells(felt.goal_target_cell()[None])[0]
+        scales = (
+            np.linspace(scale_min, scale_max, int(scale_bins))
+            if scale_bins > 1
+            else np.array([0.5 * (scale_min + scale_max)])
+        )
+        key = (
+            id(felt),
+            float(yaw_min),
+            float(yaw_max),
+            int(yaw_bins),
+            tuple(scales),
+            self.base_height_known,
+        )
+
+        def build():
+            # unknown base height: the felt heights too, for the exact height-difference test
+            hs = None if self.base_height_known else felt.heights
+            st = build_stack(
+                felt.labels,
+                m.resolution,
+                m.origin,
+                pivot,
+                m.outside_label,
+                m.goal_label,
+                m.n_regions,
+                float(yaw_min),
+                float(yaw_max),
+                int(yaw_bins),
+                felt_heights=hs,
+                outside_height=float(m.region_heights[m.outside_label]),
+            )
+            return with_scales(st, scales) if not np.all(scales == 1.0) else st
+
+        self.stack = _cached(key, felt, build)
+        self.table = outcome_table(
+            m.region_heights, m.goal_label, m.height_tolerance, self.base_height_known
+        )
+        self.hyp = StackBelief(
+            self.stack,
+            self.table,
+            probabilistic=probabilistic,
+            n_d=n_d,
+            sigma_rel=sigma_rel,
+            floor=floor,
+        )
+        skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
+        statics = _cached(
+            ("statics",) + skey, felt, lambda: planner_statics(self.hyp, tolerance, screen_cells)
+        )
+        # with scale hypotheses the bins carry the length error: plan with the nominal length
+        self.planner = InfoGainPlanner(
+            self.hyp,
+            self.rng,
+            n_samples=n_samples,
+            screen_cells=screen_cells,
+            branching=branching,
+            epsilon=epsilon,
+            tolerance=tolerance,
+            statics=statics,
+            plan_scales=1 if scale_bins > 1 else 5,
+            block_entropy=block_entropy,
+            lookahead=lookahead,
+            end_game=end_game,
+        )
+        self.goal_target = (
+            ds.target_stack(self.stack.labels, m.goal_label, self.stack.goal_rc, m.resolution, None)
+            if not self.base_height_known
+            else None
+        )
+        self._h0 = None
+        self._goal_ind = None  # (Y, H, W) uint8 goal indicator, built when the hole is found
+        self._ambiguous = []  # unknown base: touches that were probably in the hole
+        # argmax policy: aims already tried (cells), skipped within half the goal's radius
+        self._tried = []
+        self._tried_radius = 0.5 * np.sqrt(np.count_nonzero(felt.labels == m.goal_label) / np.pi)
+        self.decided = False  # the last proposal was a decision-region move
+        self.decision_touch = None  # touch number at which the decision rule fired first
+        # where the map grid sits on the hypothesis canvas (for masks in the map's shape)
+        off = np.rint((m.origin - self.stack.origin) / m.resolution).astype(int)
+        self._crop = (off[1], off[0])
+
+    # ------------------------------------------------------------------ interface
+    def _stack_label(self, label: int) -> int:
+        return self.stack.edge_label if label == EDGE else int(label)
+
+    def _propose(self) -> TouchRequest:
+        if self.policy == "infogain":
+            d = self.planner.propose()
+            self.decided = bool(self.planner.last.get("decision"))
+            if self.decided and self.decision_touch is None:
+                self.decision_touch = self.touches + 1
+        else:
+            d = np.rint(
+                self.hyp.estimate_move(np.array(self._tried).reshape(-1, 2), self._tried_radius)
+            )
+            self._tried.append(d)
+        return TouchRequest.touch(self.stack.cells_to_disp(d))
+
+    def _observe(self, request, outcome, label):
+        d = self.stack.disp_to_cells(request.point)
+        if self.touches == 1:  # the first touch: S(0) (Alg. 1 step 1) or all faces (Alg. 2)
+            if self.base_height_known:
+                if label == self.felt.goal_label:
+                    self._finish("found", found_at=request.point)
+                    return label
+                try:
+                    self.hyp.start(self._stack_label(label))
+                except ValueError:
+                    self._finish("inconsistent")
+            else:
+                if outcome.height is None:  # fell in at once
+                    self._finish("found", found_at=request.point)
+                    return label
+                self._h0 = float(outcome.height)
+                self.hyp.start(None)
+            return label
+        if self.base_height_known:
+            if label == self.felt.goal_label:
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
+                return label
+            k, goal_faces, dz = self._stack_label(label), None, None
+        else:
+            if outcome.height is None:
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
+                return label
+            z = self.map.region_heights
+            k = self.table.classify(outcome.height, self._h0, z, self.map.height_tolerance)
+            dz = float(outcome.height) - self._h0
+            goal_faces = np.append(
+                np.abs(z[self.map.goal_label] - z - dz) <= 2 * self.map.height_tolerance, False
+            )
+            if goal_faces.any() and k == self.table.outcome_of[0, self.stack.edge_label]:
+                # the reading is exactly what the hole gives for some face and no face pair:
+                # not an edge (an edge's felt height matching it is a coincidence we neglect)
+                k = -2
+        try:
+            self.hyp.update(
+                d,
+                k,
+                goal_faces,
+                dz=None if self.base_height_known else dz,
+                tolerance=self.map.height_tolerance,
+            )
+        except ValueError:
+            self._finish("inconsistent")
+            return label
+        if goal_faces is not None:
+            # unknown base: the touch was in the goal if (nearly) every survivor says so
+            gm = ds.goal_mass(
+                self.hyp.support,
+                self.hyp.mass,
+                self.goal_target,
+                d[None],
+                None,
+                None,
+                self.stack.bin_scale,
+            )[0]
+            # Only height differences are known, so a reading in the hole can match a face
+            # for some face hypotheses. The planner avoids such touches (a goal landing it
+            # cannot recognise does not end the search), so the hole is declared found when
+            # (nearly) every survivor says so; as a fallback against repeating an ambiguous
+            # touch, the more likely explanation is accepted at the second identical touch.
+            repeat = any(np.abs(np.asarray(t) - d).max() < 1.0 for t in self._ambiguous)
+            if gm >= 1.0 - self.planner.epsilon - 1e-12 or (gm >= 0.5 and repeat):
+                self._finish("found", found_at=self._hole_estimate(d, request.point))
+            elif gm >= 0.5:
+                self._ambiguous.append(d)
+        return label
+
+    def _hole_estimate(self, d: np.ndarray, fallback) -> np.ndarray:
+        """(2,) m: the hole position relative to the first touch once a touch at d (cells)
+        entered it: the mean hole of the survivors whose touch at d lands in the goal (see
+        ``Method._hole_of_cells``). A probabilistic belief reports the touch point instead, as
+        the core probabilistic method does: its per-touch length model spreads the survivors
+        over +-25 % of the displacement (hole errors of 2-4 mm were measured in the long
+        trials of the unknown-yaw benchmark)."""
+        if self.hyp.probabilistic:
+            return np.asarray(fallback, float)
+        st = self.stack
+        if self._goal_ind is None:
+            self._goal_ind = (st.labels == st.goal_label).astype(np.uint8)
+        hit = touched_labels(
+            self._goal_ind, 0, self.hyp.support, np.asarray(d, float), st.bin_scale
+        )  # (N,): 1 where the touch at d lands in the goal
+        keep = hit > 0
+        if not keep.any():
+            return np.asarray(fallback, float)
+        flat = self.hyp.support[keep]
+        HW, W = st.shape[1] * st.shape[2], st.shape[2]
+        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
+        moves = (st.goal_rc - rc) / st.bin_scale[flat // HW][:, None]
+        # the stack pivots on the goal target cell; the hole is the goal's centroid
+        return st.cells_to_disp(np.average(moves, axis=0, weights=self.hyp.mass[keep])) + (
+            self.map.goal_centroid() - st.goal_xy
+        )
+
+    def _estimate(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return np.zeros(2)
+        return self.stack.cells_to_disp(self.hyp.estimate_move())
+
+    def candidate_area(self) -> float:
+        if self.hyp.belief is None:
+            return float(np.prod(self.felt.shape)) * self.map.resolution**2
+        return self.hyp.candidate_area()
+
+    def _crop_to_map(self, a: np.ndarray) -> np.ndarray:
+        r0, c0 = self._crop
+        H, W = self.felt.shape
+        return a[r0 : r0 + H, c0 : c0 + W]
+
+    def candidate_mask(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return np.ones(self.felt.shape, dtype=bool)
+        return self._crop_to_map(self.hyp.marginal() > 0)
+
+    def belief(self) -> np.ndarray:
+        if self.hyp.belief is None:
+            return super().belief()
+        b = self._crop_to_map(self.hyp.marginal())
+        s = b.sum()
+        return b / s if s > 0 else b
+
+    @property
+    def base_height_resolved(self) -> bool:
+        if self.base_height_known or self.hyp.belief is None:
+            return self.base_height_known
+        faces = np.bincount(
+            self.stack.labels.reshape(-1)[self.hyp.support],
+            weights=self.hyp.mass,
+            minlength=self.stack.n_labels,
+        )
+        return bool(faces.max() >= 1.0 - self.planner.epsilon - 1e-12)
+
+    # ------------------------------------------------------------------ extras
+    def yaw_estimate(self) -> tuple[float, float]:
+        """(yaw, std) rad of the object's yaw from the surviving hypotheses (the nominal
+        orientation's yaw is 0); (NaN, NaN) when the map's symmetry hides the yaw."""
+        if self.hyp.belief is None:
+            return float("nan"), float("nan")
+        return self.stack.yaw_estimate(self.hyp.belief)
+
+    def scale_estimate(self) -> float:
+        """Belief-weighted mean of the displacement-scale hypotheses (1 when not modelled)."""
+        return 1.0 if self.hyp.belief is None else self.stack.scale_estimate(self.hyp.belief)
+
+
+def yaw_variant(name: str, params: dict) -> tuple[str, dict]:
+    """Route ``alg1`` / ``probabilistic`` with an unknown yaw (``yaw_bins`` > 1 or a yaw range)
+    to this module's stack search with the paper's own move (docs/ARCHITECTURE.md, "Unknown
+    yaw"): Algorithm 1's
+    centroid move over deterministic sets, the probabilistic method's argmax move over a
+    belief with the paper's per-touch length model (N_d bins, sigma_rel; no scale
+    hypotheses). Other names pass through unchanged, and so do alg1 / probabilistic with
+    the nominal yaw (one bin at 0: the yaw keys are dropped), so a caller may always pass
+    the yaw keys."""
+    yaw_keys = ("yaw_min", "yaw_max", "yaw_bins")
+    if name not in ("alg1", "probabilistic") or not any(k in params for k in yaw_keys):
+        return name, params
+    p = dict(params)
+    if (
+        int(p.get("yaw_bins", 1)) == 1
+        and float(p.get("yaw_min", 0.0)) == 0.0
+        and float(p.get("yaw_max", 0.0)) == 0.0
+    ):
+        # the yaw is known (nominal): the paper's own method, without the yaw keys
+        return name, {k: v for k, v in p.items() if k not in yaw_keys}
+    if name == "alg1":
+        p.update(policy="centroid", belief="deterministic")
+    else:
+        if "sigma_d" in p:
+            raise ValueError(
+                "probabilistic with unknown yaw takes sigma_rel (a fraction of |d|), not sigma_d"
+            )
+        p.setdefault("n_d", 20)
+        p.setdefault("sigma_rel", 0.1)
+        p.setdefault("scale_bins", 1)
+        p.pop("epsilon", None)
+        p.update(policy="argmax", belief="probabilistic")
+    return "infogain", p

@@ -1,0 +1,310 @@
+"""The belief over (yaw class, first-touch cell) hypotheses, and its per-touch update.
+
+Deterministic (Algorithm 1 / 2, noise-free): the belief is uniform over the consistent set
+S(k) and each touch keeps S(k+1) = {q in S(k): outcome(q, q + d) = t} (paper, Alg. 1 step 4;
+Alg. 2 for the unknown base height, where the outcome is the height-difference class).
+
+Probabilistic (paper, "probabilistic registration"): the displacement length is uncertain,
+d_n = s_n d with scale weights w_n (length ~ N(|d|, sigma_rel |d|), N_d bins); the update is
+the marginalisation P'(q) = P(q) * max(floor, sum_n w_n [outcome(q, q + s_n d) = t]),
+normalised, the floor keeping one wrong reading from wiping out the truth. Cells whose mass
+falls below ``prune`` x the largest are dropped (after about log(prune) / log(floor)
+contradicting touches), which bounds the cost of the updates.
+
+Arrays: belief (Y, H, W) float64 on the canvas of a :class:`HypothesisStack`; displacements
+in cells (row, col) of that canvas.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
+from touch_localizer.methods.infogain.outcomes import OutcomeTable
+from touch_localizer.methods.infogain.scoring import touched_labels
+
+
+def displacement_scales(n_d: int, sigma_rel: float) -> tuple[np.ndarray, np.ndarray]:
+    """(scales, weights): N_d relative displacement lengths and their Gaussian weights.
+
+    sigma_rel is the standard deviation of the length as a fraction of |d|; the bins span
+    +-2.45 sigma_rel (the Gaussian is at about 5 % of its peak at the ends, as in the paper).
+    n_d = 1 or sigma_rel = 0 gives the deterministic model (one scale, 1).
+    """
+    if int(n_d) < 1:
+        raise ValueError(f"n_d must be >= 1, got {n_d}")
+    if not np.isfinite(sigma_rel) or sigma_rel < 0:
+        raise ValueError(f"sigma_rel must be >= 0, got {sigma_rel}")
+    if n_d == 1 or sigma_rel == 0:
+        return np.ones(1), np.ones(1)
+    s = 1.0 + np.linspace(-2.45, 2.45, int(n_d)) * sigma_rel
+    w = np.exp(-0.5 * ((s - 1.0) / sigma_rel) ** 2)
+    return s, w / w.sum()
+
+
+class StackBelief:
+    """Belief over the hypotheses of a stack; see the module docstring."""
+
+    def __init__(
+        self,
+        stack: HypothesisStack,
+        table: OutcomeTable,
+        probabilistic: bool = False,
+        n_d: int = 20,
+        sigma_rel: float = 0.1,
+        floor: float = 1e-3,
+        prune: float = 1e-9,
+    ):
+        if probabilistic and not 0.0 < floor < 1.0:
+            raise ValueError(f"floor must be in (0, 1), got {floor}")
+        self.stack = stack
+        self.table = table
+        self.probabilistic = bool(probabilistic)
+        self.scales, self.scale_weights = (
+            displacement_scales(n_d, sigma_rel) if probabilistic else (np.ones(1), np.ones(1))
+        )
+        self.floor = float(floor)
+        self.prune = float(prune)
+        self.belief = None  # set by start()
+        self.first_class = None
+
+    # ------------------------------------------------------------------ updates
+    def start(self, first_label: int | None) -> None:
+        """Initialise from the first touch: its label (known base), or None (unknown base:
+        every face is possible, Algorithm 2's one set per region)."""
+        prior = self.stack.prior
+        if first_label is None:
+            b = prior.copy()
+        else:
+            b = prior * (self.stack.labels == first_label)
+        total = b.sum()
+        if total <= 0:
+            raise ValueError(
+                f"no hypothesis is consistent with a first touch on label {first_label}"
+            )
+        self.belief = b / total
+        self.support = np.flatnonzero(self.belief.reshape(-1) > 0)
+        self.mass = self.belief.reshape(-1)[self.support]
+        self._marginal = None
+        self.first_class = first_label
+
+    def likelihood(
+        self,
+        flat: np.ndarray,
+        disp_cells: np.ndarray,
+        outcome: int,
+        goal_faces: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """(N,) P(outcome | hypotheses flat) for a touch at disp_cells (2,), mixed over scales.
+
+        goal_faces: (n_labels,) bool, unknown base height only: the first-touch faces for
+        which a touch in the goal would have read the observed height difference (such
+        hypotheses explain the reading too).
+        """
+        disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]  # (S, 2)
+        touched = touched_labels(
+            self.stack.labels, self.stack.outside_label, flat, disp, self.stack.bin_scale
+        )  # (S, N)
+        face = self.stack.labels.reshape(-1)[flat]
+        cls = self.table.outcome_of[face[None, :], touched]
+        ok = cls == outcome
+        if goal_faces is not None:
+            ok |= (touched == self.stack.goal_label) & goal_faces[face][None, :]
+        return self.scale_weights @ ok
+
+    def dense_likelihood(
+        self, disp_cells: np.ndarray, outcome: int, goal_faces: np.ndarray | None = None
+    ) -> np.ndarray:
+        """(Y, H, W) likelihood of every hypothesis, by shifting whole planes (one slice
+        operation per bin and distinct integer shift instead of a gather per hypothesis);
+        same values as :meth:`likelihood`.
+
+        With the base height known the outcome class depends on the touched label only, so
+        each bin's plane of "label gives this outcome" is built once and its shifted copies
+        are summed with the scale weights (scales that round to the same shift merged).
+        Measured on stepped_block with 36 yaw bins x 20 scales: 0.29-0.36 s per touch, 2.6 x
+        faster than shifting the label planes per scale and classifying each copy.
+        """
+        labels = self.stack.labels
+        Y, H, W = labels.shape
+        d = np.asarray(disp_cells, float)
+        oc = self.table.outcome_of
+        if goal_faces is None and np.all(oc == oc[:1]):
+            lut = oc[0, : self.stack.n_labels] == outcome  # (labels,) bool
+            off = float(lut[self.stack.outside_label])  # what a touch off the canvas gives
+            out = np.empty((Y, H, W))
+            for y in range(Y):  # bins x distinct shifts (a few hundred whole-plane ops)
+                ok = lut[labels[y]] - off
+                shifts = np.rint(
+                    d[None, :] * self.scales[:, None] * self.stack.bin_scale[y]
+                ).astype(int)
+                uniq, inv = np.unique(shifts, axis=0, return_inverse=True)
+                wts = np.bincount(inv.reshape(-1), weights=self.scale_weights, minlength=len(uniq))
+                acc = out[y]
+                acc.fill(off * self.scale_weights.sum())
+                for (di, dj), w in zip(uniq, wts, strict=False):
+                    if abs(di) < H and abs(dj) < W:
+                        acc[max(0, -di) : H - max(0, di), max(0, -dj) : W - max(0, dj)] += (
+                            w * ok[max(0, di) : H - max(0, -di), max(0, dj) : W - max(0, -dj)]
+                        )
+            return out
+        out = np.zeros((Y, H, W))
+        for y in range(Y):  # loop over bins and scales (a few dozen), each a whole-plane op
+            face = labels[y]
+            for s, w in zip(self.scales, self.scale_weights, strict=False):
+                di, dj = np.rint(d * s * self.stack.bin_scale[y]).astype(int)
+                touched = np.full((H, W), self.stack.outside_label, dtype=labels.dtype)
+                if abs(di) < H and abs(dj) < W:
+                    touched[max(0, -di) : H - max(0, di), max(0, -dj) : W - max(0, dj)] = face[
+                        max(0, di) : H - max(0, -di), max(0, dj) : W - max(0, -dj)
+                    ]
+                ok = oc[face, touched] == outcome
+                if goal_faces is not None:
+                    ok |= (touched == self.stack.goal_label) & goal_faces[face]
+                out[y] += w * ok
+        return out
+
+    def height_likelihood(
+        self, flat: np.ndarray, disp_cells: np.ndarray, dz: float, tolerance: float
+    ) -> np.ndarray:
+        """(N,) unknown base height, exact test on felt heights (as the core's alg2): a
+        hypothesis q explains a reading dz above the first touch when
+        |felt(q + s d) - felt(q) - dz| <= tolerance, mixed over scales."""
+        st = self.stack
+        disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]
+        touched = touched_labels(st.heights, st.outside_height, flat, disp, st.bin_scale)  # (S, N)
+        here = st.heights.reshape(-1)[flat]
+        return self.scale_weights @ (np.abs(touched - here[None, :] - dz) <= tolerance)
+
+    def update(
+        self,
+        disp_cells: np.ndarray,
+        outcome: int | None,
+        goal_faces: np.ndarray | None = None,
+        dz: float | None = None,
+        tolerance: float = 0.0,
+    ) -> None:
+        """Fold in one touch: displacement (2,) cells, observed outcome class (None:
+        no usable reading, which only the probabilistic belief survives: it is ignored
+        there, and refused by the deterministic one); goal_faces: see :meth:`likelihood`;
+        dz (unknown base height, with the stack's felt heights): the reading's height above
+        the first touch, tested exactly by :meth:`height_likelihood` instead of by class."""
+        if outcome is None:
+            if self.probabilistic:
+                return
+            raise ValueError("a reading that matches no region cannot update a deterministic set")
+        support = self.support
+        if dz is not None and self.stack.heights is not None:
+            lik = self.height_likelihood(support, disp_cells, dz, tolerance)
+        elif (
+            support.size * 40 > self.belief.size
+        ):  # a large support: whole-plane shifts (a gather costs ~20 x a slice op per cell)
+            lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
+        else:
+            lik = self.likelihood(support, disp_cells, outcome, goal_faces)
+        if self.probabilistic:
+            lik = np.maximum(lik, self.floor)
+        new = self.mass * lik
+        total = new.sum()
+        if total <= 0:
+            raise ValueError(
+                "the touch eliminated every hypothesis: the map does not match the object"
+            )
+        new /= total
+        keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
+        flat = self.belief.reshape(-1)
+        flat[support[~keep]] = 0.0
+        self.support = support[keep]
+        self.mass = new[keep] / new[keep].sum()
+        flat[self.support] = self.mass
+        self._marginal = None
+
+    # ------------------------------------------------------------------ summaries
+    def marginal(self) -> np.ndarray:
+        """(H, W) belief about the first-touch cell (so the hole), summed over yaw classes.
+        Cached until the next update; do not modify."""
+        if self._marginal is None:
+            self._marginal = (
+                self.belief[0].copy() if len(self.belief) == 1 else self.belief.sum(axis=0)
+            )
+        return self._marginal
+
+    def support_size(self) -> int:
+        return int(self.support.size)
+
+    def estimate_cell(self) -> np.ndarray:
+        """(2,) (row, col): the paper's p_e. Deterministic: the member cell nearest the
+        centroid of the set (Alg. 1 step 2); probabilistic: argmax P."""
+        marg = self.marginal()
+        W = marg.shape[1]
+        if self.probabilistic:
+            k = int(np.argmax(marg))
+            return np.array(divmod(k, W), float)
+        rows, cols = marg.sum(axis=1), marg.sum(axis=0)
+        tot = rows.sum()
+        cr, cc = rows @ np.arange(marg.shape[0]) / tot, cols @ np.arange(W) / tot
+        # nearest member: search a window that grows until it holds one (usually at once)
+        H = marg.shape[0]
+        rad = 2
+        while True:
+            r0, r1 = max(0, int(cr) - rad), min(H, int(cr) + rad + 2)
+            c0, c1 = max(0, int(cc) - rad), min(W, int(cc) + rad + 2)
+            rr, ccs = np.nonzero(marg[r0:r1, c0:c1] > 0)
+            if rr.size or (r0 == 0 and c0 == 0 and r1 == H and c1 == W):
+                break
+            rad *= 2
+        d2 = (rr + r0 - cr) ** 2 + (ccs + c0 - cc) ** 2
+        k = int(np.argmin(d2))
+        # a member nearer than the window's edge is the nearest of all
+        if np.sqrt(d2[k]) > rad and not (r0 == 0 and c0 == 0 and r1 == H and c1 == W):
+            rr, ccs = np.nonzero(marg > 0)
+            r0 = c0 = 0
+            d2 = (rr - cr) ** 2 + (ccs - cc) ** 2
+            k = int(np.argmin(d2))
+        return np.array([rr[k] + r0, ccs[k] + c0], float)
+
+    def estimate_move(
+        self, tried: np.ndarray | None = None, tried_radius: float = 0.0
+    ) -> np.ndarray:
+        """(2,) cells (row, col): the commanded displacement that reaches the hole under the
+        estimate, (p_g - p_e) / s (s the displacement scale of the estimate's bin(s); 1
+        without scale hypotheses). The paper's move (Algorithm 1 step 3).
+
+        Probabilistic: p_e = argmax P, among near-ties (within 1e-9) the one nearest their
+        centroid, skipping hypotheses whose move lies within ``tried_radius`` cells of a
+        move in ``tried`` (K, 2) -- as the core's probabilistic method does: with an
+        uncertain length a miss barely lowers P(p_e), so plain argmax can repeat a touch.
+        """
+        g = self.stack.goal_rc
+        if not self.probabilistic:
+            return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
+        HW = self.belief.shape[1] * self.belief.shape[2]
+        W = self.belief.shape[2]
+        n = min(self.support.size, 4096)
+        top = np.argpartition(-self.mass, n - 1)[:n] if n < self.support.size else np.arange(n)
+        flat = self.support[top]
+        m = self.mass[top]
+        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
+        moves = (g - rc) / self.stack.bin_scale[flat // HW][:, None]
+        ok = np.ones(n, bool)
+        if tried is not None and len(tried) and tried_radius > 0:
+            d2 = ((moves[:, None, :] - np.asarray(tried, float)[None]) ** 2).sum(-1)
+            ok = d2.min(axis=1) > tried_radius**2
+            if not ok.any():
+                ok[:] = True
+        best = m[ok].max()
+        near = ok & (m >= best * (1 - 1e-9))
+        c = rc[near].mean(axis=0)
+        k = np.flatnonzero(near)[np.argmin(((rc[near] - c) ** 2).sum(axis=1))]
+        return moves[k]
+
+    def candidate_area(self) -> float:
+        """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the
+        smallest set of cells holding 99 % of the mass)."""
+        marg = self.marginal().reshape(-1)
+        if not self.probabilistic:
+            n = np.count_nonzero(marg)
+        else:
+            v = np.sort(marg[marg > 0])[::-1]
+            n = int(np.searchsorted(np.cumsum(v), 0.99 * v.sum()) + 1)
+        return float(n * self.stack.resolution**2)

@@ -1,0 +1,197 @@
+"""Python client of the /localize action, in the style of nav2's simple commander.
+
+    import rclpy
+    from touch_localizer.ros.client import LocalizeClient, make_goal
+
+    rclpy.init()
+    client = LocalizeClient()
+    client.wait_for_server(timeout=10.0)
+    goal = make_goal("audio_socket", "alg1", guess=(0.5, 0.0, 0.12), base_height=0.1)
+    if client.send_goal(goal):
+        while not client.is_done():
+            state = client.get_feedback(timeout=1.0)   # touch_msgs/SearchState or None
+        result = client.get_result()                    # touch_msgs/action/Localize.Result
+    client.destroy()
+
+The client spins its own node on a background thread, so every call returns within its
+timeout whatever the caller's own executor does. `cancel()` works at any time.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Sequence
+
+DEFAULT_SERVER = "/localize"
+
+
+def make_goal(
+    map_name: str,
+    method: str,
+    guess: Sequence[float],
+    *,
+    base_height: float | None = None,
+    orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+    max_touches: int = 50,
+    touch_timeout: float = 30.0,
+    method_params: str | dict = "",
+    yaw_range: tuple[float, float] = (0.0, 0.0),
+    yaw_bins: int = 0,
+    frame_id: str = "fr3_link0",
+):
+    """A Localize goal from plain values (metres, radians; orientation as x, y, z, w).
+
+    base_height None means unknown (the localizer runs Algorithm 2 first)."""
+    import json
+
+    from touch_msgs.action import Localize
+
+    g = Localize.Goal()
+    g.map_name = map_name
+    g.method = method
+    g.initial_guess.header.frame_id = frame_id
+    g.initial_guess.point.x, g.initial_guess.point.y, g.initial_guess.point.z = map(float, guess)
+    q = g.map_orientation
+    q.x, q.y, q.z, q.w = map(float, orientation)
+    g.base_height_known = base_height is not None
+    g.base_height = float(base_height) if base_height is not None else 0.0
+    g.max_touches = int(max_touches)
+    g.touch_timeout = float(touch_timeout)
+    g.method_params = (
+        json.dumps(method_params) if isinstance(method_params, dict) else method_params
+    )
+    g.yaw_min, g.yaw_max = map(float, yaw_range)
+    g.yaw_bins = int(yaw_bins)
+    return g
+
+
+class LocalizeClient:
+    """Send a Localize goal, poll or wait for it, read its feedback, cancel it."""
+
+    def __init__(
+        self, node_name: str = "touch_localize_client", server: str = DEFAULT_SERVER, context=None
+    ):
+        from rclpy.action import ActionClient
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        from touch_msgs.action import Localize
+
+        self.node = Node(node_name, context=context)
+        self._action = ActionClient(self.node, Localize, server)
+        self._executor = SingleThreadedExecutor(context=context)
+        self._executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name=f"{node_name}-spin", daemon=True)
+        self._thread.start()
+        self._cond = threading.Condition()
+        self._goal_handle = None
+        self._result = None  # Localize.Result once done
+        self._status = None  # action_msgs/GoalStatus status code once done
+        self.feedback: list = []  # every SearchState received for the current goal
+        self._seen_feedback = 0
+
+    def _spin(self):
+        while not self._stop.is_set():
+            try:
+                self._executor.spin_once(timeout_sec=0.05)
+            except Exception:  # context shut down under us: stop spinning
+                if self._stop.is_set() or not self.node.context.ok():
+                    return
+                raise
+
+    def _wait_future(self, future, timeout: float | None):
+        done = threading.Event()
+        future.add_done_callback(lambda _f: done.set())
+        if not done.wait(timeout):
+            return None
+        return future.result()
+
+    # ---------------- public API ----------------
+    def wait_for_server(self, timeout: float = 10.0) -> bool:
+        """True once the /localize server is available (False after timeout s)."""
+        return self._action.wait_for_server(timeout_sec=timeout)
+
+    def send_goal(self, goal, timeout: float = 10.0) -> bool:
+        """Send a goal; True if accepted. False if rejected (server busy) or no answer in time."""
+        with self._cond:
+            self._goal_handle = None
+            self._result = None
+            self._status = None
+            self.feedback = []
+            self._seen_feedback = 0
+        future = self._action.send_goal_async(goal, feedback_callback=self._on_feedback)
+        handle = self._wait_future(future, timeout)
+        if handle is None or not handle.accepted:
+            return False
+        with self._cond:
+            self._goal_handle = handle
+        handle.get_result_async().add_done_callback(self._on_result)
+        return True
+
+    def _on_feedback(self, msg):
+        with self._cond:
+            self.feedback.append(msg.feedback.state)
+            self._cond.notify_all()
+
+    def _on_result(self, future):
+        wrapped = future.result()
+        with self._cond:
+            self._result = wrapped.result
+            self._status = wrapped.status
+            self._cond.notify_all()
+
+    def is_done(self) -> bool:
+        """True when the goal has a result (or there is no goal)."""
+        with self._cond:
+            return self._goal_handle is None or self._result is not None
+
+    def get_feedback(self, timeout: float = 0.0):
+        """The next SearchState not yet returned (waits up to timeout s), else None."""
+        with self._cond:
+            self._cond.wait_for(
+                lambda: len(self.feedback) > self._seen_feedback or self._result is not None,
+                timeout=timeout,
+            )
+            if len(self.feedback) > self._seen_feedback:
+                self._seen_feedback += 1
+                return self.feedback[self._seen_feedback - 1]
+            return None
+
+    def wait(self, timeout: float | None = None):
+        """Block until the result arrives (or timeout s); returns the result or None."""
+        with self._cond:
+            self._cond.wait_for(
+                lambda: self._result is not None or self._goal_handle is None,
+                timeout=None if timeout is None or math.isinf(timeout) else timeout,
+            )
+            return self._result
+
+    def get_result(self):
+        """The Localize.Result, or None while the goal runs."""
+        with self._cond:
+            return self._result
+
+    @property
+    def status(self):
+        """action_msgs/GoalStatus status code of the finished goal (None while it runs)."""
+        with self._cond:
+            return self._status
+
+    def cancel(self, timeout: float = 5.0) -> bool:
+        """Request cancellation of the current goal; True if the server accepted the request."""
+        with self._cond:
+            handle = self._goal_handle
+        if handle is None:
+            return False
+        response = self._wait_future(handle.cancel_goal_async(), timeout)
+        return response is not None and len(response.goals_canceling) > 0
+
+    def destroy(self):
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self._action.destroy()
+        self._executor.remove_node(self.node)
+        self.node.destroy_node()
+        self._executor.shutdown(timeout_sec=0)

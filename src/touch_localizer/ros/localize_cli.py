@@ -1,0 +1,202 @@
+"""`touch-localize`: send one Localize goal, print feedback per touch and the result.
+
+Exit codes: 0 hole found; 1 the localization failed (timeout, max touches, fault, ...);
+2 bad arguments; 3 no /localize server, or the goal was rejected (server busy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_UNAVAILABLE = 0, 1, 2, 3
+
+ERROR_NAMES = {
+    0: "none",
+    1: "invalid_goal",
+    2: "timeout",
+    3: "canceled",
+    4: "max_touches",
+    5: "robot_fault",
+    6: "inconsistent",
+    7: "internal",
+}
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(
+        prog="touch-localize",
+        description="Find a hole by touch: send a Localize goal to localizer_node, print the "
+        "search state after every touch and the result.",
+    )
+    p.add_argument("--map", required=True, help="installed map name, e.g. audio_socket")
+    p.add_argument("--method", default="alg1", help="alg1, alg2, probabilistic, ... (default alg1)")
+    p.add_argument(
+        "--guess",
+        type=float,
+        nargs=3,
+        required=True,
+        metavar=("X", "Y", "Z"),
+        help="m, robot frame: a point believed to be above the hole (first touch)",
+    )
+    p.add_argument(
+        "--base-height",
+        type=float,
+        default=None,
+        help="m: the map datum along the map normal, robot frame; omit when unknown",
+    )
+    p.add_argument(
+        "--orientation",
+        type=float,
+        nargs=4,
+        default=(0.0, 0.0, 0.0, 1.0),
+        metavar=("QX", "QY", "QZ", "QW"),
+        help="map orientation in the robot frame (default identity: facing up)",
+    )
+    p.add_argument("--max-touches", type=int, default=60)
+    p.add_argument("--touch-timeout", type=float, default=30.0, help="s per touch")
+    p.add_argument(
+        "--params", default="", help='method parameters, YAML/JSON mapping, e.g. "{n_d: 20}"'
+    )
+    p.add_argument(
+        "--yaw",
+        type=float,
+        nargs=3,
+        default=None,
+        metavar=("MIN", "MAX", "BINS"),
+        help="unknown yaw range (rad) and number of hypotheses",
+    )
+    p.add_argument("--frame", default="fr3_link0", help="robot base frame of --guess")
+    p.add_argument(
+        "--server-timeout", type=float, default=20.0, help="s to wait for the /localize server"
+    )
+    p.add_argument("--timeout", type=float, default=600.0, help="s to wait for the result")
+    p.add_argument("--json-out", default=None, help="write the result as JSON to this file")
+    p.add_argument("--quiet", action="store_true", help="no per-touch lines")
+    args = p.parse_args(argv)
+    nums = list(args.guess) + list(args.orientation) + [args.touch_timeout, args.timeout]
+    if args.base_height is not None:
+        nums.append(args.base_height)
+    if not all(math.isfinite(v) for v in nums):
+        p.error("numbers must be finite")
+    if args.max_touches < 1:
+        p.error("--max-touches must be >= 1")
+    if args.touch_timeout <= 0:
+        p.error("--touch-timeout must be > 0")
+    if args.yaw is not None and (args.yaw[2] < 0 or args.yaw[2] != int(args.yaw[2])):
+        p.error("--yaw BINS must be a non-negative integer")
+    return args
+
+
+def print_state(st) -> None:
+    e = st.estimate
+    print(
+        f"touch {st.touches:3d}: {st.last_region:<14s} candidates "
+        f"{st.candidate_area * 1e6:9.3f} mm^2  estimate [{e.x:.4f}, {e.y:.4f}, {e.z:.4f}] m",
+        flush=True,
+    )
+
+
+def result_dict(result, status) -> dict:
+    p = result.hole_position.point
+    return {
+        "success": bool(result.success),
+        "touches": int(result.touches),
+        "elapsed_s": float(result.elapsed),
+        "error_code": int(result.error_code),
+        "error": ERROR_NAMES.get(int(result.error_code), str(result.error_code)),
+        "message": result.message,
+        "hole_position": [p.x, p.y, p.z],
+        "frame_id": result.hole_position.header.frame_id,
+        "yaw": float(result.yaw),
+        "yaw_observable": bool(result.yaw_observable),
+        "status": int(status or 0),
+    }
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    import rclpy
+
+    from touch_localizer.ros.client import LocalizeClient, make_goal
+
+    yaw_range, yaw_bins = (0.0, 0.0), 0
+    if args.yaw is not None:
+        yaw_range, yaw_bins = (args.yaw[0], args.yaw[1]), int(args.yaw[2])
+    goal = make_goal(
+        args.map,
+        args.method,
+        args.guess,
+        base_height=args.base_height,
+        orientation=args.orientation,
+        max_touches=args.max_touches,
+        touch_timeout=args.touch_timeout,
+        method_params=args.params,
+        yaw_range=yaw_range,
+        yaw_bins=yaw_bins,
+        frame_id=args.frame,
+    )
+    rclpy.init()
+    client = None
+    try:
+        client = LocalizeClient()
+        if not client.wait_for_server(timeout=args.server_timeout):
+            print(
+                f"touch-localize: no /localize server within {args.server_timeout:g} s "
+                "(is localizer_node running, same ROS_DOMAIN_ID?)",
+                file=sys.stderr,
+            )
+            return EXIT_UNAVAILABLE
+        t0 = time.monotonic()
+        if not client.send_goal(goal):
+            print(
+                "touch-localize: goal rejected (the localizer runs one goal at a time)",
+                file=sys.stderr,
+            )
+            return EXIT_UNAVAILABLE
+        deadline = t0 + args.timeout
+        try:
+            while not client.is_done():
+                if time.monotonic() > deadline:
+                    client.cancel()
+                    print(
+                        f"touch-localize: no result within {args.timeout:g} s; canceled",
+                        file=sys.stderr,
+                    )
+                    client.wait(timeout=10.0)
+                    return EXIT_FAILED
+                st = client.get_feedback(timeout=0.5)
+                if st is not None and not args.quiet:
+                    print_state(st)
+            while (st := client.get_feedback(timeout=0.0)) is not None:
+                if not args.quiet:
+                    print_state(st)
+        except KeyboardInterrupt:
+            print("touch-localize: interrupted, canceling the goal", file=sys.stderr)
+            client.cancel()
+            client.wait(timeout=10.0)
+            return EXIT_FAILED
+        result = client.get_result()
+        out = result_dict(result, client.status)
+        verdict = "FOUND" if out["success"] else f"FAILED ({out['error']})"
+        h = out["hole_position"]
+        print(
+            f"{verdict}: {result.message}; {out['touches']} touches in {out['elapsed_s']:.2f} s; "
+            f"hole at [{h[0]:.4f}, {h[1]:.4f}, {h[2]:.4f}] m ({out['frame_id']})",
+            flush=True,
+        )
+        if args.json_out:
+            with open(args.json_out, "w") as f:
+                json.dump(out, f, indent=2)
+        return EXIT_OK if out["success"] else EXIT_FAILED
+    finally:
+        if client is not None:
+            client.destroy()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

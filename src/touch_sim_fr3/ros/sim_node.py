@@ -1,0 +1,416 @@
+"""sim_node: the simulated FR3 the localizer talks to (a thin ROS adapter around sim.Simulation).
+
+Subscribes  /touch/probe_target  touch_msgs/ProbeTarget
+Publishes   /touch/contact       touch_msgs/Contact (one per target, same target_id)
+            /joint_states        sensor_msgs/JointState
+            /probe/wrench        geometry_msgs/WrenchStamped (tared F/T at the probe, robot frame)
+            /probe/tip_pose      geometry_msgs/PoseStamped (tip centre, robot frame)
+            /ground_truth/object_pose  geometry_msgs/PoseStamped  EVALUATION ONLY (latched)
+            /ground_truth/hole         geometry_msgs/PointStamped EVALUATION ONLY (latched)
+            /clock               rosgraph_msgs/Clock (sim time; stamps of everything above)
+
+Requests run one at a time on a worker thread, so the executor keeps serving while the arm
+moves. Every physical and control detail lives in the ROS-free core (touch_sim_fr3.sim).
+Settings: the parameters declared below, defaults from config/sim.yaml (dotted names for the
+grouped gains/motion/scene/error settings). real_time_factor 0 runs as fast as possible and
+does not step the sim while idle.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import signal
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from touch_msgs.msg import Contact, ProbeTarget
+from touch_sim_fr3.config import (
+    SimConfig,
+    default_config_path,
+    flat_defaults,
+    from_flat,
+    load_params_file,
+)
+from touch_sim_fr3.robot_model import JOINT_NAMES
+from touch_sim_fr3.touch_robot import FAULT, TouchFault, TouchResult
+
+FRAME = "fr3_link0"
+SPIN_SLICE = 0.1  # s
+STATE_PERIOD_WALL = 0.01  # s: state topics at most every 10 ms of wall time
+IDLE_PUBLISH_PERIOD = 0.05  # s of wall time between state messages while idle at RTF 0
+
+DESCRIPTIONS = {
+    "map_name": "map of the object (a bare name in maps/, the same files the localizer reads)",
+    "tip_radius": "m, probe tip sphere radius; 0 = the map's tip_radius",
+    "probe_length": "m, flange to tip centre",
+    "normal_axis": "map normal in the robot frame: +z (socket facing up), -x, +x, -y, +y",
+    "guess": "m [x, y, z] robot frame: the localizer's initial guess (where its first touch goes)",
+    "base_height": "m, the map datum's coordinate along the map normal, robot frame",
+    "yaw": "rad, the object's yaw about its normal (unknown to the localizer)",
+    "seed": "trial seed: draws the map point p0 under the guess (touch_localizer.core.trials)",
+    "trial": "trial index: with seed, draws p0 as touch-bench's trial (default_rng([seed, trial]))",
+    "initial_error": "m, half-width around the goal for the draw; 0 = the whole grid",
+    "p0": "m [x, y] map frame: the first touch's true map point (overrides the seeded draw); "
+    "[] = draw",
+    "real_time_factor": "sim seconds per wall second; 0 = as fast as possible",
+    "render": "write PNG snapshots (and a GIF) of every request, headless (MUJOCO_GL=egl/osmesa)",
+    "render_dir": "folder for the pictures",
+    "render_every": "snapshot every n-th request",
+}
+RANGES = {  # float parameters with a natural range (others are checked by the core)
+    "real_time_factor": (0.0, 1000.0),
+    "tip_radius": (0.0, 0.01),
+    "probe_length": (0.02, 0.3),
+    "initial_error": (0.0, 1.0),
+}
+GROUP_DESCRIPTIONS = {
+    "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
+    "motion": "touch/sweep motion and detection (touch_sim_fr3.touch_robot.MotionConfig)",
+    "scene": "scene building (touch_sim_fr3.scene.SceneOptions)",
+    "errors": "error knob for robustness experiments, off by default (touch_sim_fr3.error_knobs)",
+}
+
+
+def _stamp(t: float) -> Time:
+    sec = int(math.floor(t))
+    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def _point(p) -> Point:
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
+
+def _descriptor(name: str, default) -> ParameterDescriptor:
+    group = name.split(".", 1)[0] if "." in name else None
+    text = DESCRIPTIONS.get(name) or (
+        f"{GROUP_DESCRIPTIONS[group]}: {name.split('.', 1)[1]}" if group else name
+    )
+    d = ParameterDescriptor(description=text, read_only=name != "real_time_factor")
+    if name in RANGES:
+        lo, hi = RANGES[name]
+        d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    if isinstance(default, tuple):
+        d.type = ParameterType.PARAMETER_DOUBLE_ARRAY
+        d.dynamic_typing = True  # an empty default array has no element type
+    return d
+
+
+class SimNode(Node):
+    def __init__(self, stop: threading.Event):
+        super().__init__("sim_node")
+        self.stop = stop
+        self.cfg = self._declare_settings()
+        self._last_state_wall = 0.0
+        self._requests: queue.Queue = queue.Queue()
+        self._last_target_id: int | None = None
+        self._last_contact: Contact | None = None
+        self._n_requests = 0
+        latched = QoSProfile(
+            depth=1,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            reliability=ReliabilityPolicy.RELIABLE,
+        )
+        self.pub_contact = self.create_publisher(Contact, "/touch/contact", 10)
+        self.pub_joints = self.create_publisher(JointState, "/joint_states", 10)
+        self.pub_wrench = self.create_publisher(WrenchStamped, "/probe/wrench", 10)
+        self.pub_tip = self.create_publisher(PoseStamped, "/probe/tip_pose", 10)
+        self.pub_clock = self.create_publisher(Clock, "/clock", 10)
+        self.pub_gt_pose = self.create_publisher(PoseStamped, "/ground_truth/object_pose", latched)
+        self.pub_gt_hole = self.create_publisher(PointStamped, "/ground_truth/hole", latched)
+
+        from touch_sim_fr3.sim import (
+            Simulation,  # MuJoCo/Pinocchio load here, after the node exists
+        )
+
+        self.sim = Simulation(self.cfg, hook=self._hook)
+        self.renderer = None  # made on the worker thread: a GL context belongs to one thread
+        self._publish_ground_truth()
+        self._publish_state(force=True)
+        self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
+        self.create_timer(1.0, self._publish_ground_truth)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        q = self.sim.map_orientation_xyzw
+        hole = self.sim.hole_position()
+        self.get_logger().info(
+            f"sim ready: map '{self.cfg.map_name}', "
+            f"tip r = {self.sim.probe.tip_radius * 1e3:.2f} mm, "
+            f"guess {np.round(self.cfg.guess, 4).tolist()} lands on map point "
+            f"{np.round(self.sim.p0 * 1e3, 2).tolist()} mm, map orientation (x,y,z,w) "
+            f"{np.round(q, 4).tolist()}, base height {self.cfg.base_height} m, "
+            f"rtf {self.cfg.real_time_factor or 'max'}; true hole (ground truth) "
+            f"{np.round(hole, 4).tolist()}"
+        )
+        self.worker = threading.Thread(target=self._work, name="sim_worker", daemon=True)
+        self.worker.start()
+
+    # ---- settings -----------------------------------------------------------------------------
+    def _declare_settings(self) -> SimConfig:
+        defaults = flat_defaults()
+        path = default_config_path()
+        if path is not None:
+            try:
+                file_values = load_params_file(path)
+                defaults.update({k: v for k, v in file_values.items() if k in defaults})
+            except ValueError as exc:
+                self.get_logger().warning(f"ignoring {path}: {exc}")
+        values = {}
+        for name, default in defaults.items():
+            value = list(default) if isinstance(default, tuple) else default
+            param = self.declare_parameter(name, value, _descriptor(name, default))
+            v = param.value
+            values[name] = tuple(v) if isinstance(default, tuple) else v
+        return from_flat(values)
+
+    def _on_set_parameters(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+
+        for p in params:
+            if p.name == "real_time_factor":
+                v = float(p.value)
+                if not (math.isfinite(v) and v >= 0):
+                    return SetParametersResult(
+                        successful=False, reason="real_time_factor must be >= 0"
+                    )
+                self.sim.robot.real_time_factor = v
+                self.sim.robot._wall0 = None
+        return SetParametersResult(successful=True)
+
+    # ---- publishing ---------------------------------------------------------------------------
+    def _publish_ground_truth(self) -> None:
+        t, q = self.sim.object_pose()
+        stamp = _stamp(self.sim.robot.time)
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, FRAME
+        pose.pose.position = _point(t)
+        pose.pose.orientation.x, pose.pose.orientation.y = float(q[0]), float(q[1])
+        pose.pose.orientation.z, pose.pose.orientation.w = float(q[2]), float(q[3])
+        self.pub_gt_pose.publish(pose)
+        hole = PointStamped()
+        hole.header.stamp, hole.header.frame_id = stamp, FRAME
+        hole.point = _point(self.sim.hole_position())
+        self.pub_gt_hole.publish(hole)
+
+    def _publish_state(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if not force and now - self._last_state_wall < STATE_PERIOD_WALL:
+            return
+        self._last_state_wall = now
+        robot = self.sim.robot
+        stamp = _stamp(robot.time)
+        self.pub_clock.publish(Clock(clock=stamp))
+        q, dq, tau = robot.joint_state()
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(JOINT_NAMES)
+        js.position, js.velocity, js.effort = q.tolist(), dq.tolist(), tau.tolist()
+        self.pub_joints.publish(js)
+        w = robot.wrench()
+        ws = WrenchStamped()
+        ws.header.stamp, ws.header.frame_id = stamp, FRAME
+        ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = (float(v) for v in w[:3])
+        ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = (float(v) for v in w[3:])
+        self.pub_wrench.publish(ws)
+        p, R = robot.tip_pose()
+        qw = np.zeros(4)
+        import mujoco
+
+        mujoco.mju_mat2Quat(qw, R.reshape(-1))
+        ps = PoseStamped()
+        ps.header.stamp, ps.header.frame_id = stamp, FRAME
+        ps.pose.position = _point(p)
+        ps.pose.orientation.w, ps.pose.orientation.x = float(qw[0]), float(qw[1])
+        ps.pose.orientation.y, ps.pose.orientation.z = float(qw[2]), float(qw[3])
+        self.pub_tip.publish(ps)
+
+    def _hook(self, robot) -> None:
+        """Called by the sim every 10 ms of sim time during a request."""
+        if self.stop.is_set():
+            raise TouchFault("sim_node is shutting down")
+        self._publish_state()
+
+    def _picture(self, robot) -> None:
+        """At a touch's trigger: PNG snapshots and one GIF frame (software GL takes ~0.1-0.5 s
+        a picture, so pictures are taken once per request, not during the motion)."""
+        if self.renderer is None or self._n_requests % max(1, self.cfg.render_every) != 0:
+            return
+        self.renderer.snapshot(robot.data, f"target_{self._last_target_id:04d}")
+        self.renderer.add_frame()  # the close-up just rendered
+
+    # ---- requests -----------------------------------------------------------------------------
+    def _on_target(self, msg: ProbeTarget) -> None:
+        self._requests.put(msg)
+
+    def _work(self) -> None:
+        if self.cfg.render:
+            from touch_sim_fr3.render import SnapshotRenderer
+
+            self.renderer = SnapshotRenderer(
+                self.sim.scene.model, self.cfg.render_dir, log=self.get_logger().warning
+            )
+            self.sim.robot.on_trigger = self._picture
+        try:
+            self._serve_forever()
+        finally:
+            if self.renderer is not None:
+                gif = self.renderer.write_gif("sim_run")
+                if gif is not None:
+                    self.get_logger().info(f"wrote {gif}")
+                self.renderer.close()
+
+    def _serve_forever(self) -> None:
+        last_idle_pub = 0.0
+        while not self.stop.is_set():
+            try:
+                msg = self._requests.get(timeout=0.01)
+            except queue.Empty:
+                rtf = self.sim.robot.real_time_factor
+                try:
+                    if rtf > 0:
+                        self.sim.robot.idle(0.01)  # hold position in (scaled) real time
+                    elif time.monotonic() - last_idle_pub > IDLE_PUBLISH_PERIOD:
+                        last_idle_pub = time.monotonic()
+                        self._publish_state(force=True)
+                except TouchFault:
+                    pass
+                except Exception as exc:  # noqa: BLE001 - keep serving
+                    self.get_logger().error(f"idle step failed: {exc}")
+                continue
+            try:
+                self._serve(msg)
+            except Exception as exc:  # noqa: BLE001 - the node must keep serving
+                self.get_logger().error(f"target {msg.target_id}: internal error: {exc!r}")
+                self._publish_contact(
+                    msg,
+                    TouchResult(
+                        status=FAULT, reason=f"internal error: {exc!r}", stamp=self.sim.robot.time
+                    ),
+                )
+
+    def _serve(self, msg: ProbeTarget) -> None:
+        if msg.target_id == self._last_target_id and self._last_contact is not None:
+            # The same target again (a localizer re-sends a pending target to a robot it
+            # thinks restarted): answer it again, do not touch twice.
+            self.get_logger().info(f"target {msg.target_id} again: re-sending its contact")
+            self.pub_contact.publish(self._last_contact)
+            return
+        if self._last_target_id is not None and msg.target_id < self._last_target_id:
+            self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
+        self._last_target_id = msg.target_id
+        self._last_contact = None
+        self._n_requests += 1
+        start = [msg.start.x, msg.start.y, msg.start.z]
+        a = [msg.approach.x, msg.approach.y, msg.approach.z]
+        if msg.header.frame_id not in ("", FRAME):
+            res = TouchResult(
+                status=FAULT,
+                stamp=self.sim.robot.time,
+                reason=f"unsupported frame '{msg.header.frame_id}' (use '{FRAME}')",
+            )
+        elif msg.mode == ProbeTarget.MODE_TOUCH:
+            res = self.sim.touch(start, a, msg.max_travel, msg.approach_speed, msg.force_threshold)
+        elif msg.mode == ProbeTarget.MODE_SWEEP:
+            wps = [[w.x, w.y, w.z] for w in msg.waypoints]
+            res = self.sim.sweep(
+                start,
+                a,
+                msg.max_travel,
+                msg.approach_speed,
+                msg.force_threshold,
+                wps,
+                msg.press_force,
+                msg.sample_spacing,
+                msg.drop_depth,
+            )
+        else:
+            res = TouchResult(
+                status=FAULT,
+                stamp=self.sim.robot.time,
+                reason=f"unknown mode {msg.mode} (MODE_TOUCH=0, MODE_SWEEP=1)",
+            )
+        if self.stop.is_set():
+            return
+        self._publish_contact(msg, res)
+        self._publish_state(force=True)
+        level = self.get_logger().warning if res.status == FAULT else self.get_logger().info
+        level(
+            f"target {msg.target_id}: {res.status_name} "
+            f"point {np.round(res.point, 5).tolist()} force {res.force:.2f} N "
+            f"travel {res.travel * 1e3:.2f} mm in {res.sim_time:.2f} s sim"
+            + (
+                f", sweep: {len(res.samples)} samples, dropped {res.dropped}"
+                if msg.mode == ProbeTarget.MODE_SWEEP
+                else ""
+            )
+            + (f": {res.reason}" if res.reason else "")
+        )
+
+    def _publish_contact(self, msg: ProbeTarget, res: TouchResult) -> None:
+        c = Contact()
+        c.header.stamp, c.header.frame_id = _stamp(res.stamp), FRAME
+        c.target_id = msg.target_id
+        c.status = int(res.status)
+        c.reason = res.reason if res.status == FAULT else ""
+        if np.all(np.isfinite(res.point)):
+            c.point = _point(res.point)
+        c.force = float(res.force) if math.isfinite(res.force) else 0.0
+        c.travel = float(res.travel) if math.isfinite(res.travel) else 0.0
+        c.samples = [_point(p) for p in res.samples]
+        c.dropped = bool(res.dropped)
+        self.pub_contact.publish(c)
+        self._last_contact = c
+
+    def close(self) -> None:
+        self.stop.set()
+        if self.worker.is_alive():
+            self.worker.join(timeout=10.0)
+
+
+def main(args=None):
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = executor = None
+    code = 0
+    try:
+        node = SimNode(stop)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_SLICE)
+    except ExternalShutdownException:
+        pass
+    except (ValueError, RuntimeError, ParameterException) as exc:
+        # bad settings (a parameter out of range or of the wrong type, an unknown map, an
+        # object out of reach): a clear message, no traceback
+        print(f"sim_node: error: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    finally:
+        stop.set()
+        if node is not None:
+            node.close()
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

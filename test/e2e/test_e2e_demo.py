@@ -1,0 +1,102 @@
+"""scripts/demo.sh end to end with the MuJoCo sim: one run, its output folder and JSON line.
+
+Checks what the demo promises (not the sim's accuracy, which test/sim covers): it
+exits with the localization's verdict, prints a one-line JSON summary last, stops every
+process it started, and leaves a recording that `rosbags` reads and `pymcap-cli doctor`
+accepts, with the sim's and the localizer's topics in it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+BIN = Path(sys.executable).parent
+
+
+def _procs_of(out: Path) -> list[str]:
+    """Command lines of live processes that mention the demo's output folder."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if str(out) in cmd and "pytest" not in cmd:
+            found.append(cmd)
+    return found
+
+
+@pytest.mark.slow
+def test_demo_runs_and_cleans_up(tmp_path):
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 23 + 3) % 101))
+    p = subprocess.run(
+        ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "1", "--out", str(out), "--no-plot"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    lines = p.stdout.strip().splitlines()
+    assert lines, p.stderr
+    line = json.loads(lines[-1])
+    assert set(line) >= {"success", "touches", "error_mm", "wall_s", "mcap"}
+    assert (p.returncode == 0) == line["success"], p.stdout + p.stderr
+    assert line["touches"] >= 1 and line["wall_s"] > 0
+    assert Path(line["mcap"]) == out / "run.mcap"
+    assert not _procs_of(out), "demo.sh left processes running"
+
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([out / "run.mcap"]) as reader:
+        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+    for topic in (
+        "/touch/probe_target",
+        "/touch/contact",
+        "/touch/search_state",
+        "/joint_states",
+        "/probe/wrench",
+        "/ground_truth/hole",
+    ):
+        assert counts[topic] > 0, (topic, counts)
+    assert counts["/touch/contact"] == line["touches"] or not line["success"]
+    doctor = shutil.which("pymcap-cli", path=str(BIN)) or "pymcap-cli"
+    d = subprocess.run(
+        [doctor, "doctor", str(out / "run.mcap")], capture_output=True, text=True, timeout=120
+    )
+    assert d.returncode == 0, d.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["goals"] and summary["goals"][-1]["error_mm"] is not None
+    if line["success"]:
+        assert line["error_mm"] < 3.0  # the touch that entered the 3.5 mm hole
+
+
+def test_demo_rejects_bad_options(tmp_path):
+    for argv in (
+        ["--seed", "x"],
+        ["--map", "../etc"],
+        ["--map", "no_such_map"],
+        ["--bogus"],
+        ["--seed"],
+    ):
+        p = subprocess.run(
+            ["bash", str(REPO / "scripts" / "demo.sh"), *argv],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert p.returncode == 2, (argv, p.stdout, p.stderr)
+        assert "demo.sh: error:" in p.stderr

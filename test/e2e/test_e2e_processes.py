@@ -1,0 +1,349 @@
+"""The console scripts as separate processes: recorder, localizer_node, fake robot, touch-localize.
+
+Faults: the robot killed in mid-search (the goal aborts within the touch timeout naming the
+target; a restarted robot serves the next goal), the localizer restarted (new goals work, the
+recorder keeps recording across it). The fake robot answers from the map's felt surface (no
+physics); test_e2e_sim.py runs the same path with the MuJoCo sim.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from touch_localizer.replay.recording import read_recording
+
+DOMAIN = 1 + (os.getpid() * 19 + 43) % 101
+BIN = Path(sys.executable).parent
+REPO = Path(__file__).resolve().parents[2]
+GUESS = ["0.45", "0.0", "0.15"]
+BASE = "0.1"
+
+
+def tool(name):
+    p = BIN / name
+    return str(p) if p.exists() else shutil.which(name)
+
+
+def env():
+    e = dict(os.environ)
+    e.update(
+        ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1"
+    )
+    return e
+
+
+class Procs:
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self, name, argv):
+        log = open(self.tmp / f"{name}.log", "a")
+        self.procs[name] = subprocess.Popen(
+            argv, env=env(), stdout=log, stderr=subprocess.STDOUT, text=True
+        )
+        return self.procs[name]
+
+    def stop(self, name, sig=signal.SIGINT, timeout=15):
+        p = self.procs.pop(name)
+        if p.poll() is None:
+            p.send_signal(sig)
+            try:
+                p.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        return p.returncode
+
+    def stop_all(self):
+        for name in list(self.procs):
+            self.stop(name, timeout=10)
+
+
+def localizer(procs):
+    return procs.start(
+        "localizer",
+        [
+            tool("localizer_node"),
+            "--ros-args",
+            "--params-file",
+            str(REPO / "config" / "localizer.yaml"),
+        ],
+    )
+
+
+def robot(procs, seed, touch_time=0.0):
+    return procs.start(
+        "robot",
+        [
+            sys.executable,
+            "-m",
+            "touch_localizer.ros.fake_robot",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--seed",
+            str(seed),
+            "--touch-time",
+            str(touch_time),
+        ],
+    )
+
+
+def localize(tmp, method="alg1", timeout=120, touch_timeout=5.0, extra=()):
+    out = tmp / f"result_{time.monotonic_ns()}.json"
+    p = subprocess.run(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--method",
+            method,
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--touch-timeout",
+            str(touch_timeout),
+            "--json-out",
+            str(out),
+            *extra,
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    result = json.loads(out.read_text()) if out.exists() else None
+    return p, result
+
+
+def wait_until(pred, timeout=20.0, what="condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def recorder_matches(log: Path, topic: str) -> int:
+    """How often the recorder logged a new publisher of `topic` (it records from then on)."""
+    text = log.read_text() if log.exists() else ""
+    return text.count(f"]: matched a publisher of {topic} ")
+
+
+@pytest.fixture
+def procs(tmp_path):
+    p = Procs(tmp_path)
+    yield p
+    p.stop_all()
+
+
+def test_localizer_restart_and_recorder_keeps_recording(tmp_path, procs):
+    mcap = tmp_path / "run.mcap"
+    procs.start("recorder", [tool("touch-record"), "-o", str(mcap), "--flush-period", "0.2"])
+    wait_until(mcap.exists, what="the recorder's file")
+    localizer(procs)
+    robot(procs, seed=5)
+    log = tmp_path / "recorder.log"
+    wait_until(
+        lambda: (
+            recorder_matches(log, "/touch/contact") >= 1
+            and recorder_matches(log, "/touch/search_state") >= 1
+        ),
+        what="the recorder matched the robot and the localizer",
+    )
+    p, r1 = localize(tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert r1["success"] and r1["touches"] >= 1
+    # per-touch feedback lines, one per touch
+    assert sum(line.startswith("touch ") for line in p.stdout.splitlines()) == r1["touches"]
+
+    assert procs.stop("localizer", signal.SIGTERM) == 0, "localizer must exit cleanly on SIGTERM"
+    localizer(procs)
+    wait_until(
+        lambda: recorder_matches(log, "/touch/search_state") >= 2,
+        what="the recorder matched the restarted localizer",
+    )
+    p, r2 = localize(tmp_path)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert r2["success"]
+    assert procs.stop("recorder") == 0
+
+    rec = read_recording(mcap)
+    assert rec.complete
+    states = [rec.decode(m) for m in rec.on("/touch/search_state")]
+    goals = Counter(s.goal_id for s in states)
+    assert len(goals) == 2, "both goals, before and after the restart, are in the recording"
+    assert sorted(goals.values()) == sorted([r1["touches"], r2["touches"]])
+    assert len(rec.on("/touch/contact")) == r1["touches"] + r2["touches"]
+
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([mcap]) as reader:
+        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+    assert counts == Counter(rec.counts())
+    doctor = subprocess.run(
+        [tool("pymcap-cli"), "doctor", str(mcap)], capture_output=True, text=True, timeout=60
+    )
+    assert doctor.returncode == 0, doctor.stdout
+
+    # the summary finds both goals and the error against the fake robot's ground truth
+    s = subprocess.run(
+        [tool("touch-replay"), "summary", str(mcap), "--map", "audio_socket", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env(),
+    )
+    assert s.returncode == 0, s.stderr
+    summary = json.loads(s.stdout)
+    assert [g["found"] for g in summary["goals"]] == [True, True], s.stdout
+    assert all(g["error_mm"] is not None and g["error_mm"] < 2.0 for g in summary["goals"])
+
+
+def test_robot_killed_mid_search_aborts_within_timeout_and_restarted_robot_serves(tmp_path, procs):
+    localizer(procs)
+    robot(procs, seed=11, touch_time=0.4)
+    t0 = time.monotonic()
+    p = subprocess.Popen(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--method",
+            "alg1",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--touch-timeout",
+            "2.0",
+        ],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        first = p.stdout.readline()  # the first touch's feedback line: search under way
+        assert first.startswith("touch   1"), first
+        procs.stop("robot", signal.SIGKILL)
+        t_kill = time.monotonic()
+        out, _ = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 1, out
+    assert "FAILED (timeout)" in out and "did not answer target" in out
+    assert time.monotonic() - t_kill < 2.0 + 0.4 + 5.0, "abort must come within the touch timeout"
+    robot(procs, seed=11)
+    q, r = localize(tmp_path)
+    assert q.returncode == 0 and r["success"], q.stdout + q.stderr
+    assert time.monotonic() - t0 < 90
+
+
+def test_cli_user_errors_exit_nonzero_without_traceback(tmp_path):
+    cases = [
+        ["--map", "audio_socket", "--guess", "1", "2"],  # argparse
+        ["--map", "audio_socket", "--guess", "nan", "0", "0"],
+        ["--map", "audio_socket", "--guess", "0", "0", "0", "--max-touches", "0"],
+    ]
+    for argv in cases:
+        p = subprocess.run(
+            [tool("touch-localize"), *argv], env=env(), capture_output=True, text=True, timeout=60
+        )
+        assert p.returncode == 2, (argv, p.stderr)
+        assert "Traceback" not in p.stderr
+    # no server: a clear message and exit 3
+    p = subprocess.run(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--guess",
+            "0",
+            "0",
+            "0",
+            "--server-timeout",
+            "1",
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 3 and "no /localize server" in p.stderr
+
+
+def test_invalid_goal_over_the_cli_gives_the_reason(tmp_path, procs):
+    localizer(procs)
+    robot(procs, seed=1)
+    p, r = localize(tmp_path, extra=())
+    assert p.returncode == 0
+    bad = subprocess.run(
+        [
+            tool("touch-localize"),
+            "--map",
+            "../audio_socket",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+        ],
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert bad.returncode == 1
+    assert "invalid goal" in bad.stdout and "bare map name" in bad.stdout
+
+
+def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
+    localizer(procs)
+    c = subprocess.Popen(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--touch-timeout",
+            "120",
+        ],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        # no robot: the goal waits for one (within its 120 s touch timeout)
+        wait_until(
+            lambda: "accepted: map" in (tmp_path / "localizer.log").read_text(),
+            timeout=30,
+            what="the goal to be running",
+        )
+        t0 = time.monotonic()
+        assert procs.stop("localizer", signal.SIGINT, timeout=20) == 0
+        assert time.monotonic() - t0 < 10.0
+        out, _ = c.communicate(timeout=30)
+    finally:
+        if c.poll() is None:
+            c.kill()
+    assert c.returncode == 1
+    assert "shutting down" in out, out

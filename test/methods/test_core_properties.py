@@ -1,0 +1,93 @@
+"""Property-based tests (hypothesis) on random small maps: the registration invariants."""
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from touch_localizer.bench.oracle import TouchOracle
+from touch_localizer.bench.runner import OracleKnobs, run_trial
+from touch_localizer.core.region_map import MapError
+from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.mapping.synthetic import random_map
+from touch_localizer.methods import make_method
+
+SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+def _map(seed, tip):
+    m = random_map(seed, tip_cells=tip)
+    try:
+        m.felt()
+    except MapError:
+        assume(False)  # the tip cannot reach this random goal: not a valid case
+    return m
+
+
+@SETTINGS
+@given(
+    seed=st.integers(0, 10_000),
+    trial=st.integers(0, 10_000),
+    tip=st.sampled_from([0.0, 1.5]),
+    name=st.sampled_from(["alg1", "alg2"]),
+)
+def test_noise_free_truth_never_eliminated_and_set_never_grows(seed, trial, tip, name):
+    m = _map(seed, tip)
+    rng = np.random.default_rng(trial)
+    p0 = draw_first_touch(m, rng)
+    truth = tuple(m.cells_of_xy(p0))
+    method = make_method(name, m, max_touches=400, seed=trial, base_height_known=(name == "alg1"))
+    oracle = TouchOracle(m, p0, rng=rng, base_offset=0.0 if name == "alg1" else 0.0123)
+    previous = None
+    while not method.done:
+        r = method.propose()
+        method.update(r, oracle.execute(r))
+        mask = method.candidate_mask()
+        assert mask[truth], f"true cell {truth} eliminated after {method.touches} touches"
+        if previous is not None:
+            assert not np.any(mask & ~previous), "the candidate set grew"
+        previous = mask
+    assert method.found and oracle.in_goal, method.status
+
+
+@SETTINGS
+@given(
+    seed=st.integers(0, 10_000),
+    trial=st.integers(0, 10_000),
+    scale=st.sampled_from([1.0, 1.2]),
+    hnoise=st.sampled_from([0.0, 2e-4, 2e-3]),
+    floor=st.sampled_from([0.0, 1e-3, 0.05]),
+)
+def test_probabilistic_belief_finite_nonnegative_normalised(seed, trial, scale, hnoise, floor):
+    m = _map(seed, 0.0)
+    rng = np.random.default_rng(trial)
+    p0 = draw_first_touch(m, rng)
+    method = make_method("probabilistic", m, max_touches=60, floor=floor, n_d=7)
+    oracle = TouchOracle(m, p0, rng=rng, displacement_scale=scale, height_noise=hnoise)
+    while not method.done:
+        r = method.propose()
+        method.update(r, oracle.execute(r))
+        b = method.belief()
+        assert b.shape == m.shape
+        assert np.all(np.isfinite(b)) and np.all(b >= 0)
+        assert b.sum() == pytest.approx(1.0, abs=1e-9)
+        assert 0 < method.candidate_area() <= m.shape[0] * m.shape[1] * m.resolution**2
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 10_000),
+    index=st.integers(0, 1000),
+    name=st.sampled_from(["alg1", "alg2", "probabilistic", "random", "spiral"]),
+)
+def test_same_seed_same_trial(seed, index, name):
+    m = _map(seed % 50, 0.0)
+    knobs = OracleKnobs(displacement_scale=1.1, position_noise=1e-4, height_noise=1e-4)
+    a = run_trial(name, m, seed, index, knobs=knobs, max_touches=200, record=True)
+    b = run_trial(name, m, seed, index, knobs=knobs, max_touches=200, record=True)
+    assert np.array_equal(a.p0, b.p0)
+    assert (a.touches, a.success, a.status) == (b.touches, b.success, b.status)
+    assert len(a.executed) == len(b.executed)
+    assert all(np.array_equal(x, y) for x, y in zip(a.executed, b.executed, strict=False))
+    other = run_trial(name, m, seed, index + 1, knobs=knobs, max_touches=200)
+    assert not np.array_equal(other.p0, a.p0)

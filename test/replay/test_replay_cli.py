@@ -1,0 +1,221 @@
+"""touch-replay summary / export / plot / play on a recording of a real localization.
+
+The recording is made in-process: localizer node + fake robot (felt map) + the recorder node
+writing with McapSink, one alg1 goal. `play --answer-targets` then stands in for the robot and
+a fresh localizer given the same goal must repeat the recorded search exactly.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from touch_localizer.replay.recording import read_recording
+from touch_localizer.ros.e2e import E2E, GUESS
+from touch_localizer.ros.msgdefs import TOPIC_TYPES
+from touch_localizer.ros.recorder import McapSink, make_recorder_node
+
+DOMAIN = 1 + (os.getpid() * 31 + 7) % 101
+BIN = Path(sys.executable).parent
+P0 = np.array([0.011, -0.006])
+
+
+def wait_until(pred, timeout=20.0, what="condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "run.mcap"
+    e2e = E2E(DOMAIN)
+    sink = McapSink(path)
+    rec_node = make_recorder_node(sink, TOPIC_TYPES, flush_period=0.2, context=e2e.context)
+    gt_node = rclpy.create_node("gt", context=e2e.context)
+    gt_pub = gt_node.create_publisher(
+        PointStamped,
+        "/ground_truth/hole",
+        QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        ),
+    )
+    side = MultiThreadedExecutor(num_threads=2, context=e2e.context)
+    side.add_node(rec_node)
+    side.add_node(gt_node)
+    th = threading.Thread(target=side.spin, daemon=True)
+    th.start()
+    try:
+        e2e.p0 = P0
+        gt = PointStamped()
+        gt.header.frame_id = "fr3_link0"
+        hole = e2e.true_hole()
+        gt.point.x, gt.point.y, gt.point.z = float(hole[0]), float(hole[1]), 0.108
+        gt_pub.publish(gt)
+        wait_until(
+            lambda: (
+                "/ground_truth/hole" in rec_node.subscribed_topics
+                and sink.counts.get("/ground_truth/hole", 0) == 1
+            ),
+            what="ground truth recorded",
+        )
+        run = e2e.run("alg1", P0)
+        wait_until(
+            lambda: sink.counts.get("/touch/search_state", 0) == run["touches"],
+            what="every search state recorded",
+        )
+    finally:
+        side.shutdown(timeout_sec=2.0)
+        rec_node.destroy_node()
+        gt_node.destroy_node()
+        sink.finish()
+        e2e.close()
+    return path, run
+
+
+def replay(*argv, timeout=120, **kw):
+    return subprocess.run(
+        [str(BIN / "touch-replay"), *map(str, argv)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        **kw,
+    )
+
+
+def test_summary_matches_the_run(recording):
+    path, run = recording
+    assert run["success"]
+    p = replay("summary", path, "--map", "audio_socket", "--json")
+    assert p.returncode == 0, p.stderr
+    s = json.loads(p.stdout)
+    assert len(s["goals"]) == 1
+    g = s["goals"][0]
+    assert g["touches"] == run["touches"] and g["found"] and g["method"] == "alg1"
+    assert g["error_mm"] == pytest.approx(run["error_mm"], abs=1e-6)
+    assert [t["touch"] for t in s["touches"]] == list(range(1, run["touches"] + 1))
+    assert s["touches"][-1]["region"] == "hole"
+    areas = [t["candidate_area_mm2"] for t in s["touches"]]
+    assert all(a >= b for a, b in zip(areas, areas[1:], strict=False)), (
+        "alg1's candidate set never grows"
+    )
+    text = replay("summary", path, "--map", "audio_socket")
+    assert text.returncode == 0 and "final region hole" in text.stdout
+
+
+def test_export_writes_csv_per_topic(recording, tmp_path):
+    path, run = recording
+    p = replay("export", path, "--out", tmp_path)
+    assert p.returncode == 0, p.stderr
+    rows = list(csv.DictReader(open(tmp_path / "touches.csv")))
+    assert len(rows) == run["touches"]
+    counts = read_recording(path).counts()
+    for topic, n in counts.items():
+        f = tmp_path / (topic.strip("/").replace("/", "__") + ".csv")
+        assert len(list(csv.DictReader(open(f)))) == n, topic
+    contacts = list(csv.DictReader(open(tmp_path / "touch__contact.csv")))
+    assert {"target_id", "point.x", "point.y", "point.z", "status"} <= set(contacts[0])
+
+
+def test_plot_writes_figures(recording, tmp_path):
+    path, _ = recording
+    p = replay("plot", path, "--out", tmp_path)
+    assert p.returncode == 0, p.stderr
+    for name in ("search_regions.png", "candidate_area.png"):
+        f = tmp_path / name
+        assert f.exists() and f.stat().st_size > 5000 and f.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_play_answers_a_new_localizer_with_the_recorded_contacts(recording, tmp_path):
+    """A fresh localizer with the same goal, the recording standing in for the robot."""
+    from touch_localizer.ros.client import LocalizeClient, make_goal
+    from touch_localizer.ros.e2e import BASE
+    from touch_localizer.ros.localizer_node import create_localizer_node
+
+    path, run = recording
+    domain = 1 + (DOMAIN + 50) % 101
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    play = subprocess.Popen(
+        [
+            str(BIN / "touch-replay"),
+            "play",
+            str(path),
+            "--answer-targets",
+            "--topic",
+            "/ground_truth/hole",
+            "--rate",
+            "10",
+        ],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = create_localizer_node(context=ctx)
+    ex = MultiThreadedExecutor(num_threads=4, context=ctx)
+    ex.add_node(node)
+    th = threading.Thread(target=ex.spin, daemon=True)
+    th.start()
+    client = LocalizeClient(context=ctx)
+    try:
+        assert client.wait_for_server(timeout=15)
+        assert client.send_goal(
+            make_goal(
+                "audio_socket", "alg1", GUESS, base_height=BASE, max_touches=100, touch_timeout=20.0
+            )
+        )
+        result = client.wait(timeout=120)
+        assert result is not None and result.success, result and result.message
+        assert result.touches == run["touches"]
+        rec = read_recording(path)
+        first = [rec.decode(m) for m in rec.on("/touch/probe_target")]
+        assert len(first) == run["touches"]
+    finally:
+        client.destroy()
+        ex.shutdown(timeout_sec=2.0)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        play.terminate()
+        try:
+            out, _ = play.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            play.kill()
+            out, _ = play.communicate()
+    assert "starts at" not in out, "a replayed target differed from the recorded one:\n" + out
+
+
+def test_recording_reads_back_with_rosbags_and_passes_doctor(recording):
+    from collections import Counter
+
+    from rosbags.highlevel import AnyReader
+
+    path, run = recording
+    with AnyReader([path]) as reader:
+        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+    assert counts == Counter(read_recording(path).counts())
+    assert counts["/touch/contact"] == counts["/touch/probe_target"] == run["touches"]
+    d = subprocess.run(
+        [str(BIN / "pymcap-cli"), "doctor", str(path)], capture_output=True, text=True, timeout=120
+    )
+    assert d.returncode == 0, d.stdout

@@ -1,0 +1,42 @@
+"""config/localizer.yaml and the node's declared parameters agree (names, types, defaults)."""
+
+from pathlib import Path
+
+import yaml
+
+from touch_localizer.ros.localizer_node import PARAMETERS
+
+CONFIG = Path(__file__).resolve().parents[2] / "config" / "localizer.yaml"
+
+
+def test_config_lists_every_parameter_with_the_declared_default():
+    params = yaml.safe_load(CONFIG.read_text())["localizer_node"]["ros__parameters"]
+    assert set(params) == set(PARAMETERS)
+    for name, (default, description, bounds) in PARAMETERS.items():
+        assert type(params[name]) is type(default), name
+        assert params[name] == default, name
+        assert description, name
+        if bounds is not None:
+            assert bounds[0] <= default <= bounds[1], name
+
+
+def test_node_declares_parameters_with_descriptors():
+    import os
+
+    import rclpy
+    from rclpy.context import Context
+
+    from touch_localizer.ros.localizer_node import create_localizer_node
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=1 + (os.getpid() * 13 + 5) % 101)
+    try:
+        node = create_localizer_node(context=ctx, parameter_overrides={"force_threshold": 6.0})
+        try:
+            assert node.get_parameter("force_threshold").value == 6.0
+            d = node.describe_parameter("approach_speed")
+            assert d.description and d.floating_point_range[0].to_value == 0.1
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)

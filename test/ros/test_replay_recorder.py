@@ -1,0 +1,229 @@
+"""touch-record as a process: files read back by independent readers, SIGKILL recovery.
+
+Every recording is checked with `rosbags` (message counts per topic equal what was published)
+and with `pymcap-cli doctor` (MCAP structure), both from PyPI.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.context import Context
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from touch_localizer.replay.recording import RecordingError, read_recording
+from touch_msgs.msg import Contact
+
+DOMAIN = 1 + (os.getpid() * 17 + 29) % 101
+BIN = Path(sys.executable).parent
+
+
+def tool(name: str) -> str:
+    path = BIN / name
+    return str(path) if path.exists() else shutil.which(name)
+
+
+def env():
+    e = dict(os.environ)
+    e["ROS_DOMAIN_ID"] = str(DOMAIN)
+    e["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    return e
+
+
+def wait_until(pred, timeout=15.0, what="condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.02)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def live_count(path: Path, topic: str) -> int:
+    """Messages of `topic` in the recorder's file as it is on disk now (0 before its header)."""
+    try:
+        return read_recording(path).counts().get(topic, 0)
+    except RecordingError:
+        return 0
+
+
+def rosbags_counts(path: Path) -> Counter:
+    from rosbags.highlevel import AnyReader
+
+    c = Counter()
+    with AnyReader([path]) as reader:
+        for con, _t, raw in reader.messages():
+            reader.deserialize(raw, con.msgtype)  # decodes with the file's own schemas
+            c[con.topic] += 1
+    return c
+
+
+def doctor_ok(path: Path) -> tuple[bool, str]:
+    p = subprocess.run(
+        [tool("pymcap-cli"), "doctor", str(path)], capture_output=True, text=True, timeout=60
+    )
+    return p.returncode == 0, p.stdout + p.stderr
+
+
+class Publisher:
+    def __init__(self):
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=DOMAIN)
+        self.node = rclpy.create_node("test_publisher", context=self.ctx)
+        rel = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.contact = self.node.create_publisher(Contact, "/touch/contact", rel)
+        self.joints = self.node.create_publisher(JointState, "/joint_states", rel)
+        self.gt = self.node.create_publisher(
+            PointStamped,
+            "/ground_truth/hole",
+            QoSProfile(
+                depth=1,
+                reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL,
+            ),
+        )
+        self.sent = Counter()
+
+    def wait_for_recorder(self):
+        wait_until(
+            lambda: all(
+                p.get_subscription_count() > 0 for p in (self.contact, self.joints, self.gt)
+            ),
+            what="the recorder's subscriptions",
+        )
+
+    def burst(self, n: int, start: int = 0):
+        for i in range(start, start + n):
+            c = Contact(target_id=i, status=Contact.CONTACT)
+            c.point.x = 0.001 * i
+            c.samples = [c.point] * (i % 3)
+            self.contact.publish(c)
+            self.joints.publish(
+                JointState(name=[f"j{k}" for k in range(7)], position=[0.1 * i] * 7)
+            )
+            self.sent["/touch/contact"] += 1
+            self.sent["/joint_states"] += 1
+
+    def close(self):
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+@pytest.fixture
+def pub():
+    p = Publisher()
+    yield p
+    p.close()
+
+
+def start_recorder(path: Path, flush=0.1):
+    return subprocess.Popen(
+        [tool("touch-record"), "-o", str(path), "--flush-period", str(flush)],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def test_recording_reads_back_with_rosbags_and_passes_doctor(tmp_path, pub):
+    path = tmp_path / "run.mcap"
+    gt = PointStamped()
+    gt.header.frame_id = "fr3_link0"
+    gt.point.x = 0.5
+    pub.gt.publish(gt)  # before the recorder exists: latched, must still be recorded
+    pub.sent["/ground_truth/hole"] += 1
+    rec = start_recorder(path)
+    try:
+        pub.wait_for_recorder()
+        pub.burst(40)
+        wait_until(lambda: live_count(path, "/joint_states") == 40, what="40 joint states on disk")
+        rec.send_signal(signal.SIGINT)
+        out, _ = rec.communicate(timeout=20)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+    assert rec.returncode == 0, out
+    assert rosbags_counts(path) == pub.sent
+    ok, report = doctor_ok(path)
+    assert ok, report
+    r = read_recording(path)
+    assert r.complete and r.profile == "ros2"
+    schema = next(s for s in r.schemas.values() if s.name == "touch_msgs/msg/Contact")
+    text = schema.data.decode()
+    assert schema.encoding == "ros2msg" and "MSG: geometry_msgs/Point" in text
+    assert text.count("MSG: std_msgs/Header") == 1 and "MSG: builtin_interfaces/Time" in text
+    ch = next(c for c in r.channels.values() if c.topic == "/ground_truth/hole")
+    assert "transient_local" in ch.metadata["offered_qos_profiles"]
+    assert [m.topic for m in r.messages].count("/touch/contact") == 40
+
+
+def test_sigkill_recovery_keeps_everything_up_to_the_last_flush(tmp_path, pub):
+    path = tmp_path / "cut.mcap"
+    rec = start_recorder(path, flush=0.1)
+    try:
+        pub.wait_for_recorder()
+        pub.burst(30)
+        # batch 1 is on disk once the live file shows it (the recorder flushed)
+        wait_until(lambda: live_count(path, "/touch/contact") == 30, what="the first batch flushed")
+        pub.burst(30, start=30)  # batch 2: killed while it may still be in memory
+        rec.send_signal(signal.SIGKILL)
+        rec.wait(timeout=10)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+    cut = read_recording(path)
+    assert not cut.complete
+    ok, _ = doctor_ok(path)
+    assert not ok, "a cut file should not pass doctor (no summary, no footer)"
+    fixed = tmp_path / "fixed.mcap"
+    p = subprocess.run(
+        [tool("touch-replay"), "recover", str(path), "-o", str(fixed)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 0, p.stderr
+    counts = rosbags_counts(fixed)
+    n = counts["/touch/contact"]
+    assert 30 <= n <= 60
+    # what survives is a prefix: the messages up to the last flush, none missing, in order
+    ids = [
+        read_recording(fixed).decode(m).target_id
+        for m in read_recording(fixed).on("/touch/contact")
+    ]
+    assert ids == list(range(n))
+    ok, report = doctor_ok(fixed)
+    assert ok, report
+    # an independent recovery (pymcap-cli) finds the same messages in the cut file
+    other = tmp_path / "other.mcap"
+    subprocess.run(
+        [tool("pymcap-cli"), "recover", str(path), str(other)], capture_output=True, timeout=60
+    )
+    assert rosbags_counts(other) == counts
+
+
+def test_recover_and_summary_refuse_bad_input_cleanly(tmp_path):
+    bogus = tmp_path / "not.mcap"
+    bogus.write_bytes(b"hello world, not an mcap file")
+    for argv in (
+        ["recover", str(bogus), "-o", str(tmp_path / "x.mcap")],
+        ["summary", str(bogus)],
+        ["summary", str(tmp_path / "missing.mcap")],
+    ):
+        p = subprocess.run(
+            [tool("touch-replay"), *argv], capture_output=True, text=True, timeout=60
+        )
+        assert p.returncode == 2, (argv, p.stdout, p.stderr)
+        assert "Traceback" not in p.stderr and p.stderr.strip()

@@ -1,0 +1,140 @@
+"""sim_node in its own process answers ProbeTargets over topics, survives FAULTs, publishes
+its state and ground truth."""
+
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+touch_msgs = pytest.importorskip("touch_msgs.msg")
+from geometry_msgs.msg import PointStamped  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+
+Contact, ProbeTarget = touch_msgs.Contact, touch_msgs.ProbeTarget
+BIN = os.path.dirname(sys.executable)
+START_TIMEOUT = 90.0  # s: MuJoCo + Pinocchio load on a shared machine
+ANSWER_TIMEOUT = 30.0  # s per target (a touch takes well under 1 s of wall time at RTF 0)
+BASE = 0.05
+
+
+def _target(tid, x, y, z, mode=ProbeTarget.MODE_TOUCH):
+    t = ProbeTarget()
+    t.header.frame_id = "fr3_link0"
+    t.target_id = tid
+    t.mode = mode
+    t.start.x, t.start.y, t.start.z = float(x), float(y), float(z)
+    t.approach.z = -1.0
+    t.max_travel = 0.02
+    t.approach_speed = 0.02
+    t.force_threshold = 4.0
+    return t
+
+
+def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, spin_until):
+    exe = os.path.join(BIN, "sim_node")
+    assert os.access(exe, os.X_OK), f"{exe} missing: run scripts/setup.sh"
+    cmd = [
+        exe,
+        "--ros-args",
+        "-p",
+        "map_name:=audio_socket",
+        "-p",
+        "seed:=5",
+        "-p",
+        f"base_height:={BASE}",
+        "-p",
+        "guess:=[0.48, 0.02, 0.0]",
+    ]
+    proc = subprocess.Popen(
+        cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    node = rclpy.create_node("sim_node_tester", context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    contacts, holes, joints = {}, [], []
+    latched = QoSProfile(
+        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+    )
+    node.create_subscription(
+        Contact, "/touch/contact", lambda m: contacts.__setitem__(m.target_id, m), 10
+    )
+    node.create_subscription(PointStamped, "/ground_truth/hole", holes.append, latched)
+    node.create_subscription(JointState, "/joint_states", joints.append, 10)
+    pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+    try:
+        up = spin_until(
+            executor,
+            lambda: (holes and pub.get_subscription_count() > 0) or proc.poll() is not None,
+            START_TIMEOUT,
+        )
+        assert proc.poll() is None, f"sim_node exited early:\n{proc.communicate(timeout=5)[0]}"
+        assert up, "sim_node did not come up (ground truth + target subscription)"
+        hole = holes[-1].point
+        assert hole.z == pytest.approx(BASE + 0.008)  # the rim of the audio socket's hole
+
+        def ask(msg):
+            pub.publish(msg)
+            got = spin_until(executor, lambda: msg.target_id in contacts, ANSWER_TIMEOUT)
+            assert got, f"no Contact for target {msg.target_id}"
+            return contacts[msg.target_id]
+
+        c = ask(_target(1, hole.x, hole.y, BASE + 0.011))
+        assert c.status == Contact.CONTACT, c.reason
+        assert c.point.z == pytest.approx(BASE + 0.002, abs=10e-6)  # hole bottom
+        assert c.header.frame_id == "fr3_link0" and c.force > 4.0
+
+        c = ask(_target(2, math.nan, hole.y, BASE + 0.011))
+        assert c.status == Contact.FAULT and "non-finite" in c.reason
+
+        c = ask(_target(3, 2.0, 0.0, BASE + 0.011))
+        assert c.status == Contact.FAULT and "unreachable" in c.reason
+
+        c = ask(_target(4, hole.x + 0.006, hole.y, BASE + 0.011))  # housing top, still serving
+        assert c.status == Contact.CONTACT, c.reason
+        assert c.point.z == pytest.approx(BASE + 0.008, abs=10e-6)
+        # The same target re-sent is answered again with the same contact, not touched again.
+        del contacts[4]
+        again = ask(_target(4, hole.x + 0.006, hole.y, BASE + 0.011))
+        assert again.header.stamp == c.header.stamp and again.point == c.point
+        sweep = _target(5, hole.x - 0.004, hole.y, BASE + 0.011, ProbeTarget.MODE_SWEEP)
+        end = PointStamped().point
+        end.x, end.y, end.z = hole.x + 0.004, hole.y, BASE + 0.011
+        sweep.waypoints = [end]
+        sweep.press_force, sweep.sample_spacing, sweep.drop_depth = 3.0, 0.0005, 0.001
+        c = ask(sweep)
+        assert c.status == Contact.CONTACT, c.reason
+        assert c.dropped and len(c.samples) >= 3
+        assert c.samples[0].z == pytest.approx(BASE + 0.008, abs=0.1e-3)  # on the housing
+        assert joints and len(joints[-1].position) == 7
+    finally:
+        proc.terminate()
+        try:
+            out, _ = proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate(timeout=10)
+        executor.shutdown()
+        node.destroy_node()
+    assert proc.returncode == 0, out
+    assert "Traceback" not in out, out
+
+
+@pytest.mark.parametrize(
+    "param, words", [("map_name:=no_such_map", "no_such_map"), ("tip_radius:=0.5", "tip_radius")]
+)
+def test_node_bad_settings_exit_2_with_message(ros_env, param, words):
+    exe = os.path.join(BIN, "sim_node")
+    proc = subprocess.run(
+        [exe, "--ros-args", "-p", param],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=START_TIMEOUT,
+    )
+    assert proc.returncode == 2
+    assert words in proc.stderr and "Traceback" not in proc.stderr + proc.stdout
