@@ -17,11 +17,14 @@ from pathlib import Path
 
 import pytest
 import rclpy
+import yaml
 from geometry_msgs.msg import PointStamped
 from rclpy.context import Context
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import JointState
 
+from touch_localizer.replay.bag_metadata import as_metadata_yaml
 from touch_localizer.replay.recording import RecordingError, read_recording
 from touch_msgs.msg import Contact
 
@@ -167,6 +170,40 @@ def test_recording_reads_back_with_rosbags_and_passes_doctor(tmp_path, pub):
     ch = next(c for c in r.channels.values() if c.topic == "/ground_truth/hole")
     assert "transient_local" in ch.metadata["offered_qos_profiles"]
     assert [m.topic for m in r.messages].count("/touch/contact") == 40
+    assert_rosbag2_metadata(path, r, pub.sent)
+
+
+def assert_rosbag2_metadata(path: Path, r, sent: Counter) -> None:
+    """The file's `rosbag2` record is a version-9 BagMetadata that rosbags reads as a bag.
+
+    A bag directory is the MCAP file beside a metadata.yaml; rosbags' directory reader parses
+    that YAML (version, topics, QoS, counts) and must agree with what was published."""
+    records = [m for m in r.metadata if m.name == "rosbag2"]
+    assert len(records) == 1, [m.name for m in r.metadata]
+    meta = yaml.safe_load(records[0].metadata["serialized_metadata"])
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["ros_distro"] == "jazzy" and meta["relative_file_paths"] == [path.name]
+    counts = {
+        t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]
+    }
+    assert {k: v for k, v in counts.items() if v} == dict(sent)
+    assert meta["message_count"] == sum(sent.values())
+    hashes = {
+        t["topic_metadata"]["type_description_hash"] for t in meta["topics_with_message_count"]
+    }
+    assert all(h.startswith("RIHS01_") for h in hashes), hashes
+    for ch in r.channels.values():
+        assert ch.metadata["topic_type_hash"].startswith("RIHS01_"), ch.topic
+    bag = path.parent / "bag"
+    bag.mkdir()
+    shutil.copy(path, bag / path.name)
+    (bag / "metadata.yaml").write_text(as_metadata_yaml(records[0].metadata["serialized_metadata"]))
+    with Reader(bag) as reader:
+        got = Counter()
+        for conn, _, _ in reader.messages():
+            got[conn.topic] += 1
+        assert reader.message_count == sum(sent.values())
+    assert got == sent
 
 
 def test_sigkill_recovery_keeps_everything_up_to_the_last_flush(tmp_path, pub):

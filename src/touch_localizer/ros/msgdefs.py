@@ -18,6 +18,8 @@ import re
 from functools import cache
 from pathlib import Path
 
+from touch_localizer.replay.bag_metadata import type_description_hash
+
 # The topics of ARCHITECTURE.md ("ROS topics") and their types; the recorder records these.
 TOPIC_TYPES: dict[str, str] = {
     "/touch/probe_target": "touch_msgs/msg/ProbeTarget",
@@ -72,6 +74,19 @@ def msg_file_text(type_name: str) -> str:
     if not path.is_file():
         raise FileNotFoundError(f"no message definition {path} for {type_name}")
     return path.read_text()
+
+
+@cache
+def type_hash(type_name: str) -> str:
+    """The RIHS01 type description hash of an installed message type ("" when unknown)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+
+    full = normalize_type(type_name)
+    try:
+        share = Path(get_package_share_directory(full.split("/")[0]))
+    except PackageNotFoundError:
+        return ""
+    return type_description_hash(share, full)
 
 
 def nested_types(type_name: str) -> list[str]:

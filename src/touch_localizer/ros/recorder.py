@@ -26,7 +26,8 @@ from pathlib import Path
 
 import yaml
 
-from touch_localizer.ros.msgdefs import TOPIC_TYPES, normalize_type, ros2msg_schema
+from touch_localizer.replay.bag_metadata import TopicStats, serialized_metadata
+from touch_localizer.ros.msgdefs import TOPIC_TYPES, normalize_type, ros2msg_schema, type_hash
 
 # Topics published by localizer_node (True: transient-local) and the fake robot / sim contact.
 OWN_TOPICS = {
@@ -92,8 +93,10 @@ class McapSink:
         self._lock = threading.Lock()
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
+        self._first_log_time = 0
         self._last_log_time = 0
         self.counts: dict[str, int] = {}
+        self._topics: dict[str, TopicStats] = {}  # for the rosbag2 metadata record
         self._finished = False
 
     def add_channel(self, topic: str, type_name: str, qos_yaml: str) -> None:
@@ -105,13 +108,15 @@ class McapSink:
                 self._schemas[full] = self._writer.register_schema(
                     name=full, encoding="ros2msg", data=ros2msg_schema(full).encode()
                 )
+            digest = type_hash(full)
             self._channels[topic] = self._writer.register_channel(
                 topic=topic,
                 message_encoding="cdr",
                 schema_id=self._schemas[full],
-                metadata={"offered_qos_profiles": qos_yaml},
+                metadata={"offered_qos_profiles": qos_yaml, "topic_type_hash": digest},
             )
             self.counts[topic] = 0
+            self._topics[topic] = TopicStats(topic, full, qos_yaml, digest, 0)
 
     def write(self, topic: str, data: bytes, publish_time_ns: int | None = None) -> None:
         with self._lock:
@@ -119,6 +124,7 @@ class McapSink:
                 return
             # MCAP readers expect log times not to go backwards within the file.
             now = max(time.time_ns(), self._last_log_time)
+            self._first_log_time = self._first_log_time or now
             self._last_log_time = now
             self._writer.add_message(
                 channel_id=self._channels[topic],
@@ -139,6 +145,16 @@ class McapSink:
             if self._finished:
                 return
             self._finished = True
+            # rosbag2 reads the bag's metadata from this record (replay/bag_metadata.py)
+            for topic, stats in self._topics.items():
+                stats.message_count = self.counts[topic]
+            text = serialized_metadata(
+                self.path.name,
+                list(self._topics.values()),
+                self._first_log_time,
+                self._last_log_time,
+            )
+            self._writer.add_metadata("rosbag2", {"serialized_metadata": text})
             self._writer.finish()
             self._file.close()
 
