@@ -145,6 +145,18 @@ def test_plot_writes_figures(recording, tmp_path):
         assert f.exists() and f.stat().st_size > 5000 and f.read_bytes()[:4] == b"\x89PNG"
 
 
+def test_plot_pages_hold_every_touch(recording, tmp_path):
+    """Two panels a page: one page per two touches, none dropped, each page a real PNG."""
+    path, run = recording
+    p = replay("plot", path, "--out", tmp_path, "--max-panels", "2", "--map", "audio_socket")
+    assert p.returncode == 0, p.stderr
+    pages = sorted(tmp_path.glob("search_regions*.png"))
+    assert len(pages) == -(-run["touches"] // 2), [f.name for f in pages]
+    assert all(f.read_bytes()[:4] == b"\x89PNG" for f in pages)
+    bad = replay("plot", path, "--out", tmp_path, "--max-panels", "0")
+    assert bad.returncode == 2 and "--max-panels" in bad.stderr and "Traceback" not in bad.stderr
+
+
 def test_play_answers_a_new_localizer_with_the_recorded_contacts(recording, tmp_path):
     """A fresh localizer with the same goal, the recording standing in for the robot."""
     from touch_localizer.ros.client import LocalizeClient, make_goal

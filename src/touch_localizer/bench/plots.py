@@ -6,10 +6,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+matplotlib.use("Agg")  # files only, never a window
+
+CANDIDATE_COLOUR = "tab:red"
+CANDIDATE_CMAP = ListedColormap([CANDIDATE_COLOUR])
 
 
 def found_curve(per_trial: list, n_max: int) -> np.ndarray:
@@ -62,7 +68,7 @@ def plot_search_evolution(region_map, method: str, trial, path: Path, max_panels
             np.ma.masked_where(~masks[i], masks[i]),
             origin="lower",
             extent=ext,
-            cmap="autumn",
+            cmap=CANDIDATE_CMAP,
             alpha=0.8,
             interpolation="nearest",
         )
@@ -73,13 +79,20 @@ def plot_search_evolution(region_map, method: str, trial, path: Path, max_panels
             f"after touch {i + 1}: {masks[i].sum() * region_map.resolution**2 * 1e6:.1f} mm²",
             fontsize=8,
         )
+        ax.set_xlabel("map x (mm)", fontsize=7)
+        ax.set_ylabel("map y (mm)", fontsize=7)
         ax.tick_params(labelsize=6)
     fig.suptitle(
-        f"{region_map.name}, {method}: candidate first-touch cells (orange), "
-        "touches (blue), true first touch (green)",
-        fontsize=8,
+        f"{region_map.name}, {method}: candidate first-touch cells after each touch", fontsize=9
     )
-    fig.tight_layout()
+    handles = [
+        Patch(color="0.6", label="felt map regions (grey levels)"),
+        Patch(color=CANDIDATE_COLOUR, label="candidate first-touch cells"),
+        Line2D([], [], color="b", marker=".", label="touches, true positions"),
+        Line2D([], [], color="g", marker="*", ls="", ms=9, label="true first touch"),
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=7)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

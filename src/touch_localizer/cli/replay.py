@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -43,16 +42,20 @@ def _load(path: str, topics=None):
     return rec
 
 
-def _goal_regions(map_name: str | None) -> set[str] | None:
+def _map_of(map_name: str | None):
     if not map_name:
         return None
     from touch_localizer.core.region_map import load_map
 
     try:
-        m = load_map(map_name)
+        return load_map(map_name)
     except (ValueError, OSError) as e:
         raise UserError(f"--map {map_name}: {e}") from None
-    return {m.region_names[m.goal_label]}
+
+
+def _goal_regions(map_name: str | None) -> set[str] | None:
+    m = _map_of(map_name)
+    return None if m is None else {m.region_names[m.goal_label]}
 
 
 def _analyse(args):
@@ -174,51 +177,19 @@ def cmd_export(args) -> int:
 
 # ---------------------------------------------------------------- plot
 def cmd_plot(args) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
+    if args.max_panels < 1:
+        raise UserError("--max-panels must be >= 1")
+    # matplotlib loads only for this subcommand (the others start fast)
     import matplotlib.pyplot as plt
+
+    from touch_localizer.replay.plots import plot_search_regions
 
     rec, rows, goals, d = _analyse(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    grids = [(m.log_time, rec.decode(m)) for m in rec.on("/touch/belief")]
-    if grids:
-        # search-region evolution (paper, Figs. 3 and 6): the candidate hole positions after
-        # each touch, with the touches so far
-        n = min(len(grids), args.max_panels)
-        pick = np.unique(np.linspace(0, len(grids) - 1, n).round().astype(int))
-        cols = min(4, len(pick))
-        nrows = int(math.ceil(len(pick) / cols))
-        fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 3.2 * nrows), squeeze=False)
-        for ax in axes.ravel():
-            ax.set_axis_off()
-        for ax, k in zip(axes.ravel(), pick, strict=False):
-            t, g = grids[k]
-            W, H, res = g.info.width, g.info.height, g.info.resolution
-            ox, oy = g.info.origin.position.x, g.info.origin.position.y
-            img = np.asarray(g.data, dtype=float).reshape(H, W)
-            ax.set_axis_on()
-            ax.imshow(
-                np.ma.masked_equal(img, 0),
-                origin="lower",
-                cmap="viridis",
-                extent=[ox * 1e3, (ox + W * res) * 1e3, oy * 1e3, (oy + H * res) * 1e3],
-            )
-            done = [r for r in rows if (r.t_contact * 1e9 + rec.messages[0].log_time) <= t]
-            if done:
-                pts = np.array([r.contact for r in done]) * 1e3
-                ax.plot(pts[:, 0], pts[:, 1], "r.-", lw=0.5, ms=4)
-            ax.set_title(f"after touch {len(done)}", fontsize=9)
-            ax.set_xlabel("x (mm)", fontsize=8)
-            ax.set_ylabel("y (mm)", fontsize=8)
-            ax.tick_params(labelsize=7)
-        fig.suptitle("candidate hole positions (robot frame) and contact points")
-        fig.tight_layout()
-        files.append(out / "search_regions.png")
-        fig.savefig(files[-1], dpi=110)
-        plt.close(fig)
+    region_map = _map_of(getattr(args, "map", None))
+    files += plot_search_regions(rec, rows, out, region_map, per_page=args.max_panels)
     poses = rec.on("/probe/tip_pose")
     wrench = rec.on("/probe/wrench")
     if poses or wrench:
@@ -253,7 +224,10 @@ def cmd_plot(args) -> int:
                 ax.axvline(r.t_contact, color="r", lw=0.4, alpha=0.6)
         if rows:  # the search, not the idle time around it
             axes[1].set_xlim(max(0.0, rows[0].t_target - 0.5), rows[-1].t_contact + 0.5)
-        axes[1].set_xlabel("time (s); red: contacts")
+        axes[1].set_xlabel(
+            "time since the recording's first message (s; MCAP log time = the recorder's "
+            "wall clock); red lines: contacts"
+        )
         fig.tight_layout()
         files.append(out / "trajectory_force.png")
         fig.savefig(files[-1], dpi=110)
@@ -323,7 +297,12 @@ def build_parser():
     s.add_argument("file")
     s.add_argument("--out", required=True, help="folder for the PNG files")
     s.add_argument("--map")
-    s.add_argument("--max-panels", type=int, default=8)
+    s.add_argument(
+        "--max-panels",
+        type=int,
+        default=8,
+        help="touch panels per page of search_regions*.png (more touches: more pages)",
+    )
     s.set_defaults(func=cmd_plot)
     s = sub.add_parser("export", help="touches.csv, summary.json and one CSV per topic")
     s.add_argument("file")
