@@ -7,6 +7,8 @@ Publishes   /touch/contact       touch_msgs/Contact (one per target, same target
             /probe/tip_pose      geometry_msgs/PoseStamped (tip centre, robot frame)
             /ground_truth/object_pose  geometry_msgs/PoseStamped  EVALUATION ONLY (latched)
             /ground_truth/hole         geometry_msgs/PointStamped EVALUATION ONLY (latched)
+            /tf, /tf_static, /robot_description  the arm, probe and true map frame for viewers
+                                 (touch_sim_fr3.ros.tf_publisher)
             /clock               rosgraph_msgs/Clock (sim time; stamps of everything above)
 
 Requests run one at a time on a worker thread, so the executor keeps serving while the arm
@@ -47,6 +49,7 @@ from touch_sim_fr3.config import (
     load_params_file,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
+from touch_sim_fr3.ros.tf_publisher import SimTfPublisher
 from touch_sim_fr3.touch_robot import FAULT, TouchFault, TouchResult
 
 FRAME = "fr3_link0"
@@ -139,6 +142,8 @@ class SimNode(Node):
 
         self.sim = Simulation(self.cfg, hook=self._hook)
         self.renderer = None  # made on the worker thread: a GL context belongs to one thread
+        self.tf = SimTfPublisher(self, self.sim, FRAME)
+        self.tf.publish_static(_stamp(self.sim.robot.time))
         self._publish_ground_truth()
         self._publish_state(force=True)
         self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
@@ -236,6 +241,7 @@ class SimNode(Node):
         ps.pose.orientation.w, ps.pose.orientation.x = float(qw[0]), float(qw[1])
         ps.pose.orientation.y, ps.pose.orientation.z = float(qw[2]), float(qw[3])
         self.pub_tip.publish(ps)
+        self.tf.publish(stamp)
 
     def _hook(self, robot) -> None:
         """Called by the sim every 10 ms of sim time during a request."""
