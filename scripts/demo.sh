@@ -116,11 +116,14 @@ GUESS_Z=$(python -c "print($BASE_HEIGHT + 0.02)")
 echo "demo: map $MAP, method $METHOD, seed $SEED (hidden object offset), ROS_DOMAIN_ID $ROS_DOMAIN_ID"
 echo "demo: output in $OUT"
 
-start recorder touch-record -o "$MCAP" --flush-period 0.5
+# One clock: the sim publishes /clock and stamps everything in sim time; the localizer and the
+# recorder follow it (use_sim_time), so header stamps and MCAP log times agree.
+start recorder touch-record -o "$MCAP" --flush-period 0.5 --use-sim-time
 wait_for 60 "the recorder" test -s "$MCAP"
 start sim sim_node --ros-args --params-file "$REPO/config/sim.yaml" -p "map_name:=$MAP" \
   -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT"
-start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml"
+start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml" \
+  -p use_sim_time:=true
 wait_for 180 "the sim (sim ready)" grep -q "sim ready" "$OUT/sim.log"
 # What the sim and the localizer publish is recorded once the recorder has matched them.
 wait_for 60 "the recorder to see the sim and the localizer" \

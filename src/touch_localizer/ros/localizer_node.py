@@ -49,6 +49,7 @@ from touch_localizer.ros.convert import (
     rotation_of_quaternion,
     search_markers,
 )
+from touch_localizer.ros.map_estimate_tf import MapEstimatePublisher
 
 GOAL_POLICY = "reject"  # a second goal while one runs is rejected (see module docstring)
 _BARE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-]*$")
@@ -247,6 +248,7 @@ def create_localizer_node(
             self._state_pub = self.create_publisher(SearchState, "/touch/search_state", reliable)
             self._belief_pub = self.create_publisher(OccupancyGrid, "/touch/belief", latched)
             self._marker_pub = self.create_publisher(MarkerArray, "/touch/markers", latched)
+            self._map_tf = MapEstimatePublisher(self)  # fr3_link0 -> touch_map_estimate
             self.create_subscription(
                 Contact, "/touch/contact", self._on_contact, reliable, callback_group=self._group
             )
@@ -778,6 +780,7 @@ def create_localizer_node(
                 run.base_known or getattr(run.method, "base_height_resolved", False)
             )
             st.yaw, st.yaw_observable = _yaw_of(run.method)
+            self._map_tf.publish(header, run.R, st.yaw, run.region_map, estimate)
             feedback = Localize.Feedback(state=st)
             goal_handle.publish_feedback(feedback)
             self._state_pub.publish(st)

@@ -33,6 +33,9 @@ TOPIC_TYPES: dict[str, str] = {
     "/ground_truth/object_pose": "geometry_msgs/msg/PoseStamped",
     "/ground_truth/hole": "geometry_msgs/msg/PointStamped",
     "/clock": "rosgraph_msgs/msg/Clock",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+    "/robot_description": "std_msgs/msg/String",
 }
 
 _SEPARATOR = "=" * 80

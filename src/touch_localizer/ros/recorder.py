@@ -5,6 +5,10 @@ The file follows the MCAP `ros2` profile the way rosbag2 writes it: schema encod
 (the raw serialized bytes as received, `raw=True`: nothing is decoded), channel metadata
 `offered_qos_profiles`. It is readable by Foxglove, `ros2 bag` and the `rosbags` library.
 
+Log times: each message is logged at its header stamp when it has one (header_stamps), else at
+the recorder's clock, so log times and stamps share one clock. With `--use-sim-time` that
+clock is the sim's /clock (the sim stamps everything in sim time), without it wall time.
+
 A topic is subscribed once a publisher for it appears, with a QoS that matches every
 publisher (transient-local only if all publishers offer it, so latched ground truth and
 belief are recorded and a volatile publisher is not excluded). Topics keep being recorded
@@ -27,6 +31,7 @@ from pathlib import Path
 import yaml
 
 from touch_localizer.replay.bag_metadata import TopicStats, serialized_metadata
+from touch_localizer.ros.header_stamps import stamp_reader
 from touch_localizer.ros.msgdefs import TOPIC_TYPES, normalize_type, ros2msg_schema, type_hash
 
 # Topics published by localizer_node (True: transient-local) and the fake robot / sim contact.
@@ -118,18 +123,20 @@ class McapSink:
             self.counts[topic] = 0
             self._topics[topic] = TopicStats(topic, full, qos_yaml, digest, 0)
 
-    def write(self, topic: str, data: bytes, publish_time_ns: int | None = None) -> None:
+    def write(self, topic: str, data: bytes, log_time_ns: int | None = None) -> None:
+        """Log a message at ``log_time_ns`` (default: wall time now)."""
         with self._lock:
             if self._finished:
                 return
             # MCAP readers expect log times not to go backwards within the file.
-            now = max(time.time_ns(), self._last_log_time)
+            wanted = time.time_ns() if log_time_ns is None else int(log_time_ns)
+            now = max(wanted, self._last_log_time)
             self._first_log_time = self._first_log_time or now
             self._last_log_time = now
             self._writer.add_message(
                 channel_id=self._channels[topic],
                 log_time=now,
-                publish_time=publish_time_ns if publish_time_ns is not None else now,
+                publish_time=now,
                 data=bytes(data),
                 sequence=self.counts[topic],
             )
@@ -180,14 +187,23 @@ def make_recorder_node(
     discovery_period: float = 0.1,
     context=None,
     node_name: str = "touch_recorder",
+    use_sim_time: bool = False,
 ):
-    """A node that subscribes (raw) to `topics` as their publishers appear and writes to `sink`."""
+    """A node that subscribes (raw) to `topics` as their publishers appear and writes to `sink`.
+
+    Each message is logged at its header stamp, or at the node's clock (/clock with
+    ``use_sim_time``) when it has none."""
     from rclpy.node import Node
+    from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     from touch_localizer.ros.msgdefs import get_message
 
-    node = Node(node_name, context=context)
+    node = Node(
+        node_name,
+        context=context,
+        parameter_overrides=[Parameter("use_sim_time", value=bool(use_sim_time))],
+    )
     subscribed: dict[str, object] = {}
 
     from rclpy.event_handler import SubscriptionEventCallbacks
@@ -198,12 +214,18 @@ def make_recorder_node(
         verb = "matched" if info.current_count_change > 0 else "unmatched"
         node.get_logger().info(f"{verb} a publisher of {topic} (publishers: {info.current_count})")
 
+    def write(topic, data, read_stamp):
+        stamp = read_stamp(data)
+        # a zero stamp is an unset header: log it at the clock instead
+        sink.write(topic, data, stamp if stamp else node.get_clock().now().nanoseconds)
+
     def subscribe(topic, type_name, qos, offered_yaml):
         sink.add_channel(topic, type_name, offered_yaml)
+        read = stamp_reader(type_name)
         subscribed[topic] = node.create_subscription(
             get_message(normalize_type(type_name)),
             topic,
-            lambda data, t=topic: sink.write(t, data),
+            lambda data, t=topic, r=read: write(t, data, r),
             qos,
             raw=True,
             event_callbacks=SubscriptionEventCallbacks(matched=lambda i, t=topic: on_matched(i, t)),
@@ -278,6 +300,11 @@ def parse_args(argv=None):
         help="record only these topics of the standard table (repeatable)",
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.add_argument(
+        "--use-sim-time",
+        action="store_true",
+        help="log messages without a header stamp at the sim's /clock (default: wall time)",
+    )
     return p.parse_args(argv)
 
 
@@ -325,7 +352,7 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    node = make_recorder_node(sink, topics, args.flush_period)
+    node = make_recorder_node(sink, topics, args.flush_period, use_sim_time=args.use_sim_time)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     print(f"touch-record: writing {out}", flush=True)
