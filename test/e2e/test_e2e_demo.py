@@ -38,6 +38,20 @@ def _procs_of(out: Path) -> list[str]:
 
 
 @pytest.mark.slow
+def _stamp_ns(msg) -> int | None:
+    """The header stamp of a decoded message (Clock: its time; TFMessage, MarkerArray: the
+    first element's), None when it has none."""
+    if hasattr(msg, "header"):
+        return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+    if hasattr(msg, "clock"):
+        return msg.clock.sec * 10**9 + msg.clock.nanosec
+    for name in ("transforms", "markers"):
+        items = getattr(msg, name, None)
+        if items:
+            return _stamp_ns(items[0])
+    return None
+
+
 def test_demo_runs_and_cleans_up(tmp_path):
     out = tmp_path / "demo"
     env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 23 + 3) % 101))
@@ -60,8 +74,14 @@ def test_demo_runs_and_cleans_up(tmp_path):
 
     from rosbags.highlevel import AnyReader
 
+    counts, gaps = Counter(), []
     with AnyReader([out / "run.mcap"]) as reader:
-        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+        for con, log_time, raw in reader.messages():
+            counts[con.topic] += 1
+            stamp = _stamp_ns(reader.deserialize(raw, con.msgtype))
+            if stamp:  # one clock: header stamps and log times agree (sim time)
+                gaps.append((abs(stamp - log_time) / 1e9, con.topic))
+    assert gaps and max(gaps)[0] < 2.0, max(gaps)
     for topic in (
         "/touch/probe_target",
         "/touch/contact",
@@ -69,6 +89,9 @@ def test_demo_runs_and_cleans_up(tmp_path):
         "/joint_states",
         "/probe/wrench",
         "/ground_truth/hole",
+        "/tf",
+        "/tf_static",
+        "/robot_description",
     ):
         assert counts[topic] > 0, (topic, counts)
     assert counts["/touch/contact"] == line["touches"] or not line["success"]

@@ -264,3 +264,52 @@ def test_recover_and_summary_refuse_bad_input_cleanly(tmp_path):
         )
         assert p.returncode == 2, (argv, p.stdout, p.stderr)
         assert "Traceback" not in p.stderr and p.stderr.strip()
+
+
+def test_log_times_are_header_stamps_or_the_sim_clock(tmp_path, pub):
+    """A stamped message is logged at its header stamp; one without a stamp at the recorder's
+    clock, which with --use-sim-time is the /clock it receives (not wall time)."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import String
+
+    path = tmp_path / "clock.mcap"
+    clock = pub.node.create_publisher(Clock, "/clock", 10)
+    description = pub.node.create_publisher(String, "/robot_description", 10)
+    rec = subprocess.Popen(
+        [tool("touch-record"), "-o", str(path), "--flush-period", "0.1", "--use-sim-time"]
+        + [a for t in ("/joint_states", "/clock", "/robot_description") for a in ("--only", t)],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        wait_until(
+            lambda: all(p.get_subscription_count() > 0 for p in (pub.joints, clock, description)),
+            what="the recorder's subscriptions",
+        )
+        js = JointState(name=["j"], position=[0.0])
+        js.header.stamp = Time(sec=1000, nanosec=500)
+        pub.joints.publish(js)
+        wait_until(lambda: live_count(path, "/joint_states") == 1, what="the joint state")
+        sent = 0
+        while live_count(path, "/clock") < 5:  # the recorder's clock has followed /clock
+            clock.publish(Clock(clock=Time(sec=2000)))
+            sent += 1
+            assert sent < 500, "the recorder never recorded /clock"
+            time.sleep(0.02)
+        description.publish(String(data="<robot/>"))
+        wait_until(lambda: live_count(path, "/robot_description") == 1, what="the description")
+        rec.send_signal(signal.SIGINT)
+        out, _ = rec.communicate(timeout=20)
+    finally:
+        if rec.poll() is None:
+            rec.kill()
+    assert rec.returncode == 0, out
+    r = read_recording(path)
+    (joints,) = r.on("/joint_states")
+    assert joints.log_time == 1000 * 10**9 + 500
+    assert {m.log_time for m in r.on("/clock")} == {2000 * 10**9}
+    (desc,) = r.on("/robot_description")
+    assert desc.log_time == 2000 * 10**9

@@ -193,6 +193,7 @@ def make_recorder_node(
 
     Each message is logged at its header stamp, or at the node's clock (/clock with
     ``use_sim_time``) when it has none."""
+    from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
     from rclpy.parameter import Parameter
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -265,8 +266,10 @@ def make_recorder_node(
             subscribe(topic, type_name, _subscription_qos(profiles), qos_profile_yaml(profiles))
 
     discover()
-    node.create_timer(discovery_period, discover)
-    node.create_timer(flush_period, sink.flush)
+    # Discovery and flushing run on the steady clock: sim time stands still while the sim idles.
+    steady = Clock(clock_type=ClockType.STEADY_TIME)
+    node.create_timer(discovery_period, discover, clock=steady)
+    node.create_timer(flush_period, sink.flush, clock=steady)
     node.subscribed_topics = subscribed
     return node
 
