@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ProbeTarget.msg"
   "msg/Contact.msg"
   "msg/SearchState.msg"
+  "msg/ForceTrace.msg"
   "action/Localize.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )

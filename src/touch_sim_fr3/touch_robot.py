@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from touch_sim_fr3.controller import CartesianImpedance, ImpedanceGains
+from touch_sim_fr3.force_trace import ForceTraceRecorder
 from touch_sim_fr3.kinematics import READY_Q, check_reachable, solve_ik, tool_rotation
 from touch_sim_fr3.robot_model import FT_SITE, pinocchio_model
 from touch_sim_fr3.scene import Scene
@@ -115,6 +116,7 @@ class TouchRobot:
         self.real_time_factor = float(real_time_factor)
         self.hook = hook
         self.on_trigger = None  # called with the robot at each touch's trigger / end of travel
+        self.force_trace = ForceTraceRecorder(self.model)  # the descent at the control rate
         self.hook_every = max(1, int(round(hook_period / self.dt)))
         self._steps = 0
         self._over_force = 0
@@ -216,6 +218,7 @@ class TouchRobot:
         self._control_s += t1 - t0
         self._physics_s += t2 - t1
         self._steps += 1
+        self.force_trace.sample(self)
         if self._steps % self.hook_every == 0:
             self._pace_and_hook()
 
@@ -458,6 +461,7 @@ class TouchRobot:
         result = None
         lateral_P = np.eye(3) - np.outer(a, a)
         diag = {"lateral_at_tare": float(np.linalg.norm(lateral_P @ (ctrl.p - c0)))}
+        self.force_trace.begin(c0, a)
         for k in range(1, n_travel + n_wait + 1):
             if k <= n_travel:
                 ctrl.set_target(c0 + a * min(k * self.dt * speed, s_end), R_goal, v)
@@ -498,6 +502,7 @@ class TouchRobot:
                 lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))),
             )
         result.diagnostics = diag
+        self.force_trace.stop()
         if self.on_trigger is not None:
             self.on_trigger(self)
         return result

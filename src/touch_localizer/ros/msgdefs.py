@@ -24,6 +24,7 @@ from touch_localizer.replay.bag_metadata import type_description_hash
 TOPIC_TYPES: dict[str, str] = {
     "/touch/probe_target": "touch_msgs/msg/ProbeTarget",
     "/touch/contact": "touch_msgs/msg/Contact",
+    "/touch/force_trace": "touch_msgs/msg/ForceTrace",
     "/touch/search_state": "touch_msgs/msg/SearchState",
     "/touch/belief": "nav_msgs/msg/OccupancyGrid",
     "/touch/markers": "visualization_msgs/msg/MarkerArray",

@@ -7,6 +7,7 @@ Publishes   /touch/contact       touch_msgs/Contact (one per target, same target
             /probe/tip_pose      geometry_msgs/PoseStamped (tip centre, robot frame)
             /ground_truth/object_pose  geometry_msgs/PoseStamped  EVALUATION ONLY (latched)
             /ground_truth/hole         geometry_msgs/PointStamped EVALUATION ONLY (latched)
+            /touch/force_trace   touch_msgs/ForceTrace (each descent at the control rate)
             /tf, /tf_static, /robot_description  the arm, probe and true map frame for viewers
                                  (touch_sim_fr3.ros.tf_publisher)
             /clock               rosgraph_msgs/Clock (sim time; stamps of everything above)
@@ -49,6 +50,7 @@ from touch_sim_fr3.config import (
     load_params_file,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
+from touch_sim_fr3.ros.force_trace_publisher import ForceTracePublisher
 from touch_sim_fr3.ros.tf_publisher import SimTfPublisher
 from touch_sim_fr3.touch_robot import FAULT, TouchFault, TouchResult
 
@@ -143,6 +145,7 @@ class SimNode(Node):
         self.sim = Simulation(self.cfg, hook=self._hook)
         self.renderer = None  # made on the worker thread: a GL context belongs to one thread
         self.tf = SimTfPublisher(self, self.sim, FRAME)
+        self.force_trace = ForceTracePublisher(self, FRAME)
         self.tf.publish_static(_stamp(self.sim.robot.time))
         self._publish_ground_truth()
         self._publish_state(force=True)
@@ -350,6 +353,7 @@ class SimNode(Node):
             )
         if self.stop.is_set():
             return
+        self.force_trace.publish(self.sim.robot, msg, res)
         self._publish_contact(msg, res)
         self._publish_state(force=True)
         level = self.get_logger().warning if res.status == FAULT else self.get_logger().info
