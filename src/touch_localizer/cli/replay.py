@@ -182,7 +182,7 @@ def cmd_plot(args) -> int:
     # matplotlib loads only for this subcommand (the others start fast)
     import matplotlib.pyplot as plt
 
-    from touch_localizer.replay.plots import plot_search_regions
+    from touch_localizer.replay.plots import log_clock, plot_force_traces, plot_search_regions
 
     rec, rows, goals, d = _analyse(args)
     out = Path(args.out)
@@ -190,6 +190,7 @@ def cmd_plot(args) -> int:
     files = []
     region_map = _map_of(getattr(args, "map", None))
     files += plot_search_regions(rec, rows, out, region_map, per_page=args.max_panels)
+    files += plot_force_traces(rec, rows, out, per_page=args.max_panels)
     poses = rec.on("/probe/tip_pose")
     wrench = rec.on("/probe/wrench")
     if poses or wrench:
@@ -217,16 +218,24 @@ def cmd_plot(args) -> int:
                     for w in (rec.decode(m) for m in wrench)
                 ]
             )
-            axes[1].plot(t, np.linalg.norm(f, axis=1), "k", lw=0.8)
-            axes[1].set_ylabel("|force| (N)")
+            axes[1].plot(t, np.linalg.norm(f, axis=1), "k", lw=0.8, label="|force|, /probe/wrench")
+            axes[1].set_ylabel("force (N)")
+        for k, m in enumerate(rec.on("/touch/force_trace")):  # same clock: stamps = log times
+            tr = rec.decode(m)
+            stamp = tr.header.stamp.sec * 10**9 + tr.header.stamp.nanosec
+            label = "against the approach, every control step" if k == 0 else None
+            t = (stamp - t0) * 1e-9 + np.asarray(tr.time)
+            axes[1].plot(t, tr.force, color="tab:orange", lw=0.6, label=label)
+        if wrench or rec.on("/touch/force_trace"):
+            axes[1].legend(fontsize=8)
         for r in rows:
             for ax in axes:
                 ax.axvline(r.t_contact, color="r", lw=0.4, alpha=0.6)
         if rows:  # the search, not the idle time around it
             axes[1].set_xlim(max(0.0, rows[0].t_target - 0.5), rows[-1].t_contact + 0.5)
         axes[1].set_xlabel(
-            "time since the recording's first message (s; MCAP log time = the recorder's "
-            "wall clock); red lines: contacts"
+            f"time since the recording's first message (s of {log_clock(rec)}: MCAP log "
+            "times are header stamps); red lines: contacts as received"
         )
         fig.tight_layout()
         files.append(out / "trajectory_force.png")
