@@ -32,6 +32,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', files_in('config')),
+        ('share/' + PACKAGE + '/config/foxglove', files_in('config/foxglove')),
         ('share/' + PACKAGE + '/maps', files_in('maps')),
     ],
     install_requires=['setuptools'],

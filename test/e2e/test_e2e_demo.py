@@ -95,6 +95,11 @@ def test_demo_runs_and_cleans_up(tmp_path):
     ):
         assert counts[topic] > 0, (topic, counts)
     assert counts["/touch/contact"] == line["touches"] or not line["success"]
+    # the Foxglove layout (config/foxglove) shows only what this recording holds
+    from touch_localizer.replay.foxglove_layout import layout_topics, load_layout
+
+    for topic in layout_topics(load_layout()):
+        assert counts[topic] > 0, (topic, counts)
     doctor = shutil.which("pymcap-cli", path=str(BIN)) or "pymcap-cli"
     d = subprocess.run(
         [doctor, "doctor", str(out / "run.mcap")], capture_output=True, text=True, timeout=120
