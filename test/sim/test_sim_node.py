@@ -1,5 +1,5 @@
 """sim_node in its own process answers ProbeTargets over topics, survives FAULTs, publishes
-its state and ground truth."""
+its state and ground truth, the arm's transforms and model, and each touch's force trace."""
 
 import math
 import os
@@ -10,12 +10,17 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 touch_msgs = pytest.importorskip("touch_msgs.msg")
-from geometry_msgs.msg import PointStamped  # noqa: E402
+import numpy as np  # noqa: E402
+from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from tf2_msgs.msg import TFMessage  # noqa: E402
 
 Contact, ProbeTarget = touch_msgs.Contact, touch_msgs.ProbeTarget
+ForceTrace = touch_msgs.ForceTrace
 BIN = os.path.dirname(sys.executable)
 START_TIMEOUT = 90.0  # s: MuJoCo + Pinocchio load on a shared machine
 ANSWER_TIMEOUT = 30.0  # s per target (a touch takes well under 1 s of wall time at RTF 0)
@@ -65,6 +70,22 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
     )
     node.create_subscription(PointStamped, "/ground_truth/hole", holes.append, latched)
     node.create_subscription(JointState, "/joint_states", joints.append, 10)
+    tf, tips, static, descriptions, traces = {}, {}, [], [], {}
+
+    def stamp_key(header):
+        return header.stamp.sec, header.stamp.nanosec
+
+    node.create_subscription(
+        TFMessage, "/tf", lambda m: tf.__setitem__(stamp_key(m.transforms[0].header), m), 100
+    )
+    node.create_subscription(
+        PoseStamped, "/probe/tip_pose", lambda m: tips.__setitem__(stamp_key(m.header), m), 100
+    )
+    node.create_subscription(TFMessage, "/tf_static", static.append, latched)
+    node.create_subscription(String, "/robot_description", descriptions.append, latched)
+    node.create_subscription(
+        ForceTrace, "/touch/force_trace", lambda m: traces.__setitem__(m.target_id, m), 10
+    )
     pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
     try:
         up = spin_until(
@@ -88,6 +109,16 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         assert c.point.z == pytest.approx(BASE + 0.002, abs=10e-6)  # hole bottom
         assert c.header.frame_id == "fr3_link0" and c.force > 4.0
 
+        # its descent at the control rate, ending at the trigger the Contact reports
+        assert spin_until(executor, lambda: 1 in traces, 5.0), "no force trace for target 1"
+        trace = traces[1]
+        assert trace.status == Contact.CONTACT and trace.header.frame_id == "fr3_link0"
+        assert np.allclose(np.diff(trace.time), 0.001, atol=1e-5) and len(trace.time) > 50
+        assert trace.force[-1] == pytest.approx(c.force, rel=1e-6) and trace.force[-1] > 4.0
+        stamp_ns = trace.header.stamp.sec * 10**9 + trace.header.stamp.nanosec
+        contact_ns = c.header.stamp.sec * 10**9 + c.header.stamp.nanosec
+        assert abs(stamp_ns + trace.trigger_time * 1e9 - contact_ns) < 1e4  # 10 us
+        _check_tf(executor, spin_until, tf, tips, static, descriptions)
         c = ask(_target(2, math.nan, hole.y, BASE + 0.011))
         assert c.status == Contact.FAULT and "non-finite" in c.reason
 
@@ -122,6 +153,29 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         node.destroy_node()
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
+
+
+def _check_tf(executor, spin_until, tf, tips, static, descriptions):
+    """/tf chained from fr3_link0 reaches the tip where /probe/tip_pose (same stamp) puts it;
+    /tf_static holds the world and the true map frame; /robot_description the URDF."""
+    assert spin_until(executor, lambda: static and descriptions, 5.0), "no latched tf/model"
+    frames = {(t.header.frame_id, t.child_frame_id) for t in static[-1].transforms}
+    assert frames == {("world", "fr3_link0"), ("fr3_link0", "touch_map_true")}
+    assert "<robot" in descriptions[-1].data and "fr3_probe_tip" in descriptions[-1].data
+    assert spin_until(executor, lambda: set(tf) & set(tips), 5.0), "no /tf with a tip pose"
+    key = max(set(tf) & set(tips))
+    T = np.eye(4)
+    chain = tf[key].transforms
+    assert chain[0].header.frame_id == "fr3_link0" and chain[-1].child_frame_id == "fr3_probe_tip"
+    for t in chain:
+        step = np.eye(4)
+        r, p = t.transform.rotation, t.transform.translation
+        step[:3, :3] = Rotation.from_quat([r.x, r.y, r.z, r.w]).as_matrix()
+        step[:3, 3] = [p.x, p.y, p.z]
+        T = T @ step
+    tip = tips[key].pose.position
+    # MuJoCo's body poses are those of the step's start: at most one 1 ms step of motion
+    assert np.allclose(T[:3, 3], [tip.x, tip.y, tip.z], atol=0.5e-3)
 
 
 @pytest.mark.parametrize(
