@@ -23,9 +23,9 @@ BIN = Path(sys.executable).parent
 def _trace(target_id: int, t0: float) -> ForceTrace:
     t = np.arange(0, 0.3, 0.001)
     f = np.where(t > 0.2505, 4.0 + 10 * (t - 0.25), 0.0)  # above 4 N from 251 to 299 ms
-    m = ForceTrace(target_id=target_id, force_threshold=4.0, trigger_time=float(t[-1]))
-    m.header.stamp.sec = int(t0)
-    m.time, m.force = t.astype(np.float32), f.astype(np.float32)
+    m = ForceTrace(target_id=target_id, force_threshold=4.0)
+    m.header.stamp.sec = int(t0)  # the trigger: the last sample
+    m.time, m.force = (t - t[-1]).astype(np.float32), f.astype(np.float32)
     m.travel = (0.015 * t).astype(np.float32)
     return m
 
@@ -70,5 +70,5 @@ def test_panel_labels_threshold_trigger_and_clock(recording):
     assert any("trigger 4.5 N" in t and "48 ms above 4 N" in t for t in texts), texts
     assert "sim time" in ax.get_xlabel() and ax.get_title() == "touch 1: contact"
     lo, hi = ax.get_xlim()
-    assert lo <= 250 - 30 + 1 and hi >= 299  # the contact, from just before it, is in view
+    assert lo <= -70 and hi >= 0  # the contact, from 48 ms before the trigger, is in view
     plt.close(fig)

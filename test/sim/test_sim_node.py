@@ -115,9 +115,7 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         assert trace.status == Contact.CONTACT and trace.header.frame_id == "fr3_link0"
         assert np.allclose(np.diff(trace.time), 0.001, atol=1e-5) and len(trace.time) > 50
         assert trace.force[-1] == pytest.approx(c.force, rel=1e-6) and trace.force[-1] > 4.0
-        stamp_ns = trace.header.stamp.sec * 10**9 + trace.header.stamp.nanosec
-        contact_ns = c.header.stamp.sec * 10**9 + c.header.stamp.nanosec
-        assert abs(stamp_ns + trace.trigger_time * 1e9 - contact_ns) < 1e4  # 10 us
+        assert trace.header.stamp == c.header.stamp and trace.time[-1] == pytest.approx(0.0)
         _check_tf(executor, spin_until, tf, tips, static, descriptions)
         c = ask(_target(2, math.nan, hole.y, BASE + 0.011))
         assert c.status == Contact.FAULT and "non-finite" in c.reason
@@ -153,6 +151,14 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
         node.destroy_node()
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
+
+
+@pytest.mark.parametrize("t", [0.0, 0.5, 1.0 - 1e-10, 2.9999999999, 3.0000000001])
+def test_stamps_are_the_sim_time_to_the_nanosecond(t):
+    from touch_sim_fr3.ros.sim_node import _stamp
+
+    s = _stamp(t)
+    assert 0 <= s.nanosec < 10**9 and abs(s.sec + s.nanosec * 1e-9 - t) < 1e-9
 
 
 def _check_tf(executor, spin_until, tf, tips, static, descriptions):

@@ -297,7 +297,7 @@ def draw_force_trace(ax, tr, touch: int | None, clock: str) -> None:
     status = {0: "contact", 1: "no contact", 2: "fault"}.get(int(tr.status), "?")
     name = f"touch {touch}" if touch is not None else f"target {tr.target_id}"
     ax.set_title(f"{name}: {status}", fontsize=9)
-    ax.set_xlabel(f"ms since the descent began ({clock})", fontsize=8)
+    ax.set_xlabel(f"ms relative to the Contact's stamp ({clock})", fontsize=8)
     ax.set_ylabel("force against the approach (N)", fontsize=8)
     ax.tick_params(labelsize=7)
 

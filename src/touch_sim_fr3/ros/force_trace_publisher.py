@@ -1,7 +1,8 @@
 """/touch/force_trace (touch_msgs/ForceTrace): each request's descent at the control rate.
 
 The sim's core samples it (touch_sim_fr3.force_trace); this turns it into the message, stamped
-in sim time like every other sim topic, published just before the request's Contact.
+in sim time at the Contact's stamp like every other sim topic, published just before the
+request's Contact.
 """
 
 from __future__ import annotations
@@ -23,11 +24,12 @@ class ForceTracePublisher:
         if trace is None:
             return
         msg = ForceTrace(target_id=target.target_id, status=int(result.status))
+        # stamped like the Contact (a header stamp near the time it is published: viewers and
+        # the recorder put it where it happened), samples timed relative to it
         msg.header.frame_id = self._frame
-        msg.header.stamp = Time(nanoseconds=round(trace.t0 * 1e9)).to_msg()
+        msg.header.stamp = Time(nanoseconds=round(result.stamp * 1e9)).to_msg()
         msg.force_threshold = float(target.force_threshold)
-        msg.trigger_time = float(result.stamp - trace.t0)
-        msg.time = trace.time.astype(np.float32)
+        msg.time = (trace.time - (result.stamp - trace.t0)).astype(np.float32)
         msg.force = trace.force.astype(np.float32)
         msg.travel = trace.travel.astype(np.float32)
         self._pub.publish(msg)

@@ -92,8 +92,10 @@ GROUP_DESCRIPTIONS = {
 
 
 def _stamp(t: float) -> Time:
-    sec = int(math.floor(t))
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+    # whole nanoseconds first: splitting seconds off first turned t = 2.9999999999 into 2.0 s
+    # (the rounded fraction wrapped to 0), a stamp one second in the past
+    ns = round(t * 1e9)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def _point(p) -> Point:
