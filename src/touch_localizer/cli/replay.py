@@ -220,12 +220,17 @@ def cmd_plot(args) -> int:
             )
             axes[1].plot(t, np.linalg.norm(f, axis=1), "k", lw=0.8, label="|force|, /probe/wrench")
             axes[1].set_ylabel("force (N)")
+        peak, top = 0.0, 0.0
         for k, m in enumerate(rec.on("/touch/force_trace")):  # same clock: stamps = log times
             tr = rec.decode(m)
             stamp = tr.header.stamp.sec * 10**9 + tr.header.stamp.nanosec
             label = "against the approach, every control step" if k == 0 else None
             t = (stamp - t0) * 1e-9 + np.asarray(tr.time)
             axes[1].plot(t, tr.force, color="tab:orange", lw=0.6, label=label)
+            peak, top = max(peak, float(np.max(tr.force))), max(top, 3 * tr.force_threshold)
+        if peak > top > 0:  # impact spikes would flatten the threshold region
+            axes[1].set_ylim(-1.0, top)
+            axes[1].set_title(f"impact peaks up to {peak:.0f} N are off scale", fontsize=8)
         if wrench or rec.on("/touch/force_trace"):
             axes[1].legend(fontsize=8)
         for r in rows:
@@ -234,8 +239,8 @@ def cmd_plot(args) -> int:
         if rows:  # the search, not the idle time around it
             axes[1].set_xlim(max(0.0, rows[0].t_target - 0.5), rows[-1].t_contact + 0.5)
         axes[1].set_xlabel(
-            f"time since the recording's first message (s of {log_clock(rec)}: MCAP log "
-            "times are header stamps); red lines: contacts as received"
+            f"time since the first message (s, {log_clock(rec)}; log times = header stamps); "
+            "red: contacts as received"
         )
         fig.tight_layout()
         files.append(out / "trajectory_force.png")
