@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.core.trials import draw_first_touch
 from touch_sim_fr3.scene import Placement
 
 
@@ -27,8 +28,6 @@ def place_for_trial(
     base_height: coordinate of the map's height datum along the map normal, robot frame.
     Returns (placement, p0 (2,) m map frame).
     """
-    from touch_localizer.core.trials import draw_first_touch
-
     guess = np.asarray(guess, dtype=float).reshape(3)
     if not np.all(np.isfinite(guess)) or not np.isfinite(base_height) or not np.isfinite(yaw):
         raise ValueError("guess, base_height and yaw must be finite")

@@ -12,17 +12,22 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from touch_localizer.core.frames import (
+    frame_for_insertion,
+    map_to_robot,
+    quaternion_from_rotation,
+    robot_to_map,
+    yaw_rotation,
+)
 from touch_sim_fr3.robot_model import ProbeGeometry, robot_spec
 from touch_sim_fr3.surface import Boxes, SurfaceGrid, merge_boxes
 
 
 def _normal_axes() -> dict:
     """Map orientations by the direction of the map normal in the robot frame, the same
-    matrices as the core's ``touch_localizer.core.frames.frame_for_insertion(-normal)`` (so a
-    localizer told that frame agrees with the sim). "-x": the object faces the robot, the
-    probe moves along +x (the Task Board probe holder as its map was made)."""
-    from touch_localizer.core.frames import frame_for_insertion
-
+    matrices as the core's ``frame_for_insertion(-normal)`` (so a localizer told that frame
+    agrees with the sim). "-x": the object faces the robot, the probe moves along +x (the Task
+    Board probe holder as its map was made)."""
     return {
         n: frame_for_insertion(i)
         for n, i in (("+z", "-z"), ("-x", "+x"), ("+x", "-x"), ("-y", "+y"), ("+y", "-y"))
@@ -32,25 +37,9 @@ def _normal_axes() -> dict:
 NORMAL_AXES = _normal_axes()
 
 
-def rot_z(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def quat_wxyz(rot: np.ndarray) -> np.ndarray:
-    q = np.zeros(4)
-    mujoco.mju_mat2Quat(q, np.asarray(rot, dtype=float).reshape(-1))
-    return q
-
-
-def orientation_from_quat_xyzw(q_xyzw) -> np.ndarray:
-    """Rotation matrix of a ROS-order quaternion (x, y, z, w); must be (nearly) unit."""
-    q = np.asarray(q_xyzw, dtype=float).reshape(-1)
-    if q.shape != (4,) or not np.all(np.isfinite(q)) or abs(np.linalg.norm(q) - 1) > 1e-3:
-        raise ValueError(f"map orientation must be a unit quaternion [x, y, z, w], got {q_xyzw!r}")
-    rot = np.zeros(9)
-    mujoco.mju_quat2Mat(rot, np.array([q[3], q[0], q[1], q[2]]) / np.linalg.norm(q))
-    return rot.reshape(3, 3)
+    """MuJoCo's quaternion order (w, x, y, z) of a rotation (core.frames gives x, y, z, w)."""
+    return np.roll(quaternion_from_rotation(rot), 1)
 
 
 @dataclass(frozen=True)
@@ -63,7 +52,7 @@ class Placement:
 
     @property
     def rotation(self) -> np.ndarray:
-        return self.map_rotation @ rot_z(self.yaw)
+        return self.map_rotation @ yaw_rotation(self.yaw)
 
     @property
     def normal(self) -> np.ndarray:
@@ -71,10 +60,10 @@ class Placement:
         return self.map_rotation[:, 2].copy()
 
     def to_robot(self, p_map: np.ndarray) -> np.ndarray:
-        return np.asarray(p_map, dtype=float) @ self.rotation.T + self.translation
+        return map_to_robot(p_map, self.rotation, self.translation)
 
     def to_map(self, p_robot: np.ndarray) -> np.ndarray:
-        return (np.asarray(p_robot, dtype=float) - self.translation) @ self.rotation
+        return robot_to_map(p_robot, self.rotation, self.translation)
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,11 @@ from touch_localizer.core.frames import (
     axis_vector,
     check_rotation,
     frame_for_insertion,
+    map_to_robot,
     quaternion_from_rotation,
+    robot_to_map,
     rotation_from_quaternion,
+    yaw_rotation,
 )
 
 
@@ -27,12 +30,31 @@ def test_insertion_frames():
         frame_for_insertion("w")
 
 
+def test_near_unit_quaternion_is_accepted_and_a_non_unit_one_refused_with_its_norm():
+    # within 1e-3 of unit: a quaternion typed with a few decimals
+    R = rotation_from_quaternion([0.0, 0.0, 0.7071, 0.7071])
+    assert np.allclose(R, frame_for_insertion("-z") @ yaw_rotation(np.pi / 2), atol=1e-9)
+    check_rotation(R)
+    with pytest.raises(ValueError, match="norm 2"):
+        rotation_from_quaternion([0, 0, 0, 2.0])
+    with pytest.raises(ValueError, match=r"norm 1\.002"):
+        rotation_from_quaternion([0, 0, 0, 1.002])
+
+
+def test_pose_conversions_invert_each_other():
+    R = frame_for_insertion("+x") @ yaw_rotation(0.3)
+    t = np.array([0.5, -0.1, 0.05])
+    p = np.array([[0.01, 0.02, 0.003], [-0.004, 0.0, 0.0]])
+    q = map_to_robot(p, R, t)
+    assert np.allclose(q, p @ R.T + t)
+    assert np.allclose(robot_to_map(q, R, t), p)
+
+
 def test_quaternion_round_trip():
     for R in (np.eye(3), R_PAPER_TASKBOARD, frame_for_insertion("+x"), frame_for_insertion("+y")):
         q = quaternion_from_rotation(R)
         assert np.isclose(np.linalg.norm(q), 1) and q[3] >= 0
         assert np.allclose(rotation_from_quaternion(q), R)
-    assert np.allclose(rotation_from_quaternion([0, 0, 0, 2.0]), np.eye(3))
     with pytest.raises(ValueError, match="quaternion"):
         rotation_from_quaternion([0, 0, 0, 0])
     with pytest.raises(ValueError, match="quaternion"):

@@ -12,7 +12,6 @@ import math
 import os
 import threading
 import time
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -21,6 +20,8 @@ from rclpy.context import Context  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 
 import touch_msgs.action  # noqa: E402
+from touch_localizer.core.region_map import RegionMap, save_map  # noqa: E402
+from touch_localizer.methods.base import Method, TouchRequest  # noqa: E402
 from touch_localizer.ros.client import LocalizeClient, make_goal  # noqa: E402
 from touch_localizer.ros.fake_robot import create_fake_robot_node  # noqa: E402
 from touch_localizer.ros.localizer_node import create_localizer_node  # noqa: E402
@@ -33,64 +34,53 @@ GUESS = (0.4, 0.05, 0.2)
 BASE = 0.1
 
 
-class StubMap(SimpleNamespace):
-    pass
-
-
-def stub_map():
+def stub_map() -> RegionMap:
+    """20 x 20 mm panel with a 4 x 4 mm hole in the middle (1 mm cells)."""
     labels = np.zeros((20, 20), dtype=int)
     labels[8:12, 8:12] = 1
-    return StubMap(
+    return RegionMap(
         name="stub",
         labels=labels,
-        shape=labels.shape,
         resolution=0.001,
         origin=np.array([-0.0095, -0.0095]),
-        region_names=["panel", "hole"],
+        region_names=("panel", "hole"),
         region_heights=np.array([PANEL, HOLE]),
         goal_label=1,
         outside_label=0,
         tip_radius=0.0005,
         height_tolerance=0.0003,
-        goal_centroid=lambda: np.array([0.0, 0.0]),
     )
 
 
-class StubMethod:
-    """Touch at k * STEP along map x; found once a height reads as the hole."""
+class StepMethod(Method):
+    """Touch k * STEP along map x at touch k; found once a touch reads as the goal."""
 
-    def __init__(self, region_map, max_touches=50, base_height_known=True, **params):
-        if params:
-            raise ValueError(f"unknown parameters {sorted(params)}")
-        self.k = 0
-        self.found = False
-        self.done = False
-        self.rm = region_map
+    name = "stub"
 
-    def propose(self):
-        return SimpleNamespace(kind="touch", points=np.array([[self.k * STEP, 0.0]]))
+    def _propose(self) -> TouchRequest:
+        return TouchRequest.touch((self.touches * STEP, 0.0))
 
-    def update(self, request, outcome):
-        self.k += 1
-        if outcome.height is not None and abs(outcome.height - HOLE) < 3e-4:
-            self.found = self.done = True
+    def _observe(self, request, outcome, label):
+        if label == self.map.goal_label:
+            self._finish("found", found_at=request.point)
+        return label
 
-    def estimate(self):
-        return np.array([self.k * STEP, 0.0])
+    def _estimate(self):
+        return np.array([self.touches * STEP, 0.0])
 
     def candidate_area(self):
-        return 1e-4 / (self.k + 1)
+        return 1e-4 / (self.touches + 1)
 
-    def belief(self):
-        b = np.zeros(self.rm.shape)
-        b[self.k :, :] = 1.0
-        return b
+    def candidate_mask(self):
+        m = np.zeros(self.map.shape, dtype=bool)
+        m[self.touches :, :] = True
+        return m
 
 
 def stub_make_method(name, region_map, **params):
     if name != "stub":
         raise ValueError(f"unknown method {name!r}; valid: stub")
-    return StubMethod(region_map, **params)
+    return StepMethod(region_map, **params)
 
 
 def surface(start, approach):
@@ -99,15 +89,11 @@ def surface(start, approach):
 
 
 class Harness:
-    def __init__(self, maps_dir):
+    def __init__(self, maps_dir, make_method=stub_make_method, domain=DOMAIN):
         self.context = Context()
-        rclpy.init(context=self.context, domain_id=DOMAIN)
+        rclpy.init(context=self.context, domain_id=domain)
         self.node = create_localizer_node(
-            context=self.context,
-            maps_dir=lambda: maps_dir,
-            load_map=lambda path: stub_map(),
-            make_method=stub_make_method,
-            make_outcome=lambda height, **kw: SimpleNamespace(height=height, **kw),
+            context=self.context, maps_dir=lambda: maps_dir, make_method=make_method
         )
         self.robot = create_fake_robot_node(surface, context=self.context)
         from nav_msgs.msg import OccupancyGrid
@@ -150,7 +136,7 @@ class Harness:
 @pytest.fixture(scope="module")
 def h(tmp_path_factory):
     maps = tmp_path_factory.mktemp("maps")
-    (maps / "stub.yaml").write_text("format: touch_map/1\n")
+    save_map(stub_map(), maps / "stub.yaml")
     harness = Harness(maps)
     yield harness
     harness.close()
@@ -194,7 +180,7 @@ def run_goal(h, g, timeout=20.0):
 
 def test_success_feedback_and_topics(h):
     n_states = len(h.states)
-    n_lat = len(h.node.latencies)
+    n_lat = len(h.node.link.latencies)
     result = run_goal(h, goal())
     assert result.success and result.error_code == 0, result.message
     # touches at 0, 1, 2 mm read the panel; 3 mm is the first beyond the hole edge at 2.5 mm
@@ -204,7 +190,7 @@ def test_success_feedback_and_topics(h):
     fb = h.client.feedback
     assert [s.touches for s in fb] == [1, 2, 3, 4]
     # one contact -> next target latency per touch but the last (none across goals)
-    assert len(h.node.latencies) - n_lat == 3
+    assert len(h.node.link.latencies) - n_lat == 3
     assert [s.last_region for s in fb] == ["panel", "panel", "panel", "hole"]
     assert wait_until(lambda: len(h.states) >= n_states + 4)
     assert wait_until(lambda: len(h.grids) > 0)
@@ -292,14 +278,14 @@ def test_second_goal_is_rejected_while_one_runs(h):
     [("duplicate", "duplicate"), ("stale_first", "duplicate"), ("unknown_first", "unknown")],
 )
 def test_duplicate_stale_and_unknown_contacts_are_ignored(h, flag, kind):
-    before = dict(h.node.ignored_contacts)
+    before = dict(h.node.link.ignored)
     setattr(h.robot, flag, True)
     result = run_goal(h, goal())
     assert result.success, result.message
     # an extra contact taken as the answer to the next target would change the touch sequence
     assert result.touches == 4
     assert [s.last_region for s in h.client.feedback] == ["panel", "panel", "panel", "hole"]
-    assert wait_until(lambda: h.node.ignored_contacts[kind] > before[kind])
+    assert wait_until(lambda: h.node.link.ignored[kind] > before[kind])
 
 
 def test_late_answer_to_a_timed_out_target_is_stale(h):
@@ -307,9 +293,9 @@ def test_late_answer_to_a_timed_out_target_is_stale(h):
     result = run_goal(h, goal(touch_timeout=0.3))
     assert result.error_code == result.ERROR_TIMEOUT
     late = h.robot._contact_for(h.robot.targets[-1])
-    before = h.node.ignored_contacts["stale"]
+    before = h.node.link.ignored["stale"]
     h.robot.pub.publish(late)
-    assert wait_until(lambda: h.node.ignored_contacts["stale"] == before + 1)
+    assert wait_until(lambda: h.node.link.ignored["stale"] == before + 1)
     h.robot.mute = False
     assert run_goal(h, goal()).success
 
@@ -325,7 +311,7 @@ def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
     goes on; the old (silent) robot's subscription is still matched."""
     h.robot.mute = True
     n = len(h.robot.targets)
-    resent = h.node.resent_targets
+    resent = h.node.link.resent
     assert h.client.send_goal(goal(touch_timeout=20.0))
     assert wait_until(lambda: len(h.robot.targets) > n)
     pending = h.robot.targets[-1].target_id
@@ -335,7 +321,7 @@ def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
         result = h.client.wait(timeout=20.0)
         assert result is not None and result.success, result and result.message
         assert result.touches == 4
-        assert h.node.resent_targets > resent
+        assert h.node.link.resent > resent
         assert late.targets[0].target_id == pending, "the late robot got the pending target"
     finally:
         h.executor.remove_node(late)

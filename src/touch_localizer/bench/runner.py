@@ -9,15 +9,19 @@ from __future__ import annotations
 
 import math
 import platform
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy
 
+from touch_localizer import __version__ as tl_version
+from touch_localizer.bench.bounds import decision_tree_bound
 from touch_localizer.bench.oracle import TouchOracle, perturbed_map
 from touch_localizer.core.region_map import RegionMap
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.methods import make_method, method_class
+from touch_localizer.methods.infogain.hypothesis_stack import yaw_point, yawed_map
+from touch_localizer.methods.session import LocalizationRun
 
 #: Range (m) of the hidden base offset added to heights for methods without the base height.
 BASE_OFFSET_RANGE = 0.05
@@ -90,8 +94,6 @@ def run_trial(
     p_oracle = p0
     if knobs.true_yaw:
         # the object yawed about its goal centroid; the same yaw for every method
-        from touch_localizer.methods.infogain.hypothesis_stack import yaw_point, yawed_map
-
         th = float(np.random.default_rng([seed, index, 4]).uniform(-knobs.true_yaw, knobs.true_yaw))
         g = region_map.goal_centroid()
         true_map, p_oracle = yawed_map(true_map, th, g), yaw_point(p0, th, g)
@@ -105,15 +107,10 @@ def run_trial(
         base_offset=offset,
     )
     method = make_method(name, region_map, **params)
-    times, ptimes, masks = [], [], [] if record else None
-    while not method.done:
-        t = time.perf_counter()
-        request = method.propose()
-        ptimes.append(time.perf_counter() - t)
-        outcome = oracle.execute(request)
-        t = time.perf_counter()
-        method.update(request, outcome)
-        times.append(time.perf_counter() - t)
+    run = LocalizationRun(method)
+    masks = [] if record else None
+    while (request := run.propose()) is not None:
+        run.update(request, oracle.execute(request))
         if record:
             masks.append(method.candidate_mask())
     hole_error = None
@@ -126,8 +123,8 @@ def run_trial(
         success=bool(method.found and oracle.in_goal),
         status=method.status,
         path_length=oracle.path_length,
-        update_s=times,
-        propose_s=ptimes,
+        update_s=run.update_s,
+        propose_s=run.propose_s,
         hole_error=hole_error,
         p0=p0,
         masks=masks,
@@ -202,17 +199,11 @@ def tree_bound(region_map: RegionMap) -> float:
     """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
     unlike :func:`information_bound`, it knows that one touch lands in the goal for at
     most G hypotheses and reads label k for at most label k's area."""
-    from touch_localizer.bench.bounds import decision_tree_bound
-
     felt = region_map.felt()
     return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
 
 
 def versions() -> dict:
-    import scipy
-
-    from touch_localizer import __version__ as tl_version
-
     return {
         "python": platform.python_version(),
         "numpy": np.__version__,

@@ -10,6 +10,7 @@ coordinate of the map's height datum along the map normal, robot frame).
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 #: A part facing up (map z = robot z, the probe moves along robot -z).
 R_IDENTITY = np.eye(3)
@@ -54,12 +55,28 @@ def frame_for_insertion(insertion) -> np.ndarray:
     return np.stack([x, y, z], axis=1)
 
 
+#: |q| may differ from 1 by this much: a quaternion typed with a few decimals is still meant as
+#: a rotation, a larger error is a mistake to report, not to normalise away.
+UNIT_TOLERANCE = 1e-3
+
+
 def rotation_from_quaternion(q) -> np.ndarray:
-    """(x, y, z, w) quaternion (geometry_msgs order) -> R (3, 3). Refuses a zero or NaN q."""
-    q = np.asarray(q, dtype=float).reshape(4)
-    n = np.linalg.norm(q)
-    if not (np.all(np.isfinite(q)) and n > 1e-9):
-        raise ValueError(f"map orientation must be a finite non-zero quaternion, got {q.tolist()}")
+    """(x, y, z, w) quaternion (geometry_msgs order) -> R (3, 3).
+
+    The one quaternion -> rotation conversion (node goals, sim placement). ValueError, naming
+    the norm, unless q is finite and within :data:`UNIT_TOLERANCE` of unit norm.
+    """
+    q = np.asarray(q, dtype=float).reshape(-1)
+    if q.shape != (4,) or not np.all(np.isfinite(q)):
+        raise ValueError(
+            f"map orientation must be a finite quaternion [x, y, z, w], got {q.tolist()}"
+        )
+    n = float(np.linalg.norm(q))
+    if abs(n - 1.0) > UNIT_TOLERANCE:
+        raise ValueError(
+            f"map orientation must be a unit quaternion (norm within {UNIT_TOLERANCE:g} of 1), "
+            f"got norm {n:.6g}: {q.tolist()}"
+        )
     x, y, z, w = q / n
     return np.array(
         [
@@ -72,11 +89,14 @@ def rotation_from_quaternion(q) -> np.ndarray:
 
 def quaternion_from_rotation(R) -> np.ndarray:
     """R (3, 3) -> (x, y, z, w) unit quaternion with w >= 0."""
-    R = check_rotation(R)
-    from scipy.spatial.transform import Rotation
-
-    q = Rotation.from_matrix(R).as_quat()  # scipy: (x, y, z, w)
+    q = Rotation.from_matrix(check_rotation(R)).as_quat()  # scipy: (x, y, z, w)
     return q if q[3] >= 0 else -q
+
+
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """(3, 3) rotation by ``yaw`` rad about the map normal (map z)."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def check_rotation(R) -> np.ndarray:
@@ -142,3 +162,14 @@ class MapFrame:
 
     def with_base_height(self, base_height: float) -> MapFrame:
         return MapFrame(self.R, self.origin, base_height)
+
+
+def map_to_robot(p_map, rotation, translation) -> np.ndarray:
+    """(..., 3) map-frame points of an object at pose (rotation, translation) -> robot frame:
+    ``p_robot = rotation @ p_map + translation`` (the sim's ground-truth placement)."""
+    return np.asarray(p_map, dtype=float) @ np.asarray(rotation).T + translation
+
+
+def robot_to_map(p_robot, rotation, translation) -> np.ndarray:
+    """The inverse of :func:`map_to_robot`: ``p_map = rotation^T (p_robot - translation)``."""
+    return (np.asarray(p_robot, dtype=float) - translation) @ np.asarray(rotation)

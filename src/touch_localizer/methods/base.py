@@ -188,6 +188,11 @@ class Method:
     def base_height_resolved(self) -> bool:
         return self.base_height_known
 
+    def yaw_estimate(self) -> tuple[float, float]:
+        """(yaw, std) rad about the map normal; 0 for a method that works with the given
+        orientation (methods with yaw hypotheses estimate it, docs/ARCHITECTURE.md)."""
+        return 0.0, 0.0
+
     # ------------------------------------------------------------ helpers for subclasses
     def _propose(self) -> TouchRequest:
         raise NotImplementedError

@@ -11,7 +11,16 @@ from __future__ import annotations
 import struct
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from geometry_msgs.msg import Point
+from nav_msgs.msg import OccupancyGrid
+from rclpy.serialization import serialize_message
+from visualization_msgs.msg import Marker, MarkerArray
+
+from touch_localizer.core.frames import quaternion_from_rotation
+from touch_localizer.core.goal import Goal
+from touch_localizer.methods.base import SWEEP
+from touch_localizer.methods.session import LocalizationRun, RobotFault
+from touch_msgs.msg import Contact, ProbeTarget
 
 # Distinct colours (RGB) for touch markers, one per map region label, cycled.
 _PALETTE = np.array(
@@ -41,14 +50,61 @@ def fill_point(msg, xyz) -> object:
     return msg
 
 
-def rotation_of_quaternion(q) -> np.ndarray:
-    """geometry_msgs Quaternion -> (3, 3) rotation; ValueError if not finite or of zero norm."""
-    xyzw = np.array([q.x, q.y, q.z, q.w], dtype=float)
-    if not np.all(np.isfinite(xyzw)):
-        raise ValueError("map_orientation has a non-finite component")
-    if np.linalg.norm(xyzw) < 1e-9:
-        raise ValueError("map_orientation is a zero quaternion")
-    return Rotation.from_quat(xyzw).as_matrix()
+def goal_of(msg) -> Goal:
+    """touch_msgs/action/Localize Goal -> the core's plain ``core.goal.Goal``."""
+    q = msg.map_orientation
+    return Goal(
+        map_name=msg.map_name,
+        method=msg.method,
+        initial_guess=tuple(point_array(msg.initial_guess.point)),
+        frame_id=msg.initial_guess.header.frame_id,
+        map_orientation=(q.x, q.y, q.z, q.w),
+        base_height_known=bool(msg.base_height_known),
+        base_height=float(msg.base_height),
+        max_touches=int(msg.max_touches),
+        touch_timeout=float(msg.touch_timeout),
+        yaw_min=float(msg.yaw_min),
+        yaw_max=float(msg.yaw_max),
+        yaw_bins=int(msg.yaw_bins),
+        method_params=msg.method_params,
+    )
+
+
+#: Localizer parameters every ProbeTarget carries (sweep ones only in sweeps).
+TARGET_PARAMETERS = (
+    "approach_speed",
+    "force_threshold",
+    "press_force",
+    "sample_spacing",
+    "drop_depth",
+)
+
+
+def probe_target(header, run: LocalizationRun, request, settings: dict) -> ProbeTarget:
+    """The ProbeTarget of a run's request (no target_id yet); ``settings``: TARGET_PARAMETERS."""
+    pts = run.targets(request)
+    msg = ProbeTarget(header=header, max_travel=run.max_travel)
+    sweep = request.kind == SWEEP
+    msg.mode = ProbeTarget.MODE_SWEEP if sweep else ProbeTarget.MODE_TOUCH
+    fill_point(msg.start, pts[0])
+    fill_point(msg.approach, run.frame.approach)
+    msg.approach_speed = settings["approach_speed"]
+    msg.force_threshold = settings["force_threshold"]
+    if sweep:
+        msg.waypoints = [fill_point(Point(), p) for p in pts[1:]]
+        msg.press_force = settings["press_force"]
+        msg.sample_spacing = settings["sample_spacing"]
+        msg.drop_depth = settings["drop_depth"]
+    return msg
+
+
+def contact_outcome(run: LocalizationRun, request, contact: Contact):
+    """The run's TouchOutcome of a Contact; RobotFault for a FAULT or non-finite numbers."""
+    if contact.status == Contact.FAULT:
+        raise RobotFault(f"robot fault: {contact.reason or 'no reason given'}")
+    point = None if contact.status == Contact.NO_CONTACT else point_array(contact.point)
+    samples = [point_array(q) for q in contact.samples]
+    return run.outcome_of(request, point, samples, contact.dropped)
 
 
 def region_colour(label_index: int) -> np.ndarray:
@@ -76,9 +132,6 @@ def belief_grid(
     is serialized by rclpy and the int8 payload appended (CDR: `data` is the last field, a
     uint32 length then the bytes; nothing follows it, so no alignment changes).
     """
-    from nav_msgs.msg import OccupancyGrid
-    from rclpy.serialization import serialize_message
-
     b = np.asarray(belief, dtype=float)
     if b.ndim == 3:
         b = b.sum(axis=0)
@@ -110,7 +163,7 @@ def belief_grid(
     grid.info.width = W
     grid.info.height = H
     fill_point(grid.info.origin.position, pos)
-    qx, qy, qz, qw = Rotation.from_matrix(R).as_quat()
+    qx, qy, qz, qw = quaternion_from_rotation(R)
     grid.info.origin.orientation.x, grid.info.origin.orientation.y = float(qx), float(qy)
     grid.info.origin.orientation.z, grid.info.origin.orientation.w = float(qz), float(qw)
     head = serialize_message(grid)  # ends with the empty data's uint32 length 0
@@ -127,9 +180,6 @@ def search_markers(
     touches: list of (point (3,), region_label or None, region_name). A touch without a
     consistent region is drawn white.
     """
-    from geometry_msgs.msg import Point
-    from visualization_msgs.msg import Marker, MarkerArray
-
     out = MarkerArray()
     clear = Marker(header=header, action=Marker.DELETEALL)
     out.markers.append(clear)

@@ -147,7 +147,7 @@ def main(argv=None) -> int:
         rss0 = rss_mb()
         rss_trace = []
         for method in methods:
-            e2e.node.latencies.clear()
+            e2e.node.link.latencies.clear()
             e2e.robot.latencies.clear()
             runs = []
             for k in tqdm(range(args.trials), desc=method, file=sys.stderr):
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
                 runs.append(e2e.run(method, p0))
                 rss_trace.append(rss_mb())
             lat = np.array(e2e.robot.latencies) * 1e3
-            lat_node = np.array(e2e.node.latencies) * 1e3
+            lat_node = np.array(e2e.node.link.latencies) * 1e3
             out["methods"][method] = {
                 "success_rate": float(np.mean([r["success"] and r["in_goal"] for r in runs])),
                 "mean_touches": float(np.mean([r["touches"] for r in runs])),

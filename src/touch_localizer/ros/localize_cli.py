@@ -23,6 +23,7 @@ ERROR_NAMES = {
     5: "robot_fault",
     6: "inconsistent",
     7: "internal",
+    8: "shutdown",
 }
 
 

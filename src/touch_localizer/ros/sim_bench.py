@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
     try:
         for method in methods:
-            node.latencies.clear()
+            node.link.latencies.clear()
             runs = []
             for k in tqdm(range(args.trials), desc=method, file=sys.stderr):
                 p0 = draw_first_touch(region_map, np.random.default_rng([args.seed, k]))
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
                     except subprocess.TimeoutExpired:
                         sim.kill()
                         sim.wait()
-            lat = np.array(node.latencies) * 1e3
+            lat = np.array(node.link.latencies) * 1e3
             ok = [r for r in runs if r["success"]]
             out["methods"][method] = {
                 "runs": runs,

@@ -1,0 +1,226 @@
+"""A localization goal, checked before anything moves (docs/ARCHITECTURE.md, "Localizer node").
+
+ROS-free: the node copies a touch_msgs/action/Localize goal into a :class:`Goal`, and
+:func:`check_goal` either returns everything a run needs or raises :class:`InvalidGoal` with
+the reason the caller is given. Nothing here builds a method: the size limits and the
+memory/time estimate are checked first, so an oversized goal is refused in microseconds
+instead of holding the node for minutes while it allocates gigabytes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from touch_localizer.core.frames import rotation_from_quaternion
+from touch_localizer.core.region_map import RegionMap, load_map
+
+_BARE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_\-]*$")
+#: method_params keys the goal has fields of its own for.
+GOAL_FIELDS = ("max_touches", "base_height_known", "yaw_min", "yaw_max", "yaw_bins")
+
+#: Largest accepted value of every size parameter (a count the method allocates or loops over).
+SIZE_LIMITS = {
+    "yaw_bins": 720,  # 0.5 degree over a full turn
+    "scale_bins": 50,
+    "n_d": 100,  # length bins of the probabilistic likelihood (paper Sec. 3.3)
+    "n_samples": 65536,
+    "screen_cells": 10000,
+    "lookahead": 3,
+}
+#: Smallest accepted value (m) of every spacing parameter: finer spacings multiply the points a
+#: method enumerates (a grid over the search area, sweep samples).
+SPACING_LIMITS = {"spacing": 1e-5, "sample_spacing": 1e-5, "delta_min": 1e-5, "step": 1e-5}
+#: Budget of a goal's hypotheses (first-touch cell x yaw bin x scale bin): their estimated
+#: memory and set-up time. Measured on audio_socket (400 x 400 cells): a deterministic infogain
+#: stack takes about 12 bytes and 0.1 us per hypothesis to build (36 yaw bins: 73 MB, 0.6 s);
+#: 16 bytes and 0.1 us leave a margin.
+BYTES_PER_HYPOTHESIS = 16
+SECONDS_PER_HYPOTHESIS = 1e-7
+MEMORY_LIMIT_BYTES = 2 << 30
+TIME_LIMIT_S = 30.0
+
+
+class InvalidGoal(ValueError):
+    """A goal that cannot be run; the message is the reason given to the caller."""
+
+
+@dataclass(frozen=True)
+class Goal:
+    """The fields of a touch_msgs/action/Localize goal as plain values (m, s, rad)."""
+
+    map_name: str
+    method: str
+    initial_guess: tuple  # (3,) robot frame
+    frame_id: str  # of the initial guess
+    map_orientation: tuple  # (x, y, z, w)
+    base_height_known: bool
+    base_height: float
+    max_touches: int
+    touch_timeout: float
+    yaw_min: float = 0.0
+    yaw_max: float = 0.0
+    yaw_bins: int = 0
+    method_params: str = ""
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What the localizer accepts (its parameters)."""
+
+    frame_id: str = "fr3_link0"
+    max_touches: int = 1000
+
+
+@dataclass
+class CheckedGoal:
+    """A goal that passed :func:`check_goal`: the map, R and the method's keyword parameters."""
+
+    goal: Goal
+    region_map: RegionMap
+    R: np.ndarray  # (3, 3) map orientation in the robot frame
+    guess: np.ndarray  # (3,) robot frame
+    params: dict
+
+
+class MapLibrary:
+    """Maps by bare name from one directory; a map is loaded again when its file changes."""
+
+    def __init__(self, directory: Path):
+        self.directory = Path(directory)
+        self._cache: dict[str, tuple[float, RegionMap]] = {}
+
+    def get(self, name: str) -> RegionMap:
+        if not name:
+            raise InvalidGoal("map_name is empty")
+        if ".." in name or "/" in name or "\\" in name or not _BARE_NAME.match(name):
+            raise InvalidGoal(
+                f"map_name {name!r} must be a bare map name (letters, digits, "
+                "'_' or '-'; no path, no '..')"
+            )
+        root = self.directory.resolve()
+        path = root / f"{name}.yaml"
+        if not path.is_file() or path.resolve().parent != root:
+            known = sorted(p.stem for p in root.glob("*.yaml"))
+            raise InvalidGoal(
+                f"unknown map {name!r} (maps in {root}: {', '.join(known) or 'none'})"
+            )
+        mtime = path.stat().st_mtime
+        cached = self._cache.get(name)
+        if cached and cached[0] == mtime:
+            return cached[1]
+        try:
+            m = load_map(path)
+        except ValueError as e:
+            raise InvalidGoal(f"map {name!r} cannot be loaded: {e}") from None
+        self._cache[name] = (mtime, m)
+        return m
+
+
+def check_goal(goal: Goal, limits: Limits, maps: MapLibrary) -> CheckedGoal:
+    """Every check that needs no method; InvalidGoal names the first problem found."""
+    guess = np.asarray(goal.initial_guess, dtype=float).reshape(3)
+    if not np.all(np.isfinite(guess)):
+        raise InvalidGoal(f"initial_guess is not finite: {guess.tolist()}")
+    # An empty frame_id is refused rather than read as the robot frame: a goal built without
+    # a header is more likely a mistake than a choice (docs/ARCHITECTURE.md, "Localizer node").
+    if goal.frame_id != limits.frame_id:
+        raise InvalidGoal(
+            f"initial_guess is in frame {goal.frame_id!r}; this localizer works in "
+            f"{limits.frame_id!r} (set initial_guess.header.frame_id)"
+        )
+    try:
+        R = rotation_from_quaternion(goal.map_orientation)
+    except ValueError as e:
+        raise InvalidGoal(str(e)) from None
+    if goal.max_touches <= 0:
+        raise InvalidGoal("max_touches must be > 0")
+    if goal.max_touches > limits.max_touches:
+        raise InvalidGoal(
+            f"max_touches {goal.max_touches} exceeds max_touches_limit {limits.max_touches}"
+        )
+    if not (math.isfinite(goal.touch_timeout) and goal.touch_timeout > 0):
+        raise InvalidGoal(f"touch_timeout must be a finite number > 0 s (got {goal.touch_timeout})")
+    if goal.base_height_known and not math.isfinite(goal.base_height):
+        raise InvalidGoal("base_height is not finite")
+    for name in ("yaw_min", "yaw_max"):
+        if not math.isfinite(getattr(goal, name)):
+            raise InvalidGoal(f"{name} is not finite")
+    if goal.yaw_max < goal.yaw_min:
+        raise InvalidGoal("yaw_max < yaw_min")
+    params = _method_params(goal.method_params)
+    if not goal.method:
+        raise InvalidGoal("method is empty")
+    region_map = maps.get(goal.map_name)
+    params["max_touches"] = int(goal.max_touches)
+    if not goal.base_height_known:
+        params["base_height_known"] = False
+    if goal.yaw_bins > 1 and goal.yaw_max > goal.yaw_min:
+        params.update(
+            yaw_min=float(goal.yaw_min), yaw_max=float(goal.yaw_max), yaw_bins=int(goal.yaw_bins)
+        )
+    elif goal.yaw_bins > SIZE_LIMITS["yaw_bins"]:
+        raise InvalidGoal(_over_limit("yaw_bins", goal.yaw_bins))
+    check_sizes(goal.method, params, region_map)
+    return CheckedGoal(goal, region_map, R, guess, params)
+
+
+def _method_params(text: str) -> dict:
+    if not text.strip():
+        return {}
+    try:
+        params = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise InvalidGoal(f"method_params is not YAML/JSON: {e}") from None
+    if not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
+        raise InvalidGoal("method_params must be a mapping of names to values")
+    clash = sorted(set(params) & set(GOAL_FIELDS))
+    if clash:
+        raise InvalidGoal(
+            f"method_params may not set {', '.join(clash)}: use the goal's own fields"
+        )
+    return params
+
+
+def _over_limit(name: str, value) -> str:
+    return f"{name} {value} is out of range: the limit is 1 .. {SIZE_LIMITS[name]}"
+
+
+def check_sizes(method: str, params: dict, region_map: RegionMap) -> None:
+    """Size parameters within :data:`SIZE_LIMITS`, spacings above :data:`SPACING_LIMITS`, and
+    the hypotheses' estimated memory and set-up time within budget; else InvalidGoal."""
+    for name, limit in SIZE_LIMITS.items():
+        if name not in params:
+            continue
+        v = params[name]
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise InvalidGoal(f"{name} must be an integer, got {v!r}")
+        if not 1 <= v <= limit:
+            raise InvalidGoal(_over_limit(name, v))
+    for name, low in SPACING_LIMITS.items():
+        v = params.get(name)
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise InvalidGoal(f"{name} must be a finite number (m), got {v!r}")
+        if v < low:
+            raise InvalidGoal(f"{name} {v:g} m is out of range: the limit is >= {low:g} m")
+    # infogain's probabilistic belief (and probabilistic with an unknown yaw) defaults to 10
+    # displacement-scale bins (docs/ARCHITECTURE.md, "Unknown yaw and infogain")
+    probabilistic = params.get("belief") == "probabilistic" or params.get("policy") == "argmax"
+    probabilistic |= method == "probabilistic" and "yaw_bins" in params
+    scales = int(params.get("scale_bins", 10 if probabilistic else 1))
+    h, w = region_map.shape
+    n = int(h) * int(w) * int(params.get("yaw_bins", 1)) * scales
+    mem, seconds = n * BYTES_PER_HYPOTHESIS, n * SECONDS_PER_HYPOTHESIS
+    if mem > MEMORY_LIMIT_BYTES or seconds > TIME_LIMIT_S:
+        raise InvalidGoal(
+            f"the goal needs {n} hypotheses ({h} x {w} cells x yaw_bins x scale_bins): about "
+            f"{mem / 2**20:.0f} MiB and {seconds:.0f} s to prepare; the limit is "
+            f"{MEMORY_LIMIT_BYTES / 2**20:.0f} MiB and {TIME_LIMIT_S:g} s"
+        )

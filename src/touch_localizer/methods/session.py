@@ -1,0 +1,196 @@
+"""One localization: a method stepped on touch outcomes, with the stop rules (ROS-free).
+
+:class:`LocalizationRun` is the only loop that steps a method. ``touch-bench``
+(``bench.runner.run_trial``) feeds it the oracle's outcomes in the map frame; the localizer
+node (``ros.localizer_node``, through :meth:`LocalizationRun.for_goal`) feeds it robot-frame
+contacts, which it converts with ``core.frames.MapFrame``::
+
+    run = LocalizationRun(method)
+    while (request := run.propose()) is not None:
+        run.update(request, <outcome of request>)
+    run.ending   # "found", "max_touches" or "inconsistent"
+
+The stop rules (paper, Alg. 1/2): the search ends when the method is done (a touch landed in
+the goal, no hypothesis is left, or its touch budget is used) or after ``max_touches``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from touch_localizer.core.frames import MapFrame
+from touch_localizer.core.goal import CheckedGoal, InvalidGoal
+from touch_localizer.methods.base import SWEEP, Method, TouchOutcome, TouchRequest
+
+FOUND, MAX_TOUCHES, INCONSISTENT = "found", "max_touches", "inconsistent"
+
+
+class RobotFault(ValueError):
+    """A robot answer that is no touch (non-finite contact point or sweep samples)."""
+
+
+@dataclass(frozen=True)
+class Approach:
+    """How touches are made along the map normal (the localizer's parameters, m)."""
+
+    clearance: float = 0.005  # a touch starts this far above the highest face
+    travel_margin: float = 0.003  # travel allowed below the lowest face
+    unknown_base_travel: float = 0.05  # travel per touch when the base height is unknown
+
+
+class LocalizationRun:
+    """Steps ``method`` and keeps the run's state: touches, timings, how it ended.
+
+    Args:
+        method: the search method (map frame, relative to the first touch).
+        max_touches: stop after this many touches (default: the method's own budget).
+        frame: map <-> robot frame of a run on a robot (None for the oracle benchmark).
+        start_height: map height (datum of ``frame``) where touches start.
+        max_travel: m, how far a touch may travel along the approach.
+        name: the method's name, for messages.
+    """
+
+    def __init__(
+        self,
+        method: Method,
+        *,
+        max_touches: int | None = None,
+        frame: MapFrame | None = None,
+        start_height: float = 0.0,
+        max_travel: float = 0.0,
+        name: str = "",
+    ):
+        self.method = method
+        self.max_touches = int(max_touches if max_touches is not None else method.max_touches)
+        self.frame = frame
+        self.start_height = float(start_height)
+        self.max_travel = float(max_travel)
+        self.name = name or method.name
+        self.update_s: list[float] = []  # s per method.update
+        self.propose_s: list[float] = []  # s per method.propose
+        #: per touch: (contact point (3,) robot frame, felt label or None, region name)
+        self.touches: list[tuple] = []
+
+    @classmethod
+    def for_goal(
+        cls, checked: CheckedGoal, make_method: Callable[..., Method], approach: Approach
+    ) -> LocalizationRun:
+        """A run of a checked goal on a robot: builds the method (the slow part, up to the
+        limits of ``core.goal``) and the frame anchored at the initial guess."""
+        goal, region_map = checked.goal, checked.region_map
+        try:
+            method = make_method(goal.method, region_map, **checked.params)
+        except (ValueError, TypeError) as e:
+            raise InvalidGoal(f"method {goal.method!r}: {e}") from None
+        heights = np.asarray(region_map.region_heights, dtype=float)
+        if goal.base_height_known:
+            frame = MapFrame(checked.R, checked.guess, base_height=float(goal.base_height))
+            start = heights.max() + approach.clearance
+            travel = heights.max() - heights.min() + approach.clearance + approach.travel_margin
+        else:  # raw heights: touches start at the guess's height
+            frame = MapFrame(checked.R, checked.guess)
+            start = frame.height_of(checked.guess)
+            travel = approach.unknown_base_travel
+        return cls(
+            method,
+            max_touches=goal.max_touches,
+            frame=frame,
+            start_height=start,
+            max_travel=travel,
+            name=goal.method,
+        )
+
+    # ------------------------------------------------------------------ the loop
+    def propose(self) -> TouchRequest | None:
+        """The method's next request, or None once the run has ended."""
+        if self.finished:
+            return None
+        t = time.perf_counter()
+        request = self.method.propose()
+        self.propose_s.append(time.perf_counter() - t)
+        return request
+
+    def update(self, request: TouchRequest, outcome: TouchOutcome, contact_point=None) -> None:
+        """Hand the outcome of ``request`` to the method; ``contact_point`` (3,) robot frame
+        records the touch for display."""
+        t = time.perf_counter()
+        self.method.update(request, outcome)
+        self.update_s.append(time.perf_counter() - t)
+        if contact_point is not None:
+            label = self.method.last_label
+            label = None if label is None or label < 0 else int(label)
+            self.touches.append(
+                (np.asarray(contact_point, float), label, self.method.last_region())
+            )
+
+    @property
+    def finished(self) -> bool:
+        return self.method.done or self.method.touches >= self.max_touches
+
+    @property
+    def ending(self) -> str | None:
+        """None while searching, else FOUND, MAX_TOUCHES or INCONSISTENT."""
+        if not self.finished:
+            return None
+        if self.method.found:
+            return FOUND
+        if self.method.status == "max_touches" or not self.method.done:
+            return MAX_TOUCHES
+        return INCONSISTENT
+
+    def ending_message(self) -> str:
+        n = self.method.touches
+        return {
+            FOUND: f"hole found after {n} touches",
+            MAX_TOUCHES: f"max_touches ({self.max_touches}) used without reaching the hole",
+            INCONSISTENT: f"no hypothesis is consistent with the {n} touches "
+            f"(method status {self.method.status}: map or robot error)",
+        }.get(self.ending, "searching")
+
+    # ------------------------------------------------------------------ robot frame
+    def targets(self, request: TouchRequest) -> np.ndarray:
+        """(N, 3) robot-frame start points of a request, at the start height."""
+        pts = np.atleast_2d(np.asarray(request.points, dtype=float))
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0 or not np.all(np.isfinite(pts)):
+            raise RuntimeError(f"method proposed invalid points {pts!r}")
+        return self.frame.to_robot(pts, height=self.start_height)
+
+    def outcome_of(self, request: TouchRequest, point, samples=None, dropped=False):
+        """TouchOutcome of a robot answer: contact ``point`` (3,) robot frame or None (no
+        contact within travel), a sweep's ``samples`` (M, 3). RobotFault if not finite."""
+        if point is None:
+            return TouchOutcome(None)
+        p = np.asarray(point, dtype=float).reshape(3)
+        if not np.all(np.isfinite(p)):
+            raise RobotFault("robot answered with a non-finite contact point")
+        if request.kind != SWEEP:
+            return TouchOutcome(float(self.frame.height_of(p)))
+        s = np.asarray(samples, dtype=float).reshape(-1, 3)
+        if not np.all(np.isfinite(s)):
+            raise RobotFault("robot answered a sweep with non-finite samples")
+        return TouchOutcome(
+            float(self.frame.height_of(p)),
+            points=self.frame.displacement_of(s),
+            heights=self.frame.height_of(s),
+            dropped=bool(dropped),
+        )
+
+    def estimate_robot(self) -> np.ndarray:
+        """(3,) robot frame: the method's hole estimate on the map's highest face (or, with the
+        base height unknown, at the first contact's height)."""
+        est = np.asarray(self.method.estimate(), dtype=float).reshape(2)
+        if self.frame.base_height is not None:
+            top = float(np.max(self.method.map.region_heights))
+        else:
+            top = float(self.frame.height_of(self.touches[0][0]))
+        return self.frame.to_robot(est, height=top)
+
+    def yaw(self) -> tuple[float, bool]:
+        """(yaw rad, observable): NaN estimates (yaw hidden by the map's symmetry) read as
+        (0, False) (docs/ARCHITECTURE.md, "Unknown yaw")."""
+        yaw = float(self.method.yaw_estimate()[0])
+        return (yaw, True) if np.isfinite(yaw) else (0.0, False)

@@ -1,0 +1,66 @@
+"""The localizer node's ROS parameters, with descriptors (defaults mirror config/localizer.yaml)."""
+
+from __future__ import annotations
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+# name: (default, description, (min, max) or None).
+PARAMETERS: dict[str, tuple] = {
+    "frame_id": ("fr3_link0", "robot base frame of targets, states, belief and markers", None),
+    "approach_clearance": (
+        0.005,
+        "m: a touch starts this far above the highest face of the map (along the map normal)",
+        (0.0005, 0.1),
+    ),
+    "travel_margin": (
+        0.003,
+        "m: travel allowed below the lowest face before NO_CONTACT",
+        (0.0, 0.1),
+    ),
+    "unknown_base_travel": (
+        0.05,
+        "m: max travel per touch when the base height is unknown "
+        "(touches start at the initial guess's height)",
+        (0.001, 0.5),
+    ),
+    "approach_speed": (
+        0.015,
+        "m/s along the approach (the paper's robot: 0.01-0.02)",
+        (0.001, 0.1),
+    ),
+    "force_threshold": (4.0, "N: contact force threshold sent with each target", (0.5, 50.0)),
+    "press_force": (3.0, "N: pressing force during sweeps", (0.5, 50.0)),
+    "sample_spacing": (
+        0.0005,
+        "m: lateral spacing of sweep samples (the paper's delta_min)",
+        (0.00005, 0.01),
+    ),
+    "drop_depth": (
+        0.002,
+        "m: a sweep ends when the tip falls this far (into the hole)",
+        (0.0001, 0.05),
+    ),
+    "publish_belief": (True, "publish the candidate belief as nav_msgs/OccupancyGrid", None),
+    "max_touches_limit": (1000, "goals asking for more touches than this are invalid", (1, 100000)),
+}
+
+
+def descriptor(name: str) -> ParameterDescriptor:
+    """The descriptor of parameter ``name``: type, description and range."""
+    default, description, bounds = PARAMETERS[name]
+    desc = ParameterDescriptor(name=name, description=description)
+    if isinstance(default, bool):
+        desc.type = ParameterType.PARAMETER_BOOL
+    elif isinstance(default, int):
+        desc.type = ParameterType.PARAMETER_INTEGER
+        if bounds:
+            lo, hi = int(bounds[0]), int(bounds[1])
+            desc.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    elif isinstance(default, float):
+        desc.type = ParameterType.PARAMETER_DOUBLE
+        if bounds:
+            lo, hi = float(bounds[0]), float(bounds[1])
+            desc.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+    else:
+        desc.type = ParameterType.PARAMETER_STRING
+    return desc
