@@ -77,9 +77,16 @@ class StepMethod(Method):
         return m
 
 
+# "slow" is a method that takes until SLOW_RELEASE is set to prepare
+SLOW_STARTED, SLOW_RELEASE = threading.Event(), threading.Event()
+
+
 def stub_make_method(name, region_map, **params):
-    if name != "stub":
-        raise ValueError(f"unknown method {name!r}; valid: stub")
+    if name == "slow":
+        SLOW_STARTED.set()
+        SLOW_RELEASE.wait(timeout=30.0)
+    elif name != "stub":
+        raise ValueError(f"unknown method {name!r}; valid: stub, slow")
     return StepMethod(region_map, **params)
 
 
@@ -214,6 +221,18 @@ def test_success_feedback_and_topics(h):
         ({"method": "no_such_method"}, "unknown method"),
         ({"touch_timeout": 0.0}, "touch_timeout"),
         ({"method_params": "[1, 2"}, "method_params"),
+        # size parameters have limits, checked before a method is built
+        ({"yaw_range": (-1.0, 1.0), "yaw_bins": 2000}, "yaw_bins 2000 is out of range"),
+        ({"yaw_bins": 4294967295}, "the limit is 1 .. 720"),
+        ({"method_params": {"n_d": 10**6}}, "n_d 1000000 is out of range: the limit is 1 .. 100"),
+        ({"method_params": {"scale_bins": 0}}, "the limit is 1 .. 50"),
+        ({"method_params": {"spacing": 1e-9}}, "the limit is >= 1e-05 m"),
+        # a quaternion more than 1e-3 from unit is refused, naming its norm
+        ({"orientation": (0.0, 0.0, 0.0, 2.0)}, "norm 2"),
+        ({"orientation": (0.0, 0.0, 0.0, 1.01)}, "norm 1.01"),
+        # an empty frame_id is not read as the robot frame
+        ({"frame_id": ""}, "initial_guess is in frame ''"),
+        ({"frame_id": "world"}, "initial_guess is in frame 'world'"),
     ],
 )
 def test_invalid_goal_is_refused_with_reason_and_sends_nothing(h, bad, reason):
@@ -326,3 +345,80 @@ def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
     finally:
         h.executor.remove_node(late)
         late.destroy_node()
+
+
+def test_a_quaternion_within_1e_3_of_unit_is_accepted(h):
+    result = run_goal(h, goal(orientation=(0.0, 0.0, 0.0, 1.0009)))
+    assert result.success and result.touches == 4, result.message
+
+
+def test_the_node_answers_while_a_method_prepares(h):
+    """A second goal is rejected and a cancel ends the goal at once while the method is
+    still being built (it would otherwise hold the node until it is ready)."""
+    SLOW_STARTED.clear()
+    SLOW_RELEASE.clear()
+    n = len(h.robot.targets)
+    try:
+        assert h.client.send_goal(goal(method="slow"))
+        assert SLOW_STARTED.wait(timeout=10.0), "the method was never prepared"
+        other = LocalizeClient(node_name="impatient_client", context=h.context)
+        try:
+            assert other.wait_for_server(timeout=5.0)
+            assert not other.send_goal(goal()), "a second goal must be rejected while preparing"
+        finally:
+            other.destroy()
+        t0 = time.monotonic()
+        assert h.client.cancel(timeout=5.0)
+        result = h.client.wait(timeout=5.0)
+        assert result is not None and result.error_code == result.ERROR_CANCELED
+        assert "while the method was being prepared" in result.message
+        assert time.monotonic() - t0 < 3.0
+        assert not SLOW_RELEASE.is_set(), "the cancel must not wait for the method"
+        assert len(h.robot.targets) == n, "a canceled goal must not move the robot"
+    finally:
+        SLOW_RELEASE.set()
+    assert run_goal(h, goal()).success, "the node serves the next goal"
+
+
+def test_a_canceled_goal_delivers_its_result_to_a_plain_action_client(h):
+    """The ros2 CLI's way: send, cancel, then ask for the result."""
+    from action_msgs.msg import GoalStatus
+    from rclpy.action import ActionClient
+
+    h.robot.mute = True
+    n = len(h.robot.targets)
+    node = rclpy.create_node("plain_action_client", context=h.context)
+    client = ActionClient(node, touch_msgs.action.Localize, "/localize")
+    h.executor.add_node(node)
+    try:
+        assert client.wait_for_server(timeout_sec=5.0)
+        sent = client.send_goal_async(goal(touch_timeout=30.0))
+        assert wait_until(sent.done) and sent.result().accepted
+        handle = sent.result()
+        assert wait_until(lambda: len(h.robot.targets) > n)
+        cancel = handle.cancel_goal_async()
+        assert wait_until(cancel.done) and cancel.result().goals_canceling
+        result = handle.get_result_async()
+        assert wait_until(result.done, timeout=10.0), "the result never reached the client"
+        assert result.result().status == GoalStatus.STATUS_CANCELED
+        assert result.result().result.error_code == touch_msgs.action.Localize.Result.ERROR_CANCELED
+    finally:
+        h.executor.remove_node(node)
+        client.destroy()
+        node.destroy_node()
+
+
+def test_a_shutdown_aborts_with_its_own_code_not_canceled(tmp_path, ros_domain_id):
+    save_map(stub_map(), tmp_path / "stub.yaml")
+    other = Harness(tmp_path, domain=ros_domain_id)
+    try:
+        other.robot.mute = True
+        assert other.client.send_goal(goal(touch_timeout=30.0))
+        assert wait_until(lambda: len(other.robot.targets) > 0)
+        other.node.begin_shutdown()
+        result = other.client.wait(timeout=10.0)
+        assert result is not None
+        assert result.error_code == result.ERROR_SHUTDOWN, result.message
+        assert "shutting down" in result.message
+    finally:
+        other.close()

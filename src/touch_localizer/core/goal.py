@@ -9,6 +9,7 @@ instead of holding the node for minutes while it allocates gigabytes.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -173,10 +174,13 @@ def check_goal(goal: Goal, limits: Limits, maps: MapLibrary) -> CheckedGoal:
 def _method_params(text: str) -> dict:
     if not text.strip():
         return {}
-    try:
-        params = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise InvalidGoal(f"method_params is not YAML/JSON: {e}") from None
+    try:  # JSON first: YAML 1.1 reads JSON's 1e-09 as a string
+        params = json.loads(text)
+    except json.JSONDecodeError:
+        try:
+            params = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            raise InvalidGoal(f"method_params is not YAML/JSON: {e}") from None
     if not isinstance(params, dict) or not all(isinstance(k, str) for k in params):
         raise InvalidGoal("method_params must be a mapping of names to values")
     clash = sorted(set(params) & set(GOAL_FIELDS))
@@ -224,3 +228,16 @@ def check_sizes(method: str, params: dict, region_map: RegionMap) -> None:
             f"{mem / 2**20:.0f} MiB and {seconds:.0f} s to prepare; the limit is "
             f"{MEMORY_LIMIT_BYTES / 2**20:.0f} MiB and {TIME_LIMIT_S:g} s"
         )
+
+
+def hole_radius(region_map: RegionMap) -> float:
+    """m: radius of the disc with the goal region's area (the tolerance of "the hole")."""
+    cells = int(np.count_nonzero(region_map.labels == region_map.goal_label))
+    return math.sqrt(cells / math.pi) * float(region_map.resolution)
+
+
+def hole_reached(reported_xy, true_xy, region_map: RegionMap) -> bool:
+    """Success means the hole: the reported position within :func:`hole_radius` of the true
+    hole centre (lateral, same frame)."""
+    err = np.linalg.norm(np.asarray(reported_xy, float) - np.asarray(true_xy, float))
+    return bool(err <= hole_radius(region_map))

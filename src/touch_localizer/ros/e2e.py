@@ -16,6 +16,17 @@ import sys
 import threading
 
 import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from tqdm import tqdm
+
+from touch_localizer.core.goal import hole_reached
+from touch_localizer.core.region_map import load_map
+from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.fake_robot import create_fake_robot_node
+from touch_localizer.ros.localizer_node import create_localizer_node
 
 GUESS = np.array([0.45, 0.0, 0.15])  # m, robot frame: where the caller believes the hole is
 BASE = 0.10  # m: the map datum along robot z
@@ -35,16 +46,6 @@ class E2E:
     """Localizer + fake robot + client in one process, on their own ROS context."""
 
     def __init__(self, domain_id: int, map_name: str = "audio_socket"):
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import MultiThreadedExecutor
-
-        from touch_localizer.core.region_map import load_map
-        from touch_localizer.ros.client import LocalizeClient
-        from touch_localizer.ros.fake_robot import create_fake_robot_node
-        from touch_localizer.ros.localizer_node import create_localizer_node
-
-        self.rclpy = rclpy
         self.map = load_map(map_name)
         self.felt = self.map.felt()
         self.map_name = map_name
@@ -73,8 +74,6 @@ class E2E:
         return GUESS[:2] + (self.map.goal_centroid() - self.p0)
 
     def run(self, method: str, p0, max_touches: int = 100, timeout: float = 60.0, **goal_kw):
-        from touch_localizer.ros.client import make_goal
-
         self.p0 = np.asarray(p0, dtype=float)
         with self.robot.lock:
             self.robot.last_contact_time = None
@@ -97,13 +96,20 @@ class E2E:
         in_goal = bool(
             self.felt.labels_at_xy((self.p0 + hole - GUESS[:2])[None, :])[0] == self.felt.goal_label
         )
+        # success means the hole: reported success AND the hole within the goal's radius
+        reached = hole_reached(hole, self.true_hole(), self.map)
+        error_mm = float(np.linalg.norm(hole - self.true_hole()) * 1e3)
+        message = result.message
+        if result.success and not reached:
+            message += f" (but the reported hole is {error_mm:.1f} mm from the true one)"
         return {
-            "success": bool(result.success),
+            "success": bool(result.success) and reached,
+            "reported_success": bool(result.success),
             "in_goal": in_goal,
             "touches": int(result.touches),
             "error_code": int(result.error_code),
-            "message": result.message,
-            "error_mm": float(np.linalg.norm(hole - self.true_hole()) * 1e3),
+            "message": message,
+            "error_mm": error_mm,
             "elapsed_s": float(result.elapsed),
         }
 
@@ -112,7 +118,7 @@ class E2E:
         self.executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
         self.robot.destroy_node()
-        self.rclpy.shutdown(context=self.context)
+        rclpy.shutdown(context=self.context)
         self.thread.join(timeout=5.0)
 
 
@@ -136,10 +142,6 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.trials < 1:
         p.error("--trials must be >= 1")
-    from tqdm import tqdm
-
-    from touch_localizer.core.trials import draw_first_touch
-
     methods = args.method or ["alg1", "probabilistic"]
     e2e = E2E(args.domain_id, args.map)
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
@@ -158,7 +160,7 @@ def main(argv=None) -> int:
             lat = np.array(e2e.robot.latencies) * 1e3
             lat_node = np.array(e2e.node.link.latencies) * 1e3
             out["methods"][method] = {
-                "success_rate": float(np.mean([r["success"] and r["in_goal"] for r in runs])),
+                "success_rate": float(np.mean([r["success"] for r in runs])),
                 "mean_touches": float(np.mean([r["touches"] for r in runs])),
                 "std_touches": float(np.std([r["touches"] for r in runs])),
                 "mean_error_mm": float(np.mean([r["error_mm"] for r in runs])),

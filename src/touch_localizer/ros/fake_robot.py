@@ -14,99 +14,109 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from touch_localizer.ros.convert import fill_point, point_array
+from touch_msgs.msg import Contact, ProbeTarget
+
+
+class FakeRobot(Node):
+    """Answers each ProbeTarget once with the Contact of ``surface`` (see module docstring)."""
+
+    def __init__(
+        self,
+        surface: Callable,
+        *,
+        context=None,
+        node_name: str = "fake_robot",
+        frame_id: str = "fr3_link0",
+    ):
+        super().__init__(node_name, context=context)
+        self.surface = surface
+        self.frame_id = frame_id
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = self.create_publisher(Contact, "/touch/contact", qos)
+        self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, qos)
+        self.mute = False
+        self.duplicate = False
+        self.stale_first = False
+        self.unknown_first = False
+        self.touch_time = 0.0  # s a touch takes (the answer waits this long)
+        self.targets: list = []
+        self.seen: set[int] = set()
+        self.answered: list[int] = []
+        self.lock = threading.Lock()
+        # s: from publishing a Contact to receiving the next ProbeTarget (the robot's idle
+        # time the localizer causes, transport both ways included)
+        self.latencies: list[float] = []
+        self.last_contact_time: float | None = None
+
+    def _contact_for(self, t) -> Contact:
+        c = Contact()
+        c.header.stamp = self.get_clock().now().to_msg()
+        c.header.frame_id = self.frame_id
+        c.target_id = t.target_id
+        start, approach = point_array(t.start), point_array(t.approach)
+        hit = self.surface(start, approach)
+        if hit is None:
+            c.status = Contact.NO_CONTACT
+            end = start + t.max_travel * approach
+            fill_point(c.point, end)
+            c.travel = float(t.max_travel)
+        else:
+            hit = np.asarray(hit, dtype=float)
+            travel = float(approach @ (hit - start))
+            if travel > t.max_travel:
+                c.status = Contact.NO_CONTACT
+                fill_point(c.point, start + t.max_travel * approach)
+                c.travel = float(t.max_travel)
+            else:
+                c.status = Contact.CONTACT
+                fill_point(c.point, hit)
+                c.travel = travel
+                c.force = float(t.force_threshold)
+        if t.mode == ProbeTarget.MODE_SWEEP:
+            c.samples = [c.point]
+        return c
+
+    def _on_target(self, t):
+        now = time.monotonic()
+        with self.lock:
+            if t.target_id in self.seen:  # a re-sent target: answer each id once
+                return
+            self.seen.add(t.target_id)
+            if self.last_contact_time is not None:
+                self.latencies.append(now - self.last_contact_time)
+                self.last_contact_time = None
+            self.targets.append(t)
+            mute = self.mute
+        if mute:
+            return
+        if self.touch_time > 0:  # the robot moving: this node serves one target at a time
+            time.sleep(self.touch_time)
+        if self.unknown_first:
+            bogus = self._contact_for(t)
+            bogus.target_id = (t.target_id + 1000003) % (2**32)
+            self.pub.publish(bogus)
+        if self.stale_first and self.answered:
+            stale = self._contact_for(t)
+            stale.target_id = self.answered[-1]
+            self.pub.publish(stale)
+        c = self._contact_for(t)
+        with self.lock:
+            self.last_contact_time = time.monotonic()
+        self.pub.publish(c)
+        if self.duplicate:
+            self.pub.publish(c)
+        with self.lock:
+            self.answered.append(t.target_id)
 
 
 def create_fake_robot_node(
     surface: Callable, *, context=None, node_name: str = "fake_robot", frame_id: str = "fr3_link0"
-):
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-    from touch_msgs.msg import Contact, ProbeTarget
-
-    class _FakeRobot(Node):
-        def __init__(self):
-            super().__init__(node_name, context=context)
-            qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-            self.pub = self.create_publisher(Contact, "/touch/contact", qos)
-            self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, qos)
-            self.mute = False
-            self.duplicate = False
-            self.stale_first = False
-            self.unknown_first = False
-            self.touch_time = 0.0  # s a touch takes (the answer waits this long)
-            self.targets: list = []
-            self.seen: set[int] = set()
-            self.answered: list[int] = []
-            self.lock = threading.Lock()
-            # s: from publishing a Contact to receiving the next ProbeTarget (the robot's idle
-            # time the localizer causes, transport both ways included)
-            self.latencies: list[float] = []
-            self.last_contact_time: float | None = None
-
-        def _contact_for(self, t) -> Contact:
-            c = Contact()
-            c.header.stamp = self.get_clock().now().to_msg()
-            c.header.frame_id = frame_id
-            c.target_id = t.target_id
-            start, approach = point_array(t.start), point_array(t.approach)
-            hit = surface(start, approach)
-            if hit is None:
-                c.status = Contact.NO_CONTACT
-                end = start + t.max_travel * approach
-                fill_point(c.point, end)
-                c.travel = float(t.max_travel)
-            else:
-                hit = np.asarray(hit, dtype=float)
-                travel = float(approach @ (hit - start))
-                if travel > t.max_travel:
-                    c.status = Contact.NO_CONTACT
-                    fill_point(c.point, start + t.max_travel * approach)
-                    c.travel = float(t.max_travel)
-                else:
-                    c.status = Contact.CONTACT
-                    fill_point(c.point, hit)
-                    c.travel = travel
-                    c.force = float(t.force_threshold)
-            if t.mode == ProbeTarget.MODE_SWEEP:
-                c.samples = [c.point]
-            return c
-
-        def _on_target(self, t):
-            now = time.monotonic()
-            with self.lock:
-                if t.target_id in self.seen:  # a re-sent target: answer each id once
-                    return
-                self.seen.add(t.target_id)
-                if self.last_contact_time is not None:
-                    self.latencies.append(now - self.last_contact_time)
-                    self.last_contact_time = None
-                self.targets.append(t)
-                mute = self.mute
-            if mute:
-                return
-            if self.touch_time > 0:  # the robot moving: this node serves one target at a time
-                time.sleep(self.touch_time)
-            if self.unknown_first:
-                bogus = self._contact_for(t)
-                bogus.target_id = (t.target_id + 1000003) % (2**32)
-                self.pub.publish(bogus)
-            if self.stale_first and self.answered:
-                stale = self._contact_for(t)
-                stale.target_id = self.answered[-1]
-                self.pub.publish(stale)
-            c = self._contact_for(t)
-            with self.lock:
-                self.last_contact_time = time.monotonic()
-            self.pub.publish(c)
-            if self.duplicate:
-                self.pub.publish(c)
-            with self.lock:
-                self.answered.append(t.target_id)
-
-    return _FakeRobot()
+) -> FakeRobot:
+    return FakeRobot(surface, context=context, node_name=node_name, frame_id=frame_id)
 
 
 def surface_of_map(

@@ -16,11 +16,22 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from tqdm import tqdm
+
+from touch_localizer.core.goal import hole_reached
+from touch_localizer.core.region_map import config_dir, load_map
+from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.localizer_node import create_localizer_node
 
 BASE = 0.05
 GUESS = (0.5, 0.0, 0.07)
@@ -35,6 +46,33 @@ def _wait_line(path: Path, text: str, proc, timeout: float) -> bool:
             return True
         time.sleep(0.1)
     return False
+
+
+def judge_run(result, region_map, p0, k: int, wall: float) -> dict:
+    """One run's figures. Success means the hole: the localizer's success AND its reported
+    hole within the goal's radius of the sim's ground truth (the object placed so that the
+    guess lands on map point p0, docs/ARCHITECTURE.md "Trials")."""
+    felt = region_map.felt()
+    hole = np.array([result.hole_position.point.x, result.hole_position.point.y])
+    true_hole = np.array(GUESS[:2]) + region_map.goal_centroid() - p0
+    d = hole - np.array(GUESS[:2])
+    in_goal = bool(felt.labels_at_xy((p0 + d)[None, :])[0] == felt.goal_label)
+    reached = hole_reached(hole, true_hole, region_map)
+    error_mm = float(np.linalg.norm(hole - true_hole) * 1e3)
+    message = result.message
+    if result.success and not reached:
+        message += f" (but the reported hole is {error_mm:.1f} mm from the true one)"
+    return {
+        "k": k,
+        "p0": p0.tolist(),
+        "success": bool(result.success) and reached,
+        "reported_success": bool(result.success),
+        "in_goal": in_goal,
+        "touches": int(result.touches),
+        "error_mm": error_mm,
+        "wall_s": wall,
+        "message": message,
+    }
 
 
 def main(argv=None) -> int:
@@ -53,21 +91,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.trials < 1:
         p.error("--trials must be >= 1")
-    import tempfile
-
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import MultiThreadedExecutor
-    from tqdm import tqdm
-
-    from touch_localizer.core.region_map import config_dir, load_map
-    from touch_localizer.core.trials import draw_first_touch
-    from touch_localizer.ros.client import LocalizeClient, make_goal
-    from touch_localizer.ros.localizer_node import create_localizer_node
-
     methods = args.method or ["alg1", "probabilistic"]
     region_map = load_map(args.map)
-    felt = region_map.felt()
     logs = Path(args.logs or tempfile.mkdtemp(prefix="touch_sim_bench_"))
     logs.mkdir(parents=True, exist_ok=True)
     env = dict(
@@ -136,22 +161,7 @@ def main(argv=None) -> int:
                         raise RuntimeError("goal rejected")
                     r = client.wait(timeout=args.max_touches * args.touch_timeout)
                     wall = time.monotonic() - t0
-                    hole = np.array([r.hole_position.point.x, r.hole_position.point.y])
-                    true_hole = np.array(GUESS[:2]) + region_map.goal_centroid() - p0
-                    d = hole - np.array(GUESS[:2])
-                    in_goal = bool(felt.labels_at_xy((p0 + d)[None, :])[0] == felt.goal_label)
-                    runs.append(
-                        {
-                            "k": k,
-                            "p0": p0.tolist(),
-                            "success": bool(r.success),
-                            "in_goal": in_goal,
-                            "touches": int(r.touches),
-                            "error_mm": float(np.linalg.norm(hole - true_hole) * 1e3),
-                            "wall_s": wall,
-                            "message": r.message,
-                        }
-                    )
+                    runs.append(judge_run(r, region_map, p0, k, wall))
                 finally:
                     sim.send_signal(signal.SIGINT)
                     try:
