@@ -21,6 +21,7 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from tqdm import tqdm
 
+from touch_localizer.core.frames import MapFrame
 from touch_localizer.core.goal import hole_reached
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.trials import draw_first_touch
@@ -30,6 +31,7 @@ from touch_localizer.ros.localizer_node import create_localizer_node
 
 GUESS = np.array([0.45, 0.0, 0.15])  # m, robot frame: where the caller believes the hole is
 BASE = 0.10  # m: the map datum along robot z
+FRAME = MapFrame(np.eye(3), GUESS, base_height=BASE)  # the true object's map frame at the guess
 
 
 def rss_mb() -> float:
@@ -64,10 +66,10 @@ class E2E:
             raise RuntimeError("localizer action server not available")
 
     def _surface(self, start, approach):
-        # map frame = robot frame rotated by identity here; the guess corresponds to self.p0
-        d = start[:2] - GUESS[:2]
+        # the object faces up (identity orientation); the guess lies over map point self.p0
+        d = FRAME.displacement_of(start)
         h = float(self.felt.heights_at_xy((self.p0 + d)[None, :])[0])
-        return np.array([start[0], start[1], BASE + h])
+        return start + (h - FRAME.height_of(start)) * FRAME.normal
 
     def true_hole(self) -> np.ndarray:
         """Robot-frame lateral position of the goal centroid for the current trial."""

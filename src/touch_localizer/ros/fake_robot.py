@@ -17,6 +17,7 @@ import numpy as np
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from touch_localizer.core.frames import MapFrame
 from touch_localizer.ros.convert import fill_point, point_array
 from touch_msgs.msg import Contact, ProbeTarget
 
@@ -148,12 +149,12 @@ def surface_of_map(
             out[inside] = heights[ij[inside, 0], ij[inside, 1]]
             return out
 
-    n = R[:, 2]
+    frame = MapFrame(R, guess, base_height=base_height)  # anchored at the guess
 
     def surface(start, approach):
-        d = R[:, :2].T @ (np.asarray(start) - guess)  # displacement from the guess, map frame
+        d = frame.displacement_of(start)  # displacement from the guess, map frame
         h = float(height_at((p0 + d)[None, :])[0])
-        return start + ((base_height + h) - n @ start) * n
+        return start + (h - frame.height_of(start)) * frame.normal
 
     return surface
 
