@@ -21,7 +21,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from touch_localizer.core.frames import rotation_from_quaternion
+from touch_localizer.core.frames import map_to_robot, rotation_from_quaternion
 from touch_localizer.core.region_map import RegionMap
 
 matplotlib.use("Agg")  # files only, never a window
@@ -67,7 +67,7 @@ def map_in_robot_xy(region_map: RegionMap, placement):
     h, w = region_map.shape
     ii, jj = np.meshgrid(np.arange(h), np.arange(w), indexing="ij")
     xy = region_map.xy_of_cells(np.stack([ii.ravel(), jj.ravel()], axis=1))
-    p = np.column_stack([xy, np.zeros(len(xy))]) @ R.T + t
+    p = map_to_robot(np.column_stack([xy, np.zeros(len(xy))]), R, t)
     return (p[:, 0] * MM).reshape(h, w), (p[:, 1] * MM).reshape(h, w), region_map.labels
 
 
