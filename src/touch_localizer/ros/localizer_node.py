@@ -2,19 +2,13 @@
 
 Translates messages and runs threads, nothing more: ``core.goal`` checks a goal, a
 ``methods.session.LocalizationRun`` steps the method and converts frames, ``TargetLink``
-matches Contacts to ProbeTargets by id, ``SearchVisuals`` draws the belief. Per touch: the
-run's request becomes a ProbeTarget (robot frame), the Contact with its id the next outcome
-(paper, Alg. 1/2), then feedback and /touch/search_state.
-
-- One goal at a time: a goal arriving while another runs or prepares is REJECTED (a touching
-  robot must never be re-planned under it by a second caller; cancel first).
-- An invalid goal is accepted only to be aborted at once with ERROR_INVALID_GOAL and the
-  reason (a rejection cannot carry one), before any target is sent.
-- The method is built on a worker thread: meanwhile the node rejects a second goal and
-  answers cancel and shutdown at once.
-- A target not answered within touch_timeout aborts the goal (ERROR_TIMEOUT); the node keeps
-  serving. Cancel ends the goal CANCELED (ERROR_CANCELED); a shutdown aborts it with
-  ERROR_SHUTDOWN. Before the first target the node waits (within touch_timeout) for a robot.
+matches Contacts to ProbeTargets by id, ``SearchVisuals`` draws the belief. Per touch the run's
+request becomes a ProbeTarget (robot frame) and the Contact with its id the next outcome
+(paper, Alg. 1/2), then feedback and /touch/search_state follow. One goal at a time: a goal
+arriving while another runs or prepares is REJECTED (a touching robot must never be
+re-planned under it by a second caller). An invalid goal is accepted only to be aborted at
+once with ERROR_INVALID_GOAL and the reason (a rejection cannot carry one). The method is
+built on a worker thread, so cancel and shutdown are answered while it prepares.
 """
 
 from __future__ import annotations
@@ -36,32 +30,22 @@ from std_msgs.msg import Header
 from touch_localizer.core.goal import InvalidGoal, Limits, MapLibrary, check_goal
 from touch_localizer.core.region_map import maps_dir as default_maps_dir
 from touch_localizer.methods import make_method as default_make_method
-from touch_localizer.methods.session import (
-    FOUND,
-    INCONSISTENT,
-    Approach,
-    LocalizationRun,
-    RobotFault,
-)
-from touch_localizer.ros.convert import (
-    TARGET_PARAMETERS,
-    contact_outcome,
-    fill_point,
-    goal_of,
-    point_array,
-    probe_target,
-)
+from touch_localizer.methods import session
+from touch_localizer.methods.session import LocalizationRun
+from touch_localizer.ros import convert
+from touch_localizer.ros.convert import fill_point, point_array
 from touch_localizer.ros.localizer_params import PARAMETERS, descriptor
 from touch_localizer.ros.search_visuals import SearchVisuals
 from touch_localizer.ros.target_link import TargetLink
 from touch_msgs.action import Localize
 from touch_msgs.msg import SearchState
 
-__all__ = ["PARAMETERS", "LocalizerNode", "create_localizer_node", "main"]
-
-GOAL_POLICY = "reject"  # a second goal while one runs is rejected (see module docstring)
 Result = Localize.Result
-_ENDING_CODES = {FOUND: Result.ERROR_NONE, INCONSISTENT: Result.ERROR_INCONSISTENT}
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+_ENDING_CODES = {session.FOUND: Result.ERROR_NONE, session.INCONSISTENT: Result.ERROR_INCONSISTENT}
 
 
 class _Stop(Exception):
@@ -69,8 +53,7 @@ class _Stop(Exception):
 
     def __init__(self, code: int, message: str):
         super().__init__(message)
-        self.code = code
-        self.message = message
+        self.code, self.message = code, message
 
 
 class LocalizerNode(Node):
@@ -96,18 +79,11 @@ class LocalizerNode(Node):
         self._method_lock = threading.Lock()  # the run's method: search thread vs visuals
         self._active_goal: str | None = None
         self._preparer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="localizer-prepare")
-        self.shutting_down = False
-        self.had_goal = False
+        self.shutting_down = self.had_goal = False
 
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-        latched = QoSProfile(
-            depth=1,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        )
-        self.link = TargetLink(self, reliable, self._group)
-        self._state_pub = self.create_publisher(SearchState, "/touch/search_state", reliable)
-        self.visuals = SearchVisuals(self, latched, self._method_lock)
+        self.link = TargetLink(self, RELIABLE, self._group)
+        self._state_pub = self.create_publisher(SearchState, "/touch/search_state", RELIABLE)
+        self.visuals = SearchVisuals(self, LATCHED, self._method_lock)
         self._server = ActionServer(
             self,
             Localize,
@@ -120,7 +96,7 @@ class LocalizerNode(Node):
         )
         self.get_logger().info(
             f"serving /localize (maps in {self._maps.directory}, one goal at a time: "
-            f"{GOAL_POLICY} while busy)"
+            "reject while busy)"
         )
 
     def p(self, name):
@@ -193,8 +169,8 @@ class LocalizerNode(Node):
         """Check the goal, then build its method on the worker thread, answering cancel and
         shutdown meanwhile (a method may take seconds to prepare, within core.goal's limits)."""
         limits = Limits(frame_id=self.p("frame_id"), max_touches=self.p("max_touches_limit"))
-        checked = check_goal(goal_of(goal_handle.request), limits, self._maps)
-        approach = Approach(
+        checked = check_goal(convert.goal_of(goal_handle.request), limits, self._maps)
+        approach = session.Approach(
             self.p("approach_clearance"), self.p("travel_margin"), self.p("unknown_base_travel")
         )
         future = self._preparer.submit(
@@ -240,13 +216,13 @@ class LocalizerNode(Node):
             self._publish_state(goal_handle, run, next_target)
             if run.ending is not None:
                 code = _ENDING_CODES.get(run.ending, Result.ERROR_MAX_TOUCHES)
-                hole = point_array(contact.point) if run.ending == FOUND else None
+                hole = point_array(contact.point) if run.ending == session.FOUND else None
                 return self._end(goal_handle, run, t0, code, run.ending_message(), hole=hole)
             target = next_target
 
     def _issue(self, run: LocalizationRun, request):
-        settings = {name: float(self.p(name)) for name in TARGET_PARAMETERS}
-        return self.link.send(probe_target(self._header(), run, request, settings))
+        settings = {name: float(self.p(name)) for name in convert.TARGET_PARAMETERS}
+        return self.link.send(convert.probe_target(self._header(), run, request, settings))
 
     def _wait_for_contact(self, goal_handle, run: LocalizationRun, target, timeout: float):
         def check():
@@ -266,8 +242,8 @@ class LocalizerNode(Node):
 
     def _outcome(self, run: LocalizationRun, request, target, contact):
         try:
-            return contact_outcome(run, request, contact)
-        except RobotFault as e:
+            return convert.contact_outcome(run, request, contact)
+        except session.RobotFault as e:
             raise _Stop(Result.ERROR_ROBOT_FAULT, f"target {target.target_id}: {e}") from None
 
     def _header(self):
@@ -275,12 +251,8 @@ class LocalizerNode(Node):
 
     def _publish_state(self, goal_handle, run: LocalizationRun, next_target):
         header = self._header()
-        st = SearchState(
-            header=header,
-            goal_id=run_goal_id(goal_handle),
-            method=run.name,
-            touches=len(run.touches),
-        )
+        st = SearchState(header=header, goal_id=run_goal_id(goal_handle), method=run.name)
+        st.touches = len(run.touches)
         estimate = run.estimate_robot()
         fill_point(st.estimate, estimate)
         st.candidate_area = float(run.method.candidate_area())
@@ -303,18 +275,17 @@ class LocalizerNode(Node):
             if hole is not None:
                 fill_point(res.hole_position.point, hole)
             res.yaw, res.yaw_observable = run.yaw()
-        line = f"goal {run_goal_id(goal_handle)}: {message} ({res.touches} touches, "
-        line += f"{res.elapsed:.2f} s)"
+        line = f"goal {run_goal_id(goal_handle)}: {message} "
+        line += f"({res.touches} touches, {res.elapsed:.2f} s)"
         if res.success:  # rclpy: one severity per call site
             self.get_logger().info(line)
+            goal_handle.succeed()
         else:
             self.get_logger().warn(line)
-        if res.success:
-            goal_handle.succeed()
-        elif code == Result.ERROR_CANCELED and goal_handle.is_cancel_requested:
-            goal_handle.canceled()
-        else:
-            goal_handle.abort()
+            if code == Result.ERROR_CANCELED and goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            else:
+                goal_handle.abort()
         return res
 
 
