@@ -15,16 +15,21 @@ import time
 
 import numpy as np
 import pytest
-import rclpy  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+import rclpy
+from action_msgs.msg import GoalStatus
+from nav_msgs.msg import OccupancyGrid
+from rclpy.action import ActionClient
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
-import touch_msgs.action  # noqa: E402
-from touch_localizer.core.region_map import RegionMap, save_map  # noqa: E402
-from touch_localizer.methods.base import Method, TouchRequest  # noqa: E402
-from touch_localizer.ros.client import LocalizeClient, make_goal  # noqa: E402
-from touch_localizer.ros.fake_robot import create_fake_robot_node  # noqa: E402
-from touch_localizer.ros.localizer_node import create_localizer_node  # noqa: E402
+import touch_msgs.action
+from touch_localizer.core.region_map import RegionMap, save_map
+from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.fake_robot import create_fake_robot_node
+from touch_localizer.ros.localizer_node import create_localizer_node
+from touch_msgs.msg import SearchState
 
 DOMAIN = 1 + (os.getpid() * 7 + 11) % 101
 STEP = 0.001
@@ -103,11 +108,6 @@ class Harness:
             context=self.context, maps_dir=lambda: maps_dir, make_method=make_method
         )
         self.robot = create_fake_robot_node(surface, context=self.context)
-        from nav_msgs.msg import OccupancyGrid
-        from rclpy.qos import DurabilityPolicy, QoSProfile
-
-        from touch_msgs.msg import SearchState
-
         self.listener = rclpy.create_node("listener", context=self.context)
         self.states, self.grids = [], []
         self.listener.create_subscription(
@@ -257,8 +257,6 @@ def test_timeout_names_the_target_and_node_keeps_serving(h):
 
 
 def test_cancel_while_waiting_for_a_contact(h):
-    from action_msgs.msg import GoalStatus
-
     h.robot.mute = True
     n = len(h.robot.targets)
     assert h.client.send_goal(goal(touch_timeout=30.0))
@@ -382,9 +380,6 @@ def test_the_node_answers_while_a_method_prepares(h):
 
 def test_a_canceled_goal_delivers_its_result_to_a_plain_action_client(h):
     """The ros2 CLI's way: send, cancel, then ask for the result."""
-    from action_msgs.msg import GoalStatus
-    from rclpy.action import ActionClient
-
     h.robot.mute = True
     n = len(h.robot.targets)
     node = rclpy.create_node("plain_action_client", context=h.context)

@@ -1,10 +1,13 @@
 """config/localizer.yaml and the node's declared parameters agree (names, types, defaults)."""
 
+import os
 from pathlib import Path
 
+import rclpy
 import yaml
+from rclpy.context import Context
 
-from touch_localizer.ros.localizer_node import PARAMETERS
+from touch_localizer.ros.localizer_node import PARAMETERS, create_localizer_node
 
 CONFIG = Path(__file__).resolve().parents[2] / "config" / "localizer.yaml"
 
@@ -21,13 +24,6 @@ def test_config_lists_every_parameter_with_the_declared_default():
 
 
 def test_node_declares_parameters_with_descriptors():
-    import os
-
-    import rclpy
-    from rclpy.context import Context
-
-    from touch_localizer.ros.localizer_node import create_localizer_node
-
     ctx = Context()
     rclpy.init(context=ctx, domain_id=1 + (os.getpid() * 13 + 5) % 101)
     try:
