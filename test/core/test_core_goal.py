@@ -36,6 +36,9 @@ def test_the_hypotheses_budget_refuses_a_goal_each_limit_alone_allows(socket):
     params = {"yaw_bins": SIZE_LIMITS["yaw_bins"], "scale_bins": SIZE_LIMITS["scale_bins"]}
     with pytest.raises(InvalidGoal, match=rf"limit is {MEMORY_LIMIT_BYTES / 2**20:.0f} MiB"):
         check_sizes("infogain", params, socket)
+    # 200 yaw bins fit in memory but take about a minute to build (pairwise yaw comparison)
+    with pytest.raises(InvalidGoal, match=r"about 488 MiB and \d+ s to prepare.*30 s"):
+        check_sizes("infogain", {"yaw_bins": 200}, socket)
     # the probabilistic belief's default 10 scale bins count too
     check_sizes("infogain", {"yaw_bins": 72}, socket)
     with pytest.raises(InvalidGoal, match="hypotheses"):

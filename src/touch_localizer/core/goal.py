@@ -38,11 +38,14 @@ SIZE_LIMITS = {
 #: method enumerates (a grid over the search area, sweep samples).
 SPACING_LIMITS = {"spacing": 1e-5, "sample_spacing": 1e-5, "delta_min": 1e-5, "step": 1e-5}
 #: Budget of a goal's hypotheses (first-touch cell x yaw bin x scale bin): their estimated
-#: memory and set-up time. Measured on audio_socket (400 x 400 cells): a deterministic infogain
-#: stack takes about 12 bytes and 0.1 us per hypothesis to build (36 yaw bins: 73 MB, 0.6 s);
-#: 16 bytes and 0.1 us leave a margin.
+#: memory and set-up time. Measured on audio_socket (400 x 400 cells, infogain): about 12 bytes
+#: per hypothesis at the peak of building (36 yaw bins: 73 MB; 180 bins: 338 MB), 16 leave a
+#: margin. Building compares the yaw bins pairwise (symmetry classes), so the time has a
+#: cells x yaw_bins^2 term: 72 bins over +-0.5 rad took 9.5 s, 180 bins over a full turn 50 s
+#: on a loaded 2-core machine. The estimate is within a few times of these, not exact.
 BYTES_PER_HYPOTHESIS = 16
 SECONDS_PER_HYPOTHESIS = 1e-7
+SECONDS_PER_CELL_AND_YAW_PAIR = 1e-8
 MEMORY_LIMIT_BYTES = 2 << 30
 TIME_LIMIT_S = 30.0
 
@@ -220,8 +223,10 @@ def check_sizes(method: str, params: dict, region_map: RegionMap) -> None:
     probabilistic |= method == "probabilistic" and "yaw_bins" in params
     scales = int(params.get("scale_bins", 10 if probabilistic else 1))
     h, w = region_map.shape
-    n = int(h) * int(w) * int(params.get("yaw_bins", 1)) * scales
-    mem, seconds = n * BYTES_PER_HYPOTHESIS, n * SECONDS_PER_HYPOTHESIS
+    cells, yaws = int(h) * int(w), int(params.get("yaw_bins", 1))
+    n = cells * yaws * scales
+    mem = n * BYTES_PER_HYPOTHESIS
+    seconds = n * SECONDS_PER_HYPOTHESIS + cells * yaws**2 * SECONDS_PER_CELL_AND_YAW_PAIR
     if mem > MEMORY_LIMIT_BYTES or seconds > TIME_LIMIT_S:
         raise InvalidGoal(
             f"the goal needs {n} hypotheses ({h} x {w} cells x yaw_bins x scale_bins): about "
