@@ -12,18 +12,24 @@ import math
 import os
 import threading
 import time
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
-import rclpy  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+import rclpy
+from action_msgs.msg import GoalStatus
+from nav_msgs.msg import OccupancyGrid
+from rclpy.action import ActionClient
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
-import touch_msgs.action  # noqa: E402
-from touch_localizer.ros.client import LocalizeClient, make_goal  # noqa: E402
-from touch_localizer.ros.fake_robot import create_fake_robot_node  # noqa: E402
-from touch_localizer.ros.localizer_node import create_localizer_node  # noqa: E402
+import touch_msgs.action
+from touch_localizer.core.region_map import RegionMap, save_map
+from touch_localizer.methods.base import Method, TouchRequest
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.fake_robot import create_fake_robot_node
+from touch_localizer.ros.localizer_node import create_localizer_node
+from touch_msgs.msg import SearchState
 
 DOMAIN = 1 + (os.getpid() * 7 + 11) % 101
 STEP = 0.001
@@ -33,64 +39,60 @@ GUESS = (0.4, 0.05, 0.2)
 BASE = 0.1
 
 
-class StubMap(SimpleNamespace):
-    pass
-
-
-def stub_map():
+def stub_map() -> RegionMap:
+    """20 x 20 mm panel with a 4 x 4 mm hole in the middle (1 mm cells)."""
     labels = np.zeros((20, 20), dtype=int)
     labels[8:12, 8:12] = 1
-    return StubMap(
+    return RegionMap(
         name="stub",
         labels=labels,
-        shape=labels.shape,
         resolution=0.001,
         origin=np.array([-0.0095, -0.0095]),
-        region_names=["panel", "hole"],
+        region_names=("panel", "hole"),
         region_heights=np.array([PANEL, HOLE]),
         goal_label=1,
         outside_label=0,
         tip_radius=0.0005,
         height_tolerance=0.0003,
-        goal_centroid=lambda: np.array([0.0, 0.0]),
     )
 
 
-class StubMethod:
-    """Touch at k * STEP along map x; found once a height reads as the hole."""
+class StepMethod(Method):
+    """Touch k * STEP along map x at touch k; found once a touch reads as the goal."""
 
-    def __init__(self, region_map, max_touches=50, base_height_known=True, **params):
-        if params:
-            raise ValueError(f"unknown parameters {sorted(params)}")
-        self.k = 0
-        self.found = False
-        self.done = False
-        self.rm = region_map
+    name = "stub"
 
-    def propose(self):
-        return SimpleNamespace(kind="touch", points=np.array([[self.k * STEP, 0.0]]))
+    def _propose(self) -> TouchRequest:
+        return TouchRequest.touch((self.touches * STEP, 0.0))
 
-    def update(self, request, outcome):
-        self.k += 1
-        if outcome.height is not None and abs(outcome.height - HOLE) < 3e-4:
-            self.found = self.done = True
+    def _observe(self, request, outcome, label):
+        if label == self.map.goal_label:
+            self._finish("found", found_at=request.point)
+        return label
 
-    def estimate(self):
-        return np.array([self.k * STEP, 0.0])
+    def _estimate(self):
+        return np.array([self.touches * STEP, 0.0])
 
     def candidate_area(self):
-        return 1e-4 / (self.k + 1)
+        return 1e-4 / (self.touches + 1)
 
-    def belief(self):
-        b = np.zeros(self.rm.shape)
-        b[self.k :, :] = 1.0
-        return b
+    def candidate_mask(self):
+        m = np.zeros(self.map.shape, dtype=bool)
+        m[self.touches :, :] = True
+        return m
+
+
+# "slow" is a method that takes until SLOW_RELEASE is set to prepare
+SLOW_STARTED, SLOW_RELEASE = threading.Event(), threading.Event()
 
 
 def stub_make_method(name, region_map, **params):
-    if name != "stub":
-        raise ValueError(f"unknown method {name!r}; valid: stub")
-    return StubMethod(region_map, **params)
+    if name == "slow":
+        SLOW_STARTED.set()
+        SLOW_RELEASE.wait(timeout=30.0)
+    elif name != "stub":
+        raise ValueError(f"unknown method {name!r}; valid: stub, slow")
+    return StepMethod(region_map, **params)
 
 
 def surface(start, approach):
@@ -99,22 +101,13 @@ def surface(start, approach):
 
 
 class Harness:
-    def __init__(self, maps_dir):
+    def __init__(self, maps_dir, make_method=stub_make_method, domain=DOMAIN):
         self.context = Context()
-        rclpy.init(context=self.context, domain_id=DOMAIN)
+        rclpy.init(context=self.context, domain_id=domain)
         self.node = create_localizer_node(
-            context=self.context,
-            maps_dir=lambda: maps_dir,
-            load_map=lambda path: stub_map(),
-            make_method=stub_make_method,
-            make_outcome=lambda height, **kw: SimpleNamespace(height=height, **kw),
+            context=self.context, maps_dir=lambda: maps_dir, make_method=make_method
         )
         self.robot = create_fake_robot_node(surface, context=self.context)
-        from nav_msgs.msg import OccupancyGrid
-        from rclpy.qos import DurabilityPolicy, QoSProfile
-
-        from touch_msgs.msg import SearchState
-
         self.listener = rclpy.create_node("listener", context=self.context)
         self.states, self.grids = [], []
         self.listener.create_subscription(
@@ -150,7 +143,7 @@ class Harness:
 @pytest.fixture(scope="module")
 def h(tmp_path_factory):
     maps = tmp_path_factory.mktemp("maps")
-    (maps / "stub.yaml").write_text("format: touch_map/1\n")
+    save_map(stub_map(), maps / "stub.yaml")
     harness = Harness(maps)
     yield harness
     harness.close()
@@ -194,7 +187,7 @@ def run_goal(h, g, timeout=20.0):
 
 def test_success_feedback_and_topics(h):
     n_states = len(h.states)
-    n_lat = len(h.node.latencies)
+    n_lat = len(h.node.link.latencies)
     result = run_goal(h, goal())
     assert result.success and result.error_code == 0, result.message
     # touches at 0, 1, 2 mm read the panel; 3 mm is the first beyond the hole edge at 2.5 mm
@@ -204,7 +197,7 @@ def test_success_feedback_and_topics(h):
     fb = h.client.feedback
     assert [s.touches for s in fb] == [1, 2, 3, 4]
     # one contact -> next target latency per touch but the last (none across goals)
-    assert len(h.node.latencies) - n_lat == 3
+    assert len(h.node.link.latencies) - n_lat == 3
     assert [s.last_region for s in fb] == ["panel", "panel", "panel", "hole"]
     assert wait_until(lambda: len(h.states) >= n_states + 4)
     assert wait_until(lambda: len(h.grids) > 0)
@@ -228,6 +221,18 @@ def test_success_feedback_and_topics(h):
         ({"method": "no_such_method"}, "unknown method"),
         ({"touch_timeout": 0.0}, "touch_timeout"),
         ({"method_params": "[1, 2"}, "method_params"),
+        # size parameters have limits, checked before a method is built
+        ({"yaw_range": (-1.0, 1.0), "yaw_bins": 2000}, "yaw_bins 2000 is out of range"),
+        ({"yaw_bins": 4294967295}, "the limit is 1 .. 720"),
+        ({"method_params": {"n_d": 10**6}}, "n_d 1000000 is out of range: the limit is 1 .. 100"),
+        ({"method_params": {"scale_bins": 0}}, "the limit is 1 .. 50"),
+        ({"method_params": {"spacing": 1e-9}}, "the limit is >= 1e-05 m"),
+        # a quaternion more than 1e-3 from unit is refused, naming its norm
+        ({"orientation": (0.0, 0.0, 0.0, 2.0)}, "norm 2"),
+        ({"orientation": (0.0, 0.0, 0.0, 1.01)}, "norm 1.01"),
+        # an empty frame_id is not read as the robot frame
+        ({"frame_id": ""}, "initial_guess is in frame ''"),
+        ({"frame_id": "world"}, "initial_guess is in frame 'world'"),
     ],
 )
 def test_invalid_goal_is_refused_with_reason_and_sends_nothing(h, bad, reason):
@@ -252,8 +257,6 @@ def test_timeout_names_the_target_and_node_keeps_serving(h):
 
 
 def test_cancel_while_waiting_for_a_contact(h):
-    from action_msgs.msg import GoalStatus
-
     h.robot.mute = True
     n = len(h.robot.targets)
     assert h.client.send_goal(goal(touch_timeout=30.0))
@@ -292,14 +295,14 @@ def test_second_goal_is_rejected_while_one_runs(h):
     [("duplicate", "duplicate"), ("stale_first", "duplicate"), ("unknown_first", "unknown")],
 )
 def test_duplicate_stale_and_unknown_contacts_are_ignored(h, flag, kind):
-    before = dict(h.node.ignored_contacts)
+    before = dict(h.node.link.ignored)
     setattr(h.robot, flag, True)
     result = run_goal(h, goal())
     assert result.success, result.message
     # an extra contact taken as the answer to the next target would change the touch sequence
     assert result.touches == 4
     assert [s.last_region for s in h.client.feedback] == ["panel", "panel", "panel", "hole"]
-    assert wait_until(lambda: h.node.ignored_contacts[kind] > before[kind])
+    assert wait_until(lambda: h.node.link.ignored[kind] > before[kind])
 
 
 def test_late_answer_to_a_timed_out_target_is_stale(h):
@@ -307,9 +310,9 @@ def test_late_answer_to_a_timed_out_target_is_stale(h):
     result = run_goal(h, goal(touch_timeout=0.3))
     assert result.error_code == result.ERROR_TIMEOUT
     late = h.robot._contact_for(h.robot.targets[-1])
-    before = h.node.ignored_contacts["stale"]
+    before = h.node.link.ignored["stale"]
     h.robot.pub.publish(late)
-    assert wait_until(lambda: h.node.ignored_contacts["stale"] == before + 1)
+    assert wait_until(lambda: h.node.link.ignored["stale"] == before + 1)
     h.robot.mute = False
     assert run_goal(h, goal()).success
 
@@ -325,7 +328,7 @@ def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
     goes on; the old (silent) robot's subscription is still matched."""
     h.robot.mute = True
     n = len(h.robot.targets)
-    resent = h.node.resent_targets
+    resent = h.node.link.resent
     assert h.client.send_goal(goal(touch_timeout=20.0))
     assert wait_until(lambda: len(h.robot.targets) > n)
     pending = h.robot.targets[-1].target_id
@@ -335,8 +338,82 @@ def test_pending_target_is_resent_to_a_robot_that_appears_mid_search(h):
         result = h.client.wait(timeout=20.0)
         assert result is not None and result.success, result and result.message
         assert result.touches == 4
-        assert h.node.resent_targets > resent
+        assert h.node.link.resent > resent
         assert late.targets[0].target_id == pending, "the late robot got the pending target"
     finally:
         h.executor.remove_node(late)
         late.destroy_node()
+
+
+def test_a_quaternion_within_1e_3_of_unit_is_accepted(h):
+    result = run_goal(h, goal(orientation=(0.0, 0.0, 0.0, 1.0009)))
+    assert result.success and result.touches == 4, result.message
+
+
+def test_the_node_answers_while_a_method_prepares(h):
+    """A second goal is rejected and a cancel ends the goal at once while the method is
+    still being built (it would otherwise hold the node until it is ready)."""
+    SLOW_STARTED.clear()
+    SLOW_RELEASE.clear()
+    n = len(h.robot.targets)
+    try:
+        assert h.client.send_goal(goal(method="slow"))
+        assert SLOW_STARTED.wait(timeout=10.0), "the method was never prepared"
+        other = LocalizeClient(node_name="impatient_client", context=h.context)
+        try:
+            assert other.wait_for_server(timeout=5.0)
+            assert not other.send_goal(goal()), "a second goal must be rejected while preparing"
+        finally:
+            other.destroy()
+        t0 = time.monotonic()
+        assert h.client.cancel(timeout=5.0)
+        result = h.client.wait(timeout=5.0)
+        assert result is not None and result.error_code == result.ERROR_CANCELED
+        assert "while the method was being prepared" in result.message
+        assert time.monotonic() - t0 < 3.0
+        assert not SLOW_RELEASE.is_set(), "the cancel must not wait for the method"
+        assert len(h.robot.targets) == n, "a canceled goal must not move the robot"
+    finally:
+        SLOW_RELEASE.set()
+    assert run_goal(h, goal()).success, "the node serves the next goal"
+
+
+def test_a_canceled_goal_delivers_its_result_to_a_plain_action_client(h):
+    """The ros2 CLI's way: send, cancel, then ask for the result."""
+    h.robot.mute = True
+    n = len(h.robot.targets)
+    node = rclpy.create_node("plain_action_client", context=h.context)
+    client = ActionClient(node, touch_msgs.action.Localize, "/localize")
+    h.executor.add_node(node)
+    try:
+        assert client.wait_for_server(timeout_sec=5.0)
+        sent = client.send_goal_async(goal(touch_timeout=30.0))
+        assert wait_until(sent.done) and sent.result().accepted
+        handle = sent.result()
+        assert wait_until(lambda: len(h.robot.targets) > n)
+        cancel = handle.cancel_goal_async()
+        assert wait_until(cancel.done) and cancel.result().goals_canceling
+        result = handle.get_result_async()
+        assert wait_until(result.done, timeout=10.0), "the result never reached the client"
+        assert result.result().status == GoalStatus.STATUS_CANCELED
+        assert result.result().result.error_code == touch_msgs.action.Localize.Result.ERROR_CANCELED
+    finally:
+        h.executor.remove_node(node)
+        client.destroy()
+        node.destroy_node()
+
+
+def test_a_shutdown_aborts_with_its_own_code_not_canceled(tmp_path, ros_domain_id):
+    save_map(stub_map(), tmp_path / "stub.yaml")
+    other = Harness(tmp_path, domain=ros_domain_id)
+    try:
+        other.robot.mute = True
+        assert other.client.send_goal(goal(touch_timeout=30.0))
+        assert wait_until(lambda: len(other.robot.targets) > 0)
+        other.node.begin_shutdown()
+        result = other.client.wait(timeout=10.0)
+        assert result is not None
+        assert result.error_code == result.ERROR_SHUTDOWN, result.message
+        assert "shutting down" in result.message
+    finally:
+        other.close()
