@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from touch_localizer.replay.summary import log_clock
+
 
 class UserError(Exception):
     pass
@@ -111,8 +113,11 @@ def cmd_summary(args) -> int:
             f"final region {g.final_region}, error {err}"
         )
     if d["latency_ms_median"] is not None:
+        # on sim time, the sim's clock stands still while it waits for the next target
+        sim = log_clock(rec) == "sim time"
+        clock = "sim time, excludes the localizer's time" if sim else "wall clock"
         print(
-            f"contact -> next target (recorder clock): median {d['latency_ms_median']:.1f} ms, "
+            f"contact -> next target ({clock}): median {d['latency_ms_median']:.1f} ms, "
             f"p95 {d['latency_ms_p95']:.1f} ms"
         )
     return 0
@@ -182,7 +187,7 @@ def cmd_plot(args) -> int:
     # matplotlib loads only for this subcommand (the others start fast)
     import matplotlib.pyplot as plt
 
-    from touch_localizer.replay.plots import log_clock, plot_force_traces, plot_search_regions
+    from touch_localizer.replay.plots import plot_force_traces, plot_search_regions
 
     rec, rows, goals, d = _analyse(args)
     out = Path(args.out)

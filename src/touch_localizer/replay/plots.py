@@ -23,6 +23,7 @@ from matplotlib.patches import Patch
 
 from touch_localizer.core.frames import map_to_robot, rotation_from_quaternion
 from touch_localizer.core.region_map import RegionMap
+from touch_localizer.replay.summary import log_clock
 
 matplotlib.use("Agg")  # files only, never a window
 
@@ -208,11 +209,6 @@ def plot_search_regions(
         fig.savefig(files[-1], dpi=110)
         plt.close(fig)
     return files
-
-
-def log_clock(rec) -> str:
-    """Which clock the recording's stamps and log times are on: the sim's when it has /clock."""
-    return "sim time" if rec.on("/clock") else "wall clock"
 
 
 def plot_force_traces(rec, rows, out: Path, per_page: int = 8) -> list[Path]:

@@ -45,6 +45,12 @@ class GoalSummary:
     hole_used: str = ""  # "result" (from --result) or "last touch" / "estimate"
 
 
+def log_clock(rec) -> str:
+    """Which clock the recording's stamps and log times are on: the sim's when it has /clock
+    (the recorder logs at header stamps, docs/ARCHITECTURE.md "ROS topics")."""
+    return "sim time" if rec.on("/clock") else "wall clock"
+
+
 def _xyz(p) -> list:
     return [float(p.x), float(p.y), float(p.z)]
 
