@@ -179,7 +179,7 @@ def test_constants_are_distinct_and_as_documented():
     assert (Contact.CONTACT, Contact.NO_CONTACT, Contact.FAULT) == (0, 1, 2)
     assert (ProbeTarget.MODE_TOUCH, ProbeTarget.MODE_SWEEP) == (0, 1)
     codes = [getattr(Localize.Result, n) for n in dir(Localize.Result) if n.startswith("ERROR_")]
-    assert len(codes) == 8 and sorted(codes) == list(range(8))
+    assert len(codes) == 9 and sorted(codes) == list(range(9))
     assert Localize.Result.ERROR_NONE == 0
 
 
