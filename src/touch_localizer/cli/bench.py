@@ -14,10 +14,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import yaml
 
+from touch_localizer.bench.parallel import (
+    BACKENDS,
+    BenchPlan,
+    check_execution,
+    default_workers,
+    run_plan,
+)
+from touch_localizer.bench.sweep import expand_rows, parse_sweeps, plot_sweep, sweep_table
 from touch_localizer.methods import METHOD_NAMES, method_class
 
 
@@ -105,6 +114,32 @@ def parse_args(argv=None):
         help="a method parameter, e.g. probabilistic.n_d=20 or spiral.sweep=true "
         "(repeatable; VALUE is YAML)",
     )
+    p.add_argument(
+        "--sweep",
+        action="append",
+        default=[],
+        metavar="PARAM=V1,V2,...",
+        help="run a row per value, e.g. infogain.n_d=10,20,40 (ROW.KEY of a --methods row) or "
+        "position_noise=0,0.0002 (an oracle knob, every row); several make a grid",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=default_workers(),
+        help="parallel trials (default: this machine's cores; 1 = in this process)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default="process",
+        help="process: a pool on this machine; ray: a Ray cluster (local with --workers "
+        "CPUs unless --address); see docs/benchmarks.md",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        help="Ray cluster to join (e.g. 10.0.0.5:6379 or auto), with --backend ray",
+    )
     p.add_argument("--json", type=Path, default=None, help="write results as JSON here")
     p.add_argument("--plots", type=Path, default=None, help="write plots (PNG) to this directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -167,6 +202,7 @@ def _run(args) -> int:
     if args.max_touches < 1:
         raise ValueError(f"--max-touches must be >= 1, got {args.max_touches}")
     params = parse_params(args.param, methods)
+    check_execution(args.workers, args.backend, args.address)
     region_map = load_map(args.map)
     region_map.felt()
     knobs = OracleKnobs(
@@ -184,36 +220,27 @@ def _run(args) -> int:
             "in metres",
             file=sys.stderr,
         )
-    for m in methods:  # refuse bad parameters before running anything
-        p = dict(params[m])
+    sweeps = parse_sweeps(args.sweep, methods, params)
+    rows, grid = expand_rows(kind, params, knobs, sweeps)
+    for row in rows.values():  # refuse bad parameters before running anything
+        p = dict(row.params)
         p.setdefault("max_touches", args.max_touches)
-        p["base_height_known"] = base_height_known_for(kind[m], p)
-        make_method(kind[m], region_map, **p)
+        p["base_height_known"] = base_height_known_for(row.method, p)
+        make_method(row.method, region_map, **p)
 
-    results = {m: [] for m in methods}
+    plan = BenchPlan(region_map, rows, args.seed, args.trials, args.initial_error, args.max_touches)
     bar = tqdm(
-        total=len(methods) * args.trials,
+        total=len(rows) * args.trials,
         disable=args.no_progress,
         unit="trial",
         desc="touch-bench",
         file=sys.stderr,
     )
-    for m in methods:
-        bar.set_postfix_str(m)
-        for k in range(args.trials):
-            results[m].append(
-                run_trial(
-                    kind[m],
-                    region_map,
-                    args.seed,
-                    k,
-                    params=params[m],
-                    knobs=knobs,
-                    initial_error=args.initial_error,
-                    max_touches=args.max_touches,
-                )
-            )
-            bar.update()
+    t0 = time.perf_counter()
+    results = run_plan(
+        plan, workers=args.workers, backend=args.backend, address=args.address, progress=bar.update
+    )
+    wall_s = time.perf_counter() - t0
     bar.close()
 
     summary = {m: summarise(r) for m, r in results.items()}
@@ -243,11 +270,27 @@ def _run(args) -> int:
             "map_path": str(args.map),
         },
         "versions": versions(),
+        # how the trials ran: changes the timings, never the results
+        "execution": {
+            "backend": args.backend,
+            "workers": args.workers,
+            "address": args.address,
+            "wall_s": round(wall_s, 3),
+        },
     }
+    if sweeps:
+        doc["sweep"] = {
+            "params": {s.name: list(s.values) for s in sweeps},
+            "rows": sweep_table(summary, grid),
+        }
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(doc, indent=1))
         print(f"wrote {args.json}")
+    if sweeps and (args.plots or args.json):
+        png = args.plots / "sweep_touches.png" if args.plots else args.json.with_suffix(".png")
+        png.parent.mkdir(parents=True, exist_ok=True)
+        print(f"wrote {plot_sweep(doc['sweep']['rows'], sweeps, region_map.name, png)}")
     if args.plots:
         from touch_localizer.bench.plots import plot_found_vs_touches, plot_search_evolution
 
