@@ -82,7 +82,8 @@ class StackBelief:
             raise ValueError(
                 f"no hypothesis is consistent with a first touch on label {first_label}"
             )
-        self.belief = b / total
+        b /= total  # in place: the stack can hold tens of millions of hypotheses
+        self.belief = b
         self.support = np.flatnonzero(self.belief.reshape(-1) > 0)
         self.mass = self.belief.reshape(-1)[self.support]
         self._marginal = None
@@ -164,6 +165,52 @@ class StackBelief:
                 out[y] += w * ok
         return out
 
+    def support_likelihood(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
+        """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, without
+        building the (Y, H, W) float array; None where that shortcut does not apply (the
+        outcome depends on the first face, or more than 16 distinct shifts per bin).
+
+        Per bin, a small integer plane holds one bit per distinct shift (1: the touched
+        label's answer differs from the off-canvas one); a hypothesis's likelihood is then a
+        function of its bits, tabulated by the very additions dense_likelihood makes, in its
+        order (so the floats are the same). The planes stay in cache and bins without
+        support are skipped, instead of streaming Y x H x W float64 several times per touch.
+        """
+        oc = self.table.outcome_of
+        if not np.all(oc == oc[:1]) or len(self.scales) > 16:
+            return None
+        labels = self.stack.labels
+        Y, H, W = labels.shape
+        d = np.asarray(disp_cells, float)
+        lut = oc[0, : self.stack.n_labels] == outcome
+        off = float(lut[self.stack.outside_label])
+        flips = (lut != bool(off)).astype(np.uint16)  # (labels,) 1: reads unlike off-canvas
+        step = 1.0 - off if off == 0.0 else -off  # (lut - off) where a bit is set
+        support = self.support
+        bounds = np.searchsorted(support, np.arange(Y + 1) * (H * W))
+        out = np.empty(support.size)
+        code = np.empty((H, W), np.uint16)
+        for y in np.flatnonzero(np.diff(bounds)):  # bins that hold support
+            shifts = np.rint(d[None, :] * self.scales[:, None] * self.stack.bin_scale[y]).astype(
+                int
+            )
+            uniq, inv = np.unique(shifts, axis=0, return_inverse=True)
+            wts = np.bincount(inv.reshape(-1), weights=self.scale_weights, minlength=len(uniq))
+            bits = flips[labels[y]]
+            code.fill(0)
+            table = np.full(1 << len(uniq), off * self.scale_weights.sum())
+            ids = np.arange(table.size)
+            for k, ((di, dj), w) in enumerate(zip(uniq, wts, strict=False)):
+                if abs(di) < H and abs(dj) < W:
+                    code[max(0, -di) : H - max(0, di), max(0, -dj) : W - max(0, dj)] |= bits[
+                        max(0, di) : H - max(0, -di), max(0, dj) : W - max(0, -dj)
+                    ] << np.uint16(k)
+                # an unset bit adds 0.0, which leaves the (never -0.0) sum as it is
+                table += (w * step) * ((ids >> k) & 1)
+            lo, hi = bounds[y], bounds[y + 1]
+            out[lo:hi] = table[code.reshape(-1)[support[lo:hi] - y * (H * W)]]
+        return out
+
     def height_likelihood(
         self, flat: np.ndarray, disp_cells: np.ndarray, dz: float, tolerance: float
     ) -> np.ndarray:
@@ -199,12 +246,15 @@ class StackBelief:
         elif (
             support.size * 40 > self.belief.size
         ):  # a large support: whole-plane shifts (a gather costs ~20 x a slice op per cell)
-            lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
+            lik = None if goal_faces is not None else self.support_likelihood(disp_cells, outcome)
+            if lik is None:
+                lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
         else:
             lik = self.likelihood(support, disp_cells, outcome, goal_faces)
+        # in place: with tens of millions of hypotheses each temporary costs a pass over RAM
         if self.probabilistic:
-            lik = np.maximum(lik, self.floor)
-        new = self.mass * lik
+            np.maximum(lik, self.floor, out=lik)
+        new = np.multiply(self.mass, lik, out=lik)
         total = new.sum()
         if total <= 0:
             raise ValueError(
@@ -213,9 +263,12 @@ class StackBelief:
         new /= total
         keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
         flat = self.belief.reshape(-1)
-        flat[support[~keep]] = 0.0
-        self.support = support[keep]
-        self.mass = new[keep] / new[keep].sum()
+        if not keep.all():
+            flat[support[~keep]] = 0.0
+            self.support = support[keep]
+            new = new[keep]
+        new /= new.sum()
+        self.mass = new
         flat[self.support] = self.mass
         self._marginal = None
 

@@ -1,0 +1,58 @@
+"""The support-only likelihood of a stack belief equals the whole-plane one bit for bit."""
+
+import numpy as np
+import pytest
+
+from touch_localizer.mapping.synthetic import stepped_block
+from touch_localizer.methods import make_method
+
+
+@pytest.fixture(scope="module")
+def belief():
+    m = stepped_block(resolution=4e-4)
+    method = make_method(
+        "infogain", m, belief="probabilistic", n_d=5, yaw_min=-0.35, yaw_max=0.35, yaw_bins=5
+    )
+    return method.hyp
+
+
+def _outcomes(b):
+    """Every outcome class, the off-canvas one (the plane's bits flip) included."""
+    return sorted(set(np.unique(b.table.outcome_of[0]).tolist()))
+
+
+def test_support_likelihood_is_dense_likelihood_at_the_support(belief):
+    b = belief
+    rng = np.random.default_rng(7)
+    Y, H, W = b.stack.labels.shape
+    b.start(int(b.stack.labels.reshape(-1)[np.argmax(b.stack.prior.reshape(-1))]))
+    full = b.support
+    supports = (
+        full,
+        full[(full // (H * W)) % 3 == 0],  # whole bins without support are skipped
+        np.sort(rng.choice(full, full.size // 10, replace=False)),
+    )
+    for support in supports:
+        b.support = support
+        # displacements small, large, and off the canvas (every hypothesis reads outside)
+        for disp in (rng.normal(0, 8, 2), rng.normal(0, 40, 2), np.array([H + 5.0, -W - 5.0])):
+            for outcome in _outcomes(b):
+                fast = b.support_likelihood(disp, outcome)
+                dense = b.dense_likelihood(disp, outcome).reshape(-1)[support]
+                assert fast is not None and fast.shape == support.shape
+                assert np.array_equal(fast, dense), (disp, outcome)
+    assert len(np.unique(supports[1] // (H * W))) < Y
+
+
+def test_update_takes_the_support_path_with_a_large_support(belief, monkeypatch):
+    b = belief
+    b.start(int(b.stack.labels.reshape(-1)[np.argmax(b.stack.prior.reshape(-1))]))
+    assert b.support.size * 40 > b.belief.size
+
+    def refuse(*a, **k):
+        raise AssertionError("the whole-plane likelihood ran")
+
+    monkeypatch.setattr(b, "dense_likelihood", refuse)
+    b.update(np.array([6.0, -3.0]), _outcomes(b)[1])
+    assert np.isclose(b.mass.sum(), 1.0)
+    assert np.array_equal(b.belief.reshape(-1)[b.support], b.mass)
