@@ -169,7 +169,11 @@ def _run_ray(plan, jobs, workers, address, progress) -> list:
     started = not ray.is_initialized()
     if started:
         if address is None:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            # "local": a new instance, even when this machine runs a cluster (ray start),
+            # which a bare ray.init() would join
+            ray.init(
+                address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False
+            )
         else:
             ray.init(address=address, log_to_driver=False)
     try:
