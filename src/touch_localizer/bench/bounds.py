@@ -24,10 +24,14 @@ equal as their caps allow), and the convexity of the computed g is checked, so t
 is exact for the relaxed problem; the bound is 1 + sum_f (A_f / N) T(A_f). No search,
 ours or anyone's, can need fewer touches on average.
 
-Arrays in, numbers out: labels (H, W) int (the felt map, EDGE cells included), cells only.
+Arrays in, numbers out: labels (H, W) int (the felt map, EDGE cells included), cells only;
+:func:`information_bound` and :func:`tree_bound` take a region map (``touch-bench`` and
+``touch-map info`` print both).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -100,3 +104,24 @@ def decision_tree_bound(labels: np.ndarray, goal_label: int, outside_label: int)
     T = cost_to_go(max(area[v] for v in others if v in area), G, caps)
     N = labels.size
     return 1.0 + sum(area[v] / N * T[area[v]] for v in others if v in area)
+
+
+def information_bound(region_map) -> float:
+    """log(hypotheses / goal cells) / log(distinct touch outcomes), touches (paper's limit).
+
+    Hypotheses are the grid's cells (the first touch lands anywhere on it); goal cells and
+    outcomes are those of the felt map.
+    """
+    felt = region_map.felt()
+    h, w = felt.shape
+    goal = int(felt.goal_mask().sum())
+    k = felt.n_outcomes()
+    return math.log(h * w / goal) / math.log(k) if k > 1 else float("inf")
+
+
+def tree_bound(region_map) -> float:
+    """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
+    unlike :func:`information_bound`, it knows that one touch lands in the goal for at
+    most G hypotheses and reads label k for at most label k's area."""
+    felt = region_map.felt()
+    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)

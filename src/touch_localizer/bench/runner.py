@@ -7,13 +7,13 @@ randomness from ``[S, k, 1]`` and ``[S, k, 2]``.
 
 from __future__ import annotations
 
-import math
 import platform
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from touch_localizer.bench.bounds import information_bound, tree_bound  # noqa: F401 (re-export)
 from touch_localizer.bench.oracle import TouchOracle, perturbed_map
 from touch_localizer.core.region_map import RegionMap
 from touch_localizer.core.trials import draw_first_touch
@@ -183,29 +183,6 @@ def summarise(results: list) -> dict:
             for r in results
         ],
     }
-
-
-def information_bound(region_map: RegionMap) -> float:
-    """log(hypotheses / goal cells) / log(distinct touch outcomes), touches (paper's limit).
-
-    Hypotheses are the grid's cells (the first touch lands anywhere on it); goal cells and
-    outcomes are those of the felt map.
-    """
-    felt = region_map.felt()
-    h, w = felt.shape
-    goal = int(felt.goal_mask().sum())
-    k = felt.n_outcomes()
-    return math.log(h * w / goal) / math.log(k) if k > 1 else float("inf")
-
-
-def tree_bound(region_map: RegionMap) -> float:
-    """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
-    unlike :func:`information_bound`, it knows that one touch lands in the goal for at
-    most G hypotheses and reads label k for at most label k's area."""
-    from touch_localizer.bench.bounds import decision_tree_bound
-
-    felt = region_map.felt()
-    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
 
 
 def versions() -> dict:

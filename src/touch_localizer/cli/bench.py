@@ -13,12 +13,24 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
 import yaml
+from tqdm import tqdm
 
-from touch_localizer.methods import METHOD_NAMES, method_class
+from touch_localizer.bench.runner import (
+    OracleKnobs,
+    base_height_known_for,
+    information_bound,
+    run_trial,
+    summarise,
+    tree_bound,
+    versions,
+)
+from touch_localizer.core.region_map import load_map
+from touch_localizer.methods import METHOD_NAMES, make_method, method_class
 
 
 def parse_args(argv=None):
@@ -136,22 +148,6 @@ def main(argv=None) -> int:
 
 
 def _run(args) -> int:
-    import math
-
-    from tqdm import tqdm
-
-    from touch_localizer.bench.runner import (
-        OracleKnobs,
-        base_height_known_for,
-        information_bound,
-        run_trial,
-        summarise,
-        tree_bound,
-        versions,
-    )
-    from touch_localizer.core.region_map import load_map
-    from touch_localizer.methods import make_method
-
     rows = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not rows:
         raise ValueError("--methods is empty")
@@ -249,6 +245,7 @@ def _run(args) -> int:
         args.json.write_text(json.dumps(doc, indent=1))
         print(f"wrote {args.json}")
     if args.plots:
+        # the plots need matplotlib (heavy, about 0.5 s): loaded only with --plots
         from touch_localizer.bench.plots import plot_found_vs_touches, plot_search_evolution
 
         args.plots.mkdir(parents=True, exist_ok=True)

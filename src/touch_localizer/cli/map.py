@@ -20,6 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from touch_localizer.bench.bounds import information_bound, tree_bound
+from touch_localizer.core.felt_map import EDGE
+from touch_localizer.core.region_map import MapError, load_map, save_map
+from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
+from touch_localizer.mapping.synthetic import BUILDERS
+
 
 def _floats(n):
     def parse(text):
@@ -138,8 +144,6 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from touch_localizer.core.region_map import MapError
-
     try:
         return {"build": cmd_build, "info": cmd_info, "render": cmd_render, "synth": cmd_synth}[
             args.cmd
@@ -150,9 +154,6 @@ def main(argv=None) -> int:
 
 
 def cmd_build(args) -> int:
-    from touch_localizer.core.region_map import save_map
-    from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
-
     if not args.mesh.is_file():
         raise ValueError(f"{args.mesh}: no such mesh file")
     mesh = load_mesh(args.mesh, args.units)
@@ -194,16 +195,11 @@ def cmd_build(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from touch_localizer.core.region_map import load_map
-
     print(summary(load_map(args.map)))
     return 0
 
 
 def summary(m) -> str:
-    from touch_localizer.bench.runner import information_bound, tree_bound
-    from touch_localizer.core.felt_map import EDGE
-
     felt = m.felt()
     h, w = m.shape
     cell = m.resolution**2
@@ -241,12 +237,11 @@ def summary(m) -> str:
 
 
 def cmd_render(args) -> int:
+    # matplotlib is heavy (about 0.5 s): loaded only for this subcommand
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from touch_localizer.core.region_map import load_map
 
     m = load_map(args.map)
     ext = np.array(m.extent()) * 1e3
@@ -280,9 +275,6 @@ def cmd_render(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from touch_localizer.core.region_map import save_map
-    from touch_localizer.mapping.synthetic import BUILDERS
-
     if args.name not in BUILDERS:
         raise ValueError(f"unknown analytic map {args.name!r}; valid: {', '.join(BUILDERS)}")
     kw = {} if args.resolution is None else {"resolution": args.resolution}

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from touch_localizer.core.region_map import MapError
+from touch_localizer.core.map_error import MapError
 
 #: Label of a felt height that matches no region (the tip on an edge between faces).
 EDGE = -1
@@ -226,7 +226,12 @@ def felt_heights(
 def classify_heights(
     heights: np.ndarray, region_heights: np.ndarray, tolerance: float
 ) -> np.ndarray:
-    """Label of the nearest region height for every height, :data:`EDGE` beyond tolerance."""
+    """Label of the nearest region height for every height, :data:`EDGE` beyond tolerance.
+
+    The one height classifier: the felt map's labels, a touch's label (``FeltMap.classify``)
+    and the infogain outcome classes (``methods.infogain.outcomes``) all use it. With equal
+    distances to two levels the lower level wins.
+    """
     rh = np.asarray(region_heights, dtype=float)
     order = np.argsort(rh)
     srt = rh[order]
@@ -237,3 +242,10 @@ def classify_heights(
     lab = order[nearest].astype(np.int64)
     lab[np.abs(h - srt[nearest]) > tolerance] = EDGE
     return lab
+
+
+def rises_agree(predicted, measured, tolerance: float) -> np.ndarray:
+    """Whether predicted height differences match a measured one (the unknown base height
+    test of Algorithm 2, paper Sec. 3.2): ``|predicted - measured| <= tolerance``, elementwise.
+    """
+    return np.abs(np.asarray(predicted) - measured) <= tolerance

@@ -14,11 +14,20 @@ CENTRE of cell ``[0, 0]``; heights are along the map normal (pointing out of the
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import yaml
+
+from touch_localizer.core.felt_map import FeltMap
+
+try:  # the ament index (plain file access, no ROS runtime) exists only in a ROS install
+    from ament_index_python.packages import get_package_share_directory
+except ImportError:
+    get_package_share_directory = None
+from touch_localizer.core.map_error import MapError as MapError  # re-exported: the map format
 
 FORMAT = "touch_map/1"
 
@@ -38,10 +47,6 @@ _REQUIRED_KEYS = (
     "outside",
 )
 _OPTIONAL_KEYS = ("description", "source", "goal_grown_by")
-
-
-class MapError(ValueError):
-    """A map file or map object is malformed; the message names the file and the problem."""
 
 
 @dataclass(eq=False)
@@ -77,7 +82,7 @@ class RegionMap:
     description: str = ""
     source: str = ""
     goal_grown_by: float = 0.0
-    _felt: object = field(default=None, init=False, repr=False)
+    _felt: FeltMap | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         self.labels = np.asarray(self.labels)
@@ -163,13 +168,11 @@ class RegionMap:
         ij = np.argwhere(self.labels == self.goal_label)
         return self.xy_of_cells(ij).mean(axis=0)
 
-    def felt(self):
+    def felt(self) -> FeltMap:
         """The :class:`~touch_localizer.core.felt_map.FeltMap` for this map's tip radius
 
         Cached: built once per map."""
         if self._felt is None:
-            from touch_localizer.core.felt_map import FeltMap
-
             self._felt = FeltMap.from_region_map(self)
         return self._felt
 
@@ -256,14 +259,12 @@ def _data_dir(sub: str, env: str) -> Path:
     repo = Path(__file__).resolve().parents[3]
     if (repo / sub).is_dir() and (repo / "src" / "touch_localizer").is_dir():
         return repo / sub
-    try:  # an ament install; the lookup is plain file access, no ROS runtime needed
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("touch_localization")) / sub
-    except Exception:  # noqa: BLE001 - not found or ament_index absent: fall back
-        import sys
-
-        return Path(sys.prefix) / "share" / "touch_localization" / sub
+    if get_package_share_directory is not None:  # an ament install
+        try:
+            return Path(get_package_share_directory("touch_localization")) / sub
+        except Exception:  # noqa: BLE001 - package not found in the ament index: fall back
+            pass
+    return Path(sys.prefix) / "share" / "touch_localization" / sub
 
 
 def resolve_map_path(name_or_path) -> Path:

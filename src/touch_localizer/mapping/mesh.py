@@ -22,6 +22,7 @@ UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "in": 0.0254}
 
 
 def load_mesh(path, units: str = "m"):
+    # trimesh is heavy (about 0.3 s) and only ``touch-map build`` reads meshes
     import trimesh
 
     if units not in UNITS:

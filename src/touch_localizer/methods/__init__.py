@@ -28,6 +28,7 @@ spiral                 ``pitch`` and ``step`` (goal width / sqrt 2), ``sweep`` (
 from __future__ import annotations
 
 import importlib
+import inspect
 
 from touch_localizer.methods.base import (
     SWEEP,
@@ -37,6 +38,7 @@ from touch_localizer.methods.base import (
     TouchRecord,
     TouchRequest,
 )
+from touch_localizer.methods.infogain.method import yaw_variant
 
 REGISTRY = {
     "alg1": "touch_localizer.methods.alg1:Alg1",
@@ -66,11 +68,7 @@ def make_method(name: str, region_map, **params) -> Method:
     Unknown names and parameters, and impossible values, raise ValueError naming the valid
     choices.
     """
-    from touch_localizer.methods.infogain.method import (
-        yaw_variant,  # alg1/probabilistic with an unknown yaw
-    )
-
-    name, params = yaw_variant(name, params)
+    name, params = yaw_variant(name, params)  # alg1/probabilistic with an unknown yaw
     cls = method_class(name)
     try:
         return cls(region_map, **params)
@@ -84,8 +82,6 @@ def make_method(name: str, region_map, **params) -> Method:
 
 
 def _params_of(cls) -> set:
-    import inspect
-
     names = set()
     for c in cls.__mro__:
         if c is object:

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.core.felt_map import EDGE
+from touch_localizer.core.felt_map import EDGE, rises_agree
 from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
 from touch_localizer.methods.candidate_set import CandidateSet
 
@@ -83,7 +83,7 @@ class Alg2(CandidateSetMethod):
         else:
             c = self.candidates
             diff = c.predict_heights(shift) - c.own_heights()
-            c.keep_members(np.abs(diff - (z - self.z0)) <= self.map.height_tolerance)
+            c.keep_members(rises_agree(diff, z - self.z0, self.map.height_tolerance))
         if len(self.candidates) == 0:
             self._finish("inconsistent")
             return EDGE

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.core.grid_index import cells_of_flat
+
 #: Below this many cells the set is kept as index arrays instead of a dense mask.
 SPARSE_BELOW = 1 << 14
 
@@ -111,8 +113,7 @@ class CandidateSet:
 
     def cells(self) -> np.ndarray:
         """(N, 2) int [row, col] of the member cells."""
-        idx = self.flat_indices()
-        return np.stack([idx // self._w, idx % self._w], axis=1)
+        return cells_of_flat(self.flat_indices(), (self._h, self._w))
 
     def mask(self) -> np.ndarray:
         """(H, W) bool grid of the members."""

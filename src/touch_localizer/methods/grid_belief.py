@@ -1,6 +1,6 @@
 """A probability grid over first-touch cells: the probabilistic registration's P (paper, Sec. 3.3).
 
-Reusable by other methods (e.g. information-gain touch selection): :func:`length_bins`,
+Reusable by other methods (e.g. information-gain touch selection):
 :meth:`Belief.likelihood`, :meth:`Belief.observe`, :meth:`Belief.mode_cell`,
 :meth:`Belief.mass_area`, :attr:`Belief.p`.
 
@@ -34,20 +34,6 @@ def _ring_sum(a: np.ndarray, outer, inner) -> float:
 
 #: Relative probability below which a cell is frozen (see module docstring).
 FROZEN = 1e-12
-
-
-def length_bins(mu: float, sigma: float, n: int, span: float = 2.45):
-    """N_d displacement lengths over [mu - span*sigma, mu + span*sigma] and their weights.
-
-    ``span = 2.45``: the Gaussian is at 5 % of its peak at the interval ends (paper, Sec. 3.3).
-    Lengths below 0 are dropped. Returns ((K,) lengths m, (K,) weights summing to 1), K <= n.
-    """
-    if n == 1 or sigma <= 0:
-        return np.array([mu]), np.array([1.0])
-    lengths = np.linspace(mu - span * sigma, mu + span * sigma, n)
-    lengths = lengths[lengths >= 0]
-    w = np.exp(-0.5 * ((lengths - mu) / sigma) ** 2)
-    return lengths, w / w.sum()
 
 
 class Belief:

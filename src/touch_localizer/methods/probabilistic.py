@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.methods.base import Method, TouchRequest
-from touch_localizer.methods.grid_belief import Belief, length_bins
+from touch_localizer.methods.grid_belief import Belief
+from touch_localizer.methods.length_bins import length_bins
 
 
 class Probabilistic(Method):

@@ -24,6 +24,8 @@ import numpy as np
 import scipy.fft as sfft
 from scipy import ndimage
 
+from touch_localizer.core.grid_index import bins_of_flat, plane_index_of_flat, unflatten
+
 
 def _block_mean(a: np.ndarray, f: int) -> np.ndarray:
     """(..., H, W) -> (..., H/f, W/f) block means (H, W multiples of f)."""
@@ -70,7 +72,7 @@ class OutcomeScreen:
             np.complex64
         )
         # coarse cell index of every fine cell of the (unpadded) grid
-        rr, cc = np.divmod(np.arange(H * W), W)
+        rr, cc = unflatten(np.arange(H * W), (H, W))
         self._coarse_of_cell = (rr // f) * self.Wc + (cc // f)
         self._shape = (Y, H, W)
 
@@ -84,7 +86,7 @@ class OutcomeScreen:
         """
         Y, H, W = self._shape
         Hc, Wc = self.Hc, self.Wc
-        y, rem = np.divmod(flat, H * W)
+        y, rem = bins_of_flat(flat, self._shape), plane_index_of_flat(flat, self._shape)
         ys = np.flatnonzero(np.bincount(y, minlength=Y) > 0)
         fc = self.labels.reshape(-1)[flat].astype(np.int64)
         HWc = Hc * Wc

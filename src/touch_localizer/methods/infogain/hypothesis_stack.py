@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from touch_localizer.core.region_map import RegionMap
+
 
 def _rot(theta: float) -> np.ndarray:
     c, s = np.cos(theta), np.sin(theta)
@@ -350,8 +352,6 @@ def yawed_map(region_map, yaw: float, pivot_xy: np.ndarray | None = None, pad: f
     of the bare labels; the grid grows by ``pad`` m per side (default: enough to hold the
     rotated grid) so no part of the object is cut off. For oracles and tests: the truth
     of a yawed trial (the first touch: :func:`yaw_point` of the object-frame draw)."""
-    from touch_localizer.core.region_map import RegionMap
-
     m = region_map
     g = m.goal_centroid() if pivot_xy is None else np.asarray(pivot_xy, float)
     H, W = m.shape

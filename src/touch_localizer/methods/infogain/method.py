@@ -30,7 +30,8 @@ from collections import OrderedDict
 import numpy as np
 
 import touch_localizer.methods.infogain.stopping as ds
-from touch_localizer.core.felt_map import EDGE
+from touch_localizer.core.felt_map import EDGE, rises_agree
+from touch_localizer.core.grid_index import bins_of_flat, cells_of_flat
 from touch_localizer.methods.base import Method, TouchRequest
 from touch_localizer.methods.infogain.hypothesis_stack import build_stack, with_scales
 from touch_localizer.methods.infogain.outcomes import outcome_table
@@ -241,7 +242,7 @@ class InfoGain(Method):
             k = self.table.classify(outcome.height, self._h0, z, self.map.height_tolerance)
             dz = float(outcome.height) - self._h0
             goal_faces = np.append(
-                np.abs(z[self.map.goal_label] - z - dz) <= 2 * self.map.height_tolerance, False
+                rises_agree(z[self.map.goal_label] - z, dz, 2 * self.map.height_tolerance), False
             )
             if goal_faces.any() and k == self.table.outcome_of[0, self.stack.edge_label]:
                 # the reading is exactly what the hole gives for some face and no face pair:
@@ -300,9 +301,8 @@ class InfoGain(Method):
         if not keep.any():
             return np.asarray(fallback, float)
         flat = self.hyp.support[keep]
-        HW, W = st.shape[1] * st.shape[2], st.shape[2]
-        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
-        moves = (st.goal_rc - rc) / st.bin_scale[flat // HW][:, None]
+        rc = cells_of_flat(flat, st.shape).astype(float)
+        moves = (st.goal_rc - rc) / st.bin_scale[bins_of_flat(flat, st.shape)][:, None]
         # the stack pivots on the goal target cell; the hole is the goal's centroid
         return st.cells_to_disp(np.average(moves, axis=0, weights=self.hyp.mass[keep])) + (
             self.map.goal_centroid() - st.goal_xy

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from touch_localizer.core.felt_map import EDGE, classify_heights
+
 
 @dataclass(frozen=True)
 class OutcomeTable:
@@ -53,18 +55,16 @@ class OutcomeTable:
             return None
         edge = self.outcome_of.shape[1] - 1  # the EDGE label's class (a height between regions)
         if self.base_height_known:
-            err = np.abs(region_heights - height)
-            j = int(np.argmin(err))
-            return (
-                int(self.outcome_of[0, j]) if err[j] <= tolerance else int(self.outcome_of[0, edge])
-            )
+            j = int(classify_heights(np.array([height]), region_heights, tolerance)[0])
+            return int(self.outcome_of[0, edge if j == EDGE else j])
         if first_height is None:
             return None
-        dz = height - first_height
-        err = np.abs(self.class_dz - dz)
-        err[~np.isfinite(err)] = np.inf
-        k = int(np.argmin(err))
-        return k if err[k] <= 2 * tolerance else int(self.outcome_of[0, edge])
+        # the face-pair classes are the finite leading entries of class_dz (sorted)
+        n = int(np.count_nonzero(np.isfinite(self.class_dz)))
+        k = int(
+            classify_heights(np.array([height - first_height]), self.class_dz[:n], 2 * tolerance)[0]
+        )
+        return int(self.outcome_of[0, edge]) if k == EDGE else k
 
 
 def outcome_table(

@@ -24,8 +24,15 @@ import numpy as np
 import touch_localizer.methods.infogain.candidates as tc
 import touch_localizer.methods.infogain.scoring as ei
 import touch_localizer.methods.infogain.stopping as ds
+from touch_localizer.core.grid_index import (
+    bins_of_flat,
+    cells_of_flat,
+    plane_index_of_flat,
+    unflatten,
+)
 from touch_localizer.methods.infogain.scoring import touched_labels
 from touch_localizer.methods.infogain.stack_belief import StackBelief, displacement_scales
+from touch_localizer.methods.length_bins import SPAN
 
 
 def planner_statics(belief: StackBelief, tolerance: float | None, screen_cells: int) -> dict:
@@ -95,7 +102,7 @@ class InfoGainPlanner:
         self.log_goal_cells = statics["log_goal_cells"]
         self.screen = statics["screen"]
         if belief.probabilistic and plan_scales > 1:
-            sig = (belief.scales[-1] - 1.0) / 2.45
+            sig = (belief.scales[-1] - 1.0) / SPAN
             self.plan_s, self.plan_w = displacement_scales(plan_scales, sig)
         else:
             self.plan_s, self.plan_w = np.ones(1), np.ones(1)
@@ -121,12 +128,13 @@ class InfoGainPlanner:
         st = self.b.stack
         g = st.goal_rc
         out = [self.b.estimate_move()[None]]  # the paper's move p_g - p_e
-        W = st.shape[2]
-        rc = np.stack(np.divmod(sample.flat % (st.shape[1] * W), W), axis=1).astype(float)
-        s_of = st.bin_scale[sample.flat // (st.shape[1] * W)][:, None]
+        rc = cells_of_flat(sample.flat, st.shape).astype(float)
+        s_of = st.bin_scale[bins_of_flat(sample.flat, st.shape)][:, None]
         # goal moves of the most likely hypotheses, then of random ones
         order = np.argsort(sample.neg_log_p, kind="stable")
-        uniq = order[np.unique(sample.flat[order] % (st.shape[1] * W), return_index=True)[1]]
+        uniq = order[
+            np.unique(plane_index_of_flat(sample.flat[order], st.shape), return_index=True)[1]
+        ]
         likely = uniq[np.argsort(sample.neg_log_p[uniq], kind="stable")[: self.n_goal_moves // 2]]
         rand = self.rng.choice(len(rc), size=min(len(rc), self.n_goal_moves // 2), replace=False)
         out.append(tc.goal_moves(g, rc[likely]) / s_of[likely])
@@ -179,7 +187,7 @@ class InfoGainPlanner:
         block = None
         if self.block_cells:
             W = st.shape[2]
-            r, c = np.divmod(sample.flat % (st.shape[1] * W), W)
+            _, r, c = unflatten(sample.flat, st.shape)
             bs = self.block_cells
             block = (r // bs) * (W // bs + 1) + c // bs
         return ei.score_candidates(
@@ -200,16 +208,14 @@ class InfoGainPlanner:
         if ei.belief_entropy(self.b.marginal()) - self.log_goal_cells > np.log(self.cover_when):
             return None
         st = self.b.stack
-        HW = st.shape[1] * st.shape[2]
-        W = st.shape[2]
         uniq = np.unique(sample.flat)
         tests = (
             uniq
             if uniq.size <= self.n_cover_tests
             else self.rng.choice(uniq, self.n_cover_tests, replace=False)
         )
-        rc = np.stack(np.divmod(tests % HW, W), axis=1).astype(float)
-        moves = np.rint((st.goal_rc - rc) / st.bin_scale[tests // HW][:, None])
+        rc = cells_of_flat(tests, st.shape).astype(float)
+        moves = np.rint((st.goal_rc - rc) / st.bin_scale[bins_of_flat(tests, st.shape)][:, None])
         return touched_labels(self.target, 0, sample.flat, moves, st.bin_scale).astype(np.float64)
 
     def two_step_cost(
@@ -230,8 +236,6 @@ class InfoGainPlanner:
             st.bin_scale,
         )
         w = sample.weight
-        HW = st.shape[1] * st.shape[2]
-        W = st.shape[2]
         out = np.zeros(len(first))
         for t in range(len(first)):  # a few candidates x a few outcomes
             p = L[t] @ w
@@ -247,9 +251,10 @@ class InfoGainPlanner:
                     face=sample.face[keep],
                 )
                 likely = np.argsort(sub.neg_log_p, kind="stable")[:8]
-                rc = np.stack(np.divmod(sub.flat[likely] % HW, W), axis=1).astype(float)
+                rc = cells_of_flat(sub.flat[likely], st.shape).astype(float)
                 moves = (
-                    tc.goal_moves(st.goal_rc, rc) / st.bin_scale[sub.flat[likely] // HW][:, None]
+                    tc.goal_moves(st.goal_rc, rc)
+                    / st.bin_scale[bins_of_flat(sub.flat[likely], st.shape)][:, None]
                 )
                 sub_cover = None if self._cover is None else self._cover[:, keep]
                 sc = self.score(sub, np.concatenate([pool, np.rint(moves)]), sub_cover)

@@ -35,6 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from touch_localizer.core.grid_index import unflatten
+
 
 @dataclass(frozen=True)
 class HypothesisSample:
@@ -118,8 +120,7 @@ def touched_labels(
     Returns (..., N) labels; a point off the grid reads ``outside_label``.
     """
     Y, H, W = labels.shape
-    y, rem = np.divmod(flat, H * W)
-    r0, c0 = np.divmod(rem, W)
+    y, r0, c0 = unflatten(flat, (Y, H, W))
     if bin_scale is None or np.all(bin_scale == 1.0):
         dr = np.rint(disp_cells[..., 0]).astype(np.int64)[..., None]
         dc = np.rint(disp_cells[..., 1]).astype(np.int64)[..., None]

@@ -19,27 +19,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.core.felt_map import rises_agree
+from touch_localizer.core.grid_index import bins_of_flat, cells_of_flat, unflatten
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.scoring import touched_labels
+from touch_localizer.methods.length_bins import length_bins
 
 
 def displacement_scales(n_d: int, sigma_rel: float) -> tuple[np.ndarray, np.ndarray]:
-    """(scales, weights): N_d relative displacement lengths and their Gaussian weights.
+    """(scales, weights): N_d relative displacement lengths and their Gaussian weights
+    (:func:`~touch_localizer.methods.length_bins.length_bins` about 1).
 
-    sigma_rel is the standard deviation of the length as a fraction of |d|; the bins span
-    +-2.45 sigma_rel (the Gaussian is at about 5 % of its peak at the ends, as in the paper).
-    n_d = 1 or sigma_rel = 0 gives the deterministic model (one scale, 1).
+    sigma_rel is the standard deviation of the length as a fraction of |d|; n_d = 1 or
+    sigma_rel = 0 gives the deterministic model (one scale, 1).
     """
     if int(n_d) < 1:
         raise ValueError(f"n_d must be >= 1, got {n_d}")
     if not np.isfinite(sigma_rel) or sigma_rel < 0:
         raise ValueError(f"sigma_rel must be >= 0, got {sigma_rel}")
-    if n_d == 1 or sigma_rel == 0:
-        return np.ones(1), np.ones(1)
-    s = 1.0 + np.linspace(-2.45, 2.45, int(n_d)) * sigma_rel
-    w = np.exp(-0.5 * ((s - 1.0) / sigma_rel) ** 2)
-    return s, w / w.sum()
+    return length_bins(1.0, sigma_rel, int(n_d))
 
 
 class StackBelief:
@@ -174,7 +173,7 @@ class StackBelief:
         disp = np.asarray(disp_cells, float)[None, :] * self.scales[:, None]
         touched = touched_labels(st.heights, st.outside_height, flat, disp, st.bin_scale)  # (S, N)
         here = st.heights.reshape(-1)[flat]
-        return self.scale_weights @ (np.abs(touched - here[None, :] - dz) <= tolerance)
+        return self.scale_weights @ rises_agree(touched - here[None, :], dz, tolerance)
 
     def update(
         self,
@@ -239,7 +238,7 @@ class StackBelief:
         W = marg.shape[1]
         if self.probabilistic:
             k = int(np.argmax(marg))
-            return np.array(divmod(k, W), float)
+            return np.array(unflatten(k, marg.shape), float)
         rows, cols = marg.sum(axis=1), marg.sum(axis=0)
         tot = rows.sum()
         cr, cc = rows @ np.arange(marg.shape[0]) / tot, cols @ np.arange(W) / tot
@@ -278,14 +277,13 @@ class StackBelief:
         g = self.stack.goal_rc
         if not self.probabilistic:
             return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
-        HW = self.belief.shape[1] * self.belief.shape[2]
-        W = self.belief.shape[2]
         n = min(self.support.size, 4096)
         top = np.argpartition(-self.mass, n - 1)[:n] if n < self.support.size else np.arange(n)
         flat = self.support[top]
         m = self.mass[top]
-        rc = np.stack(np.divmod(flat % HW, W), axis=1).astype(float)
-        moves = (g - rc) / self.stack.bin_scale[flat // HW][:, None]
+        shape = self.belief.shape
+        rc = cells_of_flat(flat, shape).astype(float)
+        moves = (g - rc) / self.stack.bin_scale[bins_of_flat(flat, shape)][:, None]
         ok = np.ones(n, bool)
         if tried is not None and len(tried) and tried_radius > 0:
             d2 = ((moves[:, None, :] - np.asarray(tried, float)[None]) ** 2).sum(-1)

@@ -20,7 +20,9 @@ planner can never stop while an unsampled survivor disagrees.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
+from touch_localizer.core.grid_index import unflatten
 from touch_localizer.methods.infogain.scoring import touched_labels
 
 
@@ -118,12 +120,10 @@ def survivors_disagreement(belief: np.ndarray, resolution: float, epsilon: float
         keep = order[: int(np.searchsorted(cum, 1.0 - epsilon) + 1)]
     else:
         keep = np.flatnonzero(flat > 0)
-    r, c = np.divmod(keep, marg.shape[1])
+    r, c = unflatten(keep, marg.shape)
     pts = np.stack([r, c], axis=1).astype(float)
     # the diameter of a point set is attained on its convex hull; the hull is small
     if len(pts) > 3:
-        from scipy.spatial import ConvexHull, QhullError
-
         try:
             pts = pts[ConvexHull(pts).vertices]
         except QhullError:  # collinear: the extremes along each axis suffice
