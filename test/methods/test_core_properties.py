@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from touch_localizer.bench.oracle import TouchOracle
@@ -31,6 +31,10 @@ def _map(seed, tip):
     tip=st.sampled_from([0.0, 1.5]),
     name=st.sampled_from(["alg1", "alg2"]),
 )
+# alg2 once declared found from a rim reading that its mean base estimate put within the
+# tolerance of the (highest) goal face, while the tip was not in the felt goal
+@example(seed=4332, trial=580, tip=1.5, name="alg2")
+@example(seed=209, trial=3334, tip=1.5, name="alg2")
 def test_noise_free_truth_never_eliminated_and_set_never_grows(seed, trial, tip, name):
     m = _map(seed, tip)
     rng = np.random.default_rng(trial)

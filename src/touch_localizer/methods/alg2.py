@@ -16,10 +16,12 @@ hole; ``explore="random"`` draws it uniformly over the grid (the paper's literal
 about 1 touch more on the audio socket). (Algorithm 1's centroid rule is no use here: before
 the base is known, a touch that p_e's hypothesis explains need not shrink the set.) Phase B:
 Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
-exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
-(the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
-with the resolved base reads as the goal. Noise-free the truth is never removed, and a touch
-that is not the goal removes p_e, so the set shrinks strictly in phase B.
+exact height-difference test. A touch is the goal when every hypothesis says so or when p_e
+(the hypothesis it was aimed from, which predicts the goal) survives it; never from its
+height with the resolved base alone (that base is a mean over survivors, off by up to the
+tolerance, so a tip on the goal's rounded rim could read as the goal). Noise-free the truth
+is never removed, and a touch that is not the goal removes p_e, so the set shrinks strictly
+in phase B.
 """
 
 from __future__ import annotations
@@ -102,7 +104,12 @@ class Alg2(CandidateSetMethod):
             and self.candidates.contains(p_e)
             and self.felt.labels_at_cells(p_e + shift) == goal
         )
-        if np.all(here == goal) or aimed_hit or lab == goal:
+        # Found is decided by registration, never by the height alone: the base estimate
+        # (the survivors' mean offset) can be off by up to the tolerance, so a reading on a
+        # tip-rounded rim can classify as the goal while the tip is not in the felt goal
+        # (the oracle's and the robot's "in the hole"). Every survivor predicting the goal,
+        # or p_e surviving its own goal touch, is exact.
+        if np.all(here == goal) or aimed_hit:
             if self.base is None:
                 self.base = float(np.mean(offsets))
             cells = self.candidates.cells()
@@ -114,7 +121,8 @@ class Alg2(CandidateSetMethod):
                 ),
             )
             return goal
-        return lab
+        # a goal reading that the survivors do not all explain is not the goal
+        return _common(here) if lab == goal else lab
 
     # -------------------------------------------------------------- reporting
     def _estimate(self) -> np.ndarray:
