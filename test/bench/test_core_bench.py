@@ -7,7 +7,13 @@ import pytest
 
 import touch_localizer.cli.bench as bench_cli
 from touch_localizer.bench.oracle import TouchOracle
-from touch_localizer.bench.runner import OracleKnobs, information_bound, run_trial, tree_bound
+from touch_localizer.bench.runner import (
+    OracleKnobs,
+    information_bound,
+    run_trial,
+    summarise,
+    tree_bound,
+)
 from touch_localizer.core.region_map import load_map
 from touch_localizer.methods import TouchRequest
 
@@ -141,3 +147,14 @@ def test_sweep_stops_at_the_drop(socket):
     assert out.points[-1, 0] == pytest.approx(0.015 - 0.00125, abs=3e-4)  # felt hole edge
     assert o.path_length == pytest.approx(out.points[-1, 0], abs=1e-9)
     assert out.heights[-1] == pytest.approx(0.002)
+
+
+def test_success_is_the_touch_point_in_the_goal_component():
+    """touch-bench counts success by where the last touch truly is, and reports it."""
+    m = load_map("taskboard_connector")
+    results = [run_trial("spiral_registration", m, 2, k) for k in range(4)]
+    for r in results:
+        assert r.goal_distance is not None and r.goal_distance >= 0.0
+        assert r.success == (r.status == "found" and r.goal_distance == 0.0)
+    per_trial = summarise(results)["per_trial"]
+    assert [t["goal_distance"] for t in per_trial] == [round(r.goal_distance, 7) for r in results]

@@ -227,3 +227,33 @@ def test_shipped_taskboard_probe_matches_cad():
     shipped = load_map("taskboard_probe")
     assert shipped.shape == (400, 400) and shipped.tip_radius == 0.00425
     assert shipped.felt().goal_area() == pytest.approx(np.pi * 0.002**2, rel=0.05)
+
+
+def test_build_keeps_a_through_hole_apart_from_the_table_at_its_height():
+    """A 20 x 16 mm plate, 5 mm thick, on a table, with a 4 x 4 mm through hole: the hole's
+    bottom is the table. The goal is the part of the table face under the hole, a region of
+    its own at the table's height (it used to be merged with the whole table)."""
+    parts = [
+        _box(-20, 20, -20, 20, -3, 0),  # the table
+        _box(-10, -2, -8, 8, 0, 5),
+        _box(2, 10, -8, 8, 0, 5),
+        _box(-2, 2, -8, -2, 0, 5),
+        _box(-2, 2, 2, 8, 0, 5),
+    ]
+    mesh = trimesh.util.concatenate(parts)
+    mesh.apply_scale(1e-3)
+    m = build_map_from_mesh(
+        mesh,
+        insertion="-z",
+        resolution=2e-4,
+        goal_point=(0.0, 0.0, 0.0),
+        window=(-0.015, 0.015, -0.015, 0.015),
+        tip_radius=0.0005,
+    )
+    goal = m.labels == m.goal_label
+    table = m.region_heights == 0.0
+    assert table.sum() == 2 and m.region_heights[m.goal_label] == 0.0
+    xy = m.xy_of_cells(np.argwhere(goal))
+    assert np.abs(xy).max() <= 0.002 + 1e-9  # only the hole
+    f = m.felt()
+    assert f.goal_height_shared and not f.goal_unique and f.goal_mask().any()

@@ -34,13 +34,21 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 
-def cost_to_go(n_max: int, goal_cells: int, caps) -> np.ndarray:
+def cost_to_go(n_max: int, goal_cells: int, caps, goal_ends: bool = True) -> np.ndarray:
     """(n_max + 1,) T(n): least expected touches to end the search from n equally likely
     hypotheses, each touch covering <= goal_cells in the goal and <= caps[k] in outcome k
     (np.inf for an unbounded outcome). T[0] = 0. Raises ValueError if the relaxation's
-    g(n) = n T(n) is not convex (the water-filling would not be the minimum then)."""
+    g(n) = n T(n) is not convex (the water-filling would not be the minimum then).
+
+    ``goal_ends=False``: the goal's height is shared (the goal reads as one of the outcomes,
+    whose cap then includes the goal), so landing in the goal ends nothing; only a set of at
+    most goal_cells hypotheses can be ended, by one touch in the goal for all of them. Then
+    g jumps at goal_cells and is not convex; the parts are costed with the lower convex
+    envelope of g (below g, so the result stays a lower bound; the water-filling is exact
+    for it)."""
     if goal_cells < 1:
         raise ValueError(f"goal_cells must be >= 1, got {goal_cells}")
     caps = np.sort(np.asarray(caps, dtype=float))
@@ -54,17 +62,21 @@ def cost_to_go(n_max: int, goal_cells: int, caps) -> np.ndarray:
     g[: min(G, n_max) + 1] = np.arange(min(G, n_max) + 1)
     # g(n) needs g below n - G + 1 only (every part is at most n - G), so blocks of G
     # consecutive n are computed at once
+    part = g  # the cost of a part; goal_ends=False: g's lower convex envelope so far
     start = G + 1
     while start <= n_max:
-        n = np.arange(start, min(start + G, n_max + 1))
-        left = n - G  # hypotheses to share among the non-goal outcomes
+        # without a goal part the parts are at most ceil(n / 2) (>= 2 outcomes): a block up
+        # to 2 start - 2 needs g below start only
+        stop = start + G if goal_ends else max(start + 1, 2 * start - 1)
+        n = np.arange(start, min(stop, n_max + 1))
+        left = n - G if goal_ends else n  # hypotheses to share among the other outcomes
         k_left = np.full(n.shape, caps_i.size)
         cost = np.zeros(n.shape)
         done = np.zeros(n.shape, bool)
         for c in caps_i:  # outcomes in ascending cap: saturate, then share
             q = left // np.maximum(k_left, 1)
             sat = ~done & (c <= q)
-            cost[sat] += g[c] if c <= n_max else 0.0
+            cost[sat] += part[c] if c <= n_max else 0.0
             left = np.where(sat, left - c, left)
             k_left = np.where(sat, k_left - 1, k_left)
             share = ~done & ~sat
@@ -72,17 +84,33 @@ def cost_to_go(n_max: int, goal_cells: int, caps) -> np.ndarray:
             rem = left - q * k_left
             qi = np.minimum(q, n_max)
             q1 = np.minimum(q + 1, n_max)
-            cost[share] += ((k_left - rem) * g[qi] + rem * g[q1])[share]
+            cost[share] += ((k_left - rem) * part[qi] + rem * part[q1])[share]
             done |= share
         g[n] = n + cost
-        start += G
-    if n_max >= 2 and np.diff(g, 2).min() < -1e-6 * max(1.0, g[-1]):
+        start = int(n[-1]) + 1
+        if not goal_ends:
+            part = np.concatenate([_lower_envelope(g[:start]), g[start:]])
+    if goal_ends and n_max >= 2 and np.diff(g, 2).min() < -1e-6 * max(1.0, g[-1]):
         raise ValueError(
             "g(n) = n T(n) is not convex for these caps: the water-filling bound would not be exact"
         )
     T = np.zeros(n_max + 1)
     T[1:] = g[1:] / np.arange(1, n_max + 1)
     return T
+
+
+def _lower_envelope(y: np.ndarray) -> np.ndarray:
+    """The lower convex envelope of the points (i, y[i]), evaluated at every i."""
+    x = np.arange(y.size, dtype=float)
+    if y.size < 3:
+        return y.copy()
+    try:
+        v = ConvexHull(np.stack([x, y], axis=1)).vertices  # counter-clockwise
+    except QhullError:  # collinear: already convex
+        return y.copy()
+    v = np.roll(v, -int(np.argmin(v)))  # from the leftmost point, counter-clockwise:
+    lower = v[: int(np.argmax(v)) + 1]  # the lower chain runs to the rightmost
+    return np.interp(x, x[lower], y[lower])
 
 
 def decision_tree_bound(labels: np.ndarray, goal_label: int, outside_label: int) -> float:
@@ -106,6 +134,29 @@ def decision_tree_bound(labels: np.ndarray, goal_label: int, outside_label: int)
     return 1.0 + sum(area[v] / N * T[area[v]] for v in others if v in area)
 
 
+def shared_goal_tree_bound(labels: np.ndarray, goal: np.ndarray, outside_label: int) -> float:
+    """:func:`decision_tree_bound` when the goal's height class holds other cells: ``labels``
+    (H, W) the felt height classes, ``goal`` (H, W) bool the goal cells within their class.
+    A touch in the goal reads its class, so it ends the search only once at most G
+    hypotheses are left (``cost_to_go(goal_ends=False)``). Its convex relaxation can fall
+    below the bound for a goal of unique height, which holds too (a search that cannot tell
+    the goal by its height works when it can): the larger of the two is returned."""
+    labels = np.asarray(labels)
+    goal = np.asarray(goal, dtype=bool)
+    G = int(goal.sum())
+    if G == 0:
+        raise ValueError("the map has no goal cells")
+    vals, counts = np.unique(labels, return_counts=True)
+    area = dict(zip(vals.tolist(), counts.tolist(), strict=False))
+    outcomes = list(area) + ([] if outside_label in area else [int(outside_label)])
+    caps = [np.inf if v == outside_label else area[v] for v in outcomes]
+    T = cost_to_go(max(area.values()), G, caps, goal_ends=False)
+    shared = 1.0 + sum(a / labels.size * T[a] for a in area.values())
+    own = labels.astype(np.int64)
+    own[goal] = int(own.max()) + 1
+    return max(shared, decision_tree_bound(own, int(own.max()), outside_label))
+
+
 def information_bound(region_map) -> float:
     """log(hypotheses / goal cells) / log(distinct touch outcomes), touches (paper's limit).
 
@@ -122,6 +173,18 @@ def information_bound(region_map) -> float:
 def tree_bound(region_map) -> float:
     """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
     unlike :func:`information_bound`, it knows that one touch lands in the goal for at
-    most G hypotheses and reads label k for at most label k's area."""
+    most G hypotheses and reads label k for at most label k's area. A goal whose height
+    other cells share: :func:`shared_goal_tree_bound`."""
     felt = region_map.felt()
-    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
+    if not felt.goal_unique:
+        return shared_goal_tree_bound(felt.labels, felt.goal_mask(), felt.outside_label)
+    return decision_tree_bound(felt.labels, felt.goal_label, felt.outside_label)
+
+
+def unique_goal_tree_bound(region_map) -> float:
+    """:func:`tree_bound` as if the felt goal had a height of its own (to show what a shared
+    goal height costs)."""
+    felt = region_map.felt()
+    labels = felt.labels.astype(np.int64)
+    labels[felt.goal_mask()] = int(labels.max()) + 1
+    return decision_tree_bound(labels, int(labels.max()), felt.outside_label)

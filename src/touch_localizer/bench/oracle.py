@@ -25,7 +25,9 @@ from touch_localizer.methods.base import SWEEP, TouchOutcome, TouchRequest
 class TouchOracle:
     """Answers :class:`TouchRequest` s for one trial.
 
-    Attributes after each request: ``in_goal`` (the last touch truly entered the goal),
+    Attributes after each request: ``in_goal`` (the last touch truly entered the felt goal:
+    the component of the goal's height class at the goal, ``FeltMap.goal_mask``),
+    ``goal_distance`` (m from the last touch point to that component, 0 inside it),
     ``path_length`` (m of lateral motion so far: straight moves between touches, plus the
     swept path up to a drop), ``executed`` (list of (M, 2) true positions per request).
     """
@@ -61,6 +63,7 @@ class TouchOracle:
         self.base_offset = float(base_offset)
         self.sample_spacing = float(sample_spacing or 2 * true_map.resolution)
         self.in_goal = False
+        self.goal_distance = float("inf")
         self.path_length = 0.0
         self.executed: list[np.ndarray] = []
         self._here = self.p0.copy()
@@ -86,14 +89,13 @@ class TouchOracle:
         self.path_length += float(np.hypot(*(p - self._here)))
         self._here = p
         self.executed.append(p[None, :])
-        self.in_goal = bool(self.felt.labels_at_xy(p) == self.felt.goal_label)
+        self._landed(p)
         return TouchOutcome(height=float(self._heights(p)))
 
     def _sweep(self, request: TouchRequest) -> TouchOutcome:
         cmd = resample_path(request.points, self.sample_spacing)
         true = self.true_position(cmd)
-        labels = self.felt.labels_at_xy(true)
-        hit = np.flatnonzero(labels == self.felt.goal_label)
+        hit = np.flatnonzero(self.felt.goal_at_cells(self.map.cells_of_xy(true)))
         dropped = hit.size > 0
         n = int(hit[0]) + 1 if dropped else len(cmd)
         cmd, true = cmd[:n], true[:n]
@@ -102,8 +104,13 @@ class TouchOracle:
         self.path_length += float(np.sum(np.hypot(*np.diff(true, axis=0).T)))
         self._here = true[-1]
         self.executed.append(true)
-        self.in_goal = dropped
+        self._landed(true[-1])
         return TouchOutcome(height=float(hs[-1]), points=cmd, heights=hs, dropped=dropped)
+
+    def _landed(self, p) -> None:
+        """Where the last touch (or the sweep's last sample) truly is relative to the goal."""
+        self.goal_distance = float(self.felt.goal_distance_at_xy(p))
+        self.in_goal = self.goal_distance == 0.0
 
 
 def resample_path(points: np.ndarray, spacing: float) -> np.ndarray:

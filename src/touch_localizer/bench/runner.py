@@ -46,6 +46,7 @@ class TrialResult:
     propose_s: list = field(default_factory=list)
     p0: np.ndarray | None = None
     hole_error: float | None = None  # m: reported hole position vs the true one (found trials)
+    goal_distance: float | None = None  # m: the last touch point from the true felt goal
     masks: list | None = None  # per touch (H, W) candidate masks, when recorded
     executed: list | None = None  # per request (M, 2) true positions, map frame
 
@@ -123,7 +124,9 @@ def run_trial(
         hole_error = float(np.linalg.norm(method.estimate() - true_hole))
     return TrialResult(
         touches=method.touches,
-        success=bool(method.found and oracle.in_goal),
+        # success means the hole: the touch that ended the search is in the goal component
+        success=bool(method.found and oracle.goal_distance == 0.0),
+        goal_distance=oracle.goal_distance,
         status=method.status,
         path_length=oracle.path_length,
         update_s=times,
@@ -179,6 +182,7 @@ def summarise(results: list) -> dict:
                 "success": bool(r.success),
                 "path_length": round(float(r.path_length), 6),
                 "hole_error": None if r.hole_error is None else round(r.hole_error, 7),
+                "goal_distance": round(float(r.goal_distance), 7),
             }
             for r in results
         ],

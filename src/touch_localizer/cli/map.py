@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from touch_localizer.bench.bounds import information_bound, tree_bound
+from touch_localizer.bench.bounds import information_bound, tree_bound, unique_goal_tree_bound
 from touch_localizer.core.felt_map import EDGE
 from touch_localizer.core.region_map import MapError, load_map, save_map
 from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
@@ -213,11 +213,20 @@ def summary(m) -> str:
         "  label  region           height mm   bare mm^2   felt mm^2",
     ]
     bare = m.region_areas()
+    # felt area per region: the goal's felt cells, the rest of a height class to its lowest
+    # label (regions sharing a height are told apart by registration, not by the tip)
+    felt_cells = np.where(
+        felt.region_class == np.arange(m.n_regions),
+        [np.count_nonzero(felt.labels == k) for k in range(m.n_regions)],
+        0,
+    )
+    felt_cells[felt.goal_label] -= int(felt.goal_mask().sum())
+    felt_cells[m.goal_label] += int(felt.goal_mask().sum())
     for k in np.argsort(-m.region_heights):
         tags = (" goal" if k == m.goal_label else "") + (" outside" if k == m.outside_label else "")
         lines.append(
             f"  {k:5d}  {m.region_names[k]:<15s}  {m.region_heights[k] * 1e3:9.3f}  "
-            f"{bare[k] * 1e6:10.2f}  {(felt.labels == k).sum() * cell * 1e6:10.2f}{tags}"
+            f"{bare[k] * 1e6:10.2f}  {felt_cells[k] * cell * 1e6:10.2f}{tags}"
         )
     edge_mm2 = (felt.labels == EDGE).sum() * cell * 1e6
     lines.append(f"  edge (felt height matches no region): {edge_mm2:.2f} mm^2")
@@ -230,9 +239,18 @@ def summary(m) -> str:
     lines.append(
         f"  information bound: {information_bound(m):.2f} touches ({felt.n_outcomes()} outcomes)"
     )
-    lines.append(
-        f"  decision-tree bound: {tree_bound(m):.2f} touches (no noise-free search averages fewer)"
-    )
+    tb = tree_bound(m)
+    lines.append(f"  decision-tree bound: {tb:.2f} touches (no noise-free search averages fewer)")
+    if not felt.goal_unique:
+        own = unique_goal_tree_bound(m)
+        lines += [
+            f"  goal height not unique: {felt.label_name(felt.goal_label)} share it, so a "
+            "touch at that height is no proof of the hole;",
+            "    alg1, alg2 and probabilistic decide it by registration (infogain, random "
+            "and spiral refuse this map);",
+            f"    extra touches by the bounds: {tb - own:.2f} (decision-tree bound {tb:.2f} "
+            f"vs {own:.2f} were the goal's height unique)",
+        ]
     return "\n".join(line for line in lines if line)
 
 

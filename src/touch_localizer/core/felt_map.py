@@ -8,7 +8,15 @@ up to r, holes shrink by r and faces narrower than the tip vanish (maps/README.m
 
 Every felt height is classified into the region whose height is within the map's
 ``height_tolerance``; heights that match none (the tip resting on an edge) get the label
-:data:`EDGE`. The methods reason with these felt labels: a hypothesis is a cell p of the map
+:data:`EDGE`. Regions at the same height (a through hole's table and the table around the
+part, a bore floor level with a step) form one height class: a touch cannot tell them apart,
+so the felt labels are height classes, each named by its lowest region label (for maps whose
+heights are all distinct, the class is the region). The felt goal is the part of the goal's
+class at the goal region (:meth:`FeltMap.goal_mask`); when the class holds other
+cells too (``goal_unique`` False), reading the goal's height does not prove the hole and the
+methods decide by registration instead (docs/ARCHITECTURE.md, "Shared goal heights").
+
+The methods reason with these felt labels: a hypothesis is a cell p of the map
 (where the first touch landed, paper Sec. 3.1), and a touch displaced by d from the first
 touch is predicted to read ``felt.labels[p + d]``, or the outside region off the grid.
 """
@@ -16,14 +24,21 @@ touch is predicted to read ``felt.labels[p + d]``, or the outside region off the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
 
 from touch_localizer.core.map_error import MapError
 
+if TYPE_CHECKING:  # type hints only: region_map imports this module
+    from touch_localizer.core.region_map import RegionMap
+
 #: Label of a felt height that matches no region (the tip on an edge between faces).
 EDGE = -1
+
+#: Regions whose heights differ by at most this (m) share one height class.
+SAME_HEIGHT = 1e-9
 
 
 @dataclass(eq=False)
@@ -33,12 +48,17 @@ class FeltMap:
     Attributes:
         region_map: the bare map.
         heights: (H, W) m, felt height (lowest point of the tip) for a tip above each cell.
-        labels: (H, W) int16, region label of ``heights`` or :data:`EDGE`.
+        labels: (H, W) int16, height class of ``heights`` (its lowest region label) or
+            :data:`EDGE`.
+        region_class: (R,) int, the height class of every region.
+        goal: (H, W) bool, the felt goal: the cells of the goal's class at the goal region.
     """
 
-    region_map: object
+    region_map: RegionMap
     heights: np.ndarray
     labels: np.ndarray
+    region_class: np.ndarray
+    goal: np.ndarray
 
     @classmethod
     def from_region_map(cls, m) -> FeltMap:
@@ -48,14 +68,25 @@ class FeltMap:
             m.tip_radius,
             float(m.region_heights[m.outside_label]),
         )
-        labels = classify_heights(heights, m.region_heights, m.height_tolerance)
-        if not np.any(labels == m.goal_label):
+        levels = height_levels(m.region_heights)
+        region_class = np.array([np.flatnonzero(levels == z)[0] for z in levels])
+        region = classify_heights(heights, m.region_heights, m.height_tolerance)
+        labels = np.where(region == EDGE, EDGE, region_class[region]).astype(np.int16)
+        goal = _felt_goal(
+            labels == region_class[m.goal_label],
+            m.labels == m.goal_label,
+            m.tip_radius / m.resolution + 1.0,
+        )
+        if goal is None:
             raise MapError(
                 f"map '{m.name}': the goal region '{m.region_names[m.goal_label]}' "
                 f"vanishes for a tip of radius {m.tip_radius} m (the tip cannot "
                 "reach its bottom)"
             )
-        return cls(region_map=m, heights=heights, labels=labels.astype(np.int16))
+        goal.flags.writeable = False
+        return cls(
+            region_map=m, heights=heights, labels=labels, region_class=region_class, goal=goal
+        )
 
     # -------------------------------------------------------------- basics
     @property
@@ -64,18 +95,43 @@ class FeltMap:
 
     @property
     def goal_label(self) -> int:
-        return self.region_map.goal_label
+        """The goal's height class (the goal region's label when its height is unique)."""
+        return int(self.region_class[self.region_map.goal_label])
 
     @property
     def outside_label(self) -> int:
-        return self.region_map.outside_label
+        """The height class read off the grid."""
+        return int(self.region_class[self.region_map.outside_label])
+
+    @property
+    def goal_unique(self) -> bool:
+        """True when reading the goal's height class proves the tip is in the goal: no other
+        cell (and not the outside) reads that class."""
+        if getattr(self, "_goal_unique", None) is None:
+            self._goal_unique = bool(
+                self.outside_label != self.goal_label
+                and np.array_equal(self.labels == self.goal_label, self.goal)
+            )
+        return self._goal_unique
+
+    @property
+    def goal_height_shared(self) -> bool:
+        """True when another region (or the outside) is at the goal's height."""
+        m = self.region_map
+        same = self.region_class == self.goal_label
+        return bool(same.sum() > 1 or same[m.outside_label])
+
+    def class_regions(self, label: int) -> list:
+        """Names of the regions in height class ``label``."""
+        names = self.region_map.region_names
+        return [names[k] for k in np.flatnonzero(self.region_class == label)]
 
     @property
     def resolution(self) -> float:
         return self.region_map.resolution
 
     def classify(self, height) -> int:
-        """Region label of one measured height (m, map datum), :data:`EDGE` if none matches.
+        """Height class of one measured height (m, map datum), :data:`EDGE` if none matches.
 
         ``None`` (no contact within the travel) reads as the lowest region: the tip went
         deeper than every face (into a through hole, or past the part's edge).
@@ -83,14 +139,16 @@ class FeltMap:
         """
         m = self.region_map
         if height is None:
-            return int(np.argmin(m.region_heights))
+            return int(self.region_class[np.argmin(m.region_heights)])
         h = float(height)
         if not np.isfinite(h):
             raise ValueError(f"contact height must be a finite number of metres, got {height}")
-        return int(classify_heights(np.array([h]), m.region_heights, m.height_tolerance)[0])
+        lab = int(classify_heights(np.array([h]), m.region_heights, m.height_tolerance)[0])
+        return EDGE if lab == EDGE else int(self.region_class[lab])
 
     def label_name(self, label: int) -> str:
-        return "inconsistent" if label == EDGE else self.region_map.region_names[label]
+        """The class's region name ("a/b" for regions sharing a height)."""
+        return "inconsistent" if label == EDGE else "/".join(self.class_regions(label))
 
     # -------------------------------------------------------------- predictions
     def labels_at_cells(self, ij) -> np.ndarray:
@@ -152,7 +210,35 @@ class FeltMap:
 
     # -------------------------------------------------------------- goal
     def goal_mask(self) -> np.ndarray:
-        return self.labels == self.goal_label
+        """(H, W) bool: the felt goal (read-only)."""
+        return self.goal
+
+    def goal_at_cells(self, ij) -> np.ndarray:
+        """(..., 2) int [row, col] -> (...) bool: in the felt goal (False off the grid)."""
+        ij = np.asarray(ij, dtype=np.int64)
+        h, w = self.shape
+        ok = (ij[..., 0] >= 0) & (ij[..., 0] < h) & (ij[..., 1] >= 0) & (ij[..., 1] < w)
+        out = np.zeros(ij.shape[:-1], dtype=bool)
+        out[ok] = self.goal[ij[..., 0][ok], ij[..., 1][ok]]
+        return out
+
+    def shifted_goal(self, shift, window=None) -> np.ndarray:
+        """Like :meth:`shifted_labels` for the felt goal mask (False off the grid)."""
+        return _shifted(self.goal, shift, window, False)
+
+    def goal_distance_at_xy(self, xy) -> np.ndarray:
+        """(..., 2) map-frame [x, y] m -> (...) m from the nearest felt goal cell centre
+        (0 in the goal). ``touch-bench`` counts a trial as a success only at 0."""
+        if getattr(self, "_goal_edt", None) is None:
+            self._goal_edt = ndimage.distance_transform_edt(~self.goal) * self.resolution
+        m = self.region_map
+        ij = m.cells_of_xy(xy)
+        h, w = self.shape
+        inside = np.clip(ij, 0, [h - 1, w - 1])
+        # off the grid: to the nearest grid cell, then on (an upper bound; never 0)
+        off = np.hypot(*np.moveaxis(np.asarray(xy, float) - m.xy_of_cells(inside), -1, 0))
+        d = self._goal_edt[inside[..., 0], inside[..., 1]]
+        return np.where(m.in_grid(ij), d, d + off)
 
     def goal_target_cell(self) -> np.ndarray:
         """(2,) [row, col]: the felt goal cell nearest the felt goal's centroid (paper's p_g).
@@ -175,10 +261,20 @@ class FeltMap:
         return self._goal_area
 
     def n_outcomes(self) -> int:
-        """Distinct touch outcomes: the regions that occur in the felt map (+ outside)."""
+        """Distinct touch outcomes: the height classes in the felt map (+ outside)."""
         lab = set(np.unique(self.labels).tolist()) | {self.outside_label}
         lab.discard(EDGE)
         return len(lab)
+
+
+def _felt_goal(goal_class: np.ndarray, bare_goal: np.ndarray, reach: float) -> np.ndarray | None:
+    """The felt goal: the cells reading the goal's height class within ``reach`` cells (the
+    tip radius + 1) of the bare goal region, where a tip can feel the goal face; None when
+    there is none (the tip cannot reach the goal). Cells of the class farther away belong
+    to other regions at the goal's height."""
+    near = ndimage.distance_transform_edt(~bare_goal) <= reach
+    goal = goal_class & near
+    return goal if goal.any() else None
 
 
 def _shifted(grid: np.ndarray, shift, window, fill) -> np.ndarray:
@@ -249,3 +345,15 @@ def rises_agree(predicted, measured, tolerance: float) -> np.ndarray:
     test of Algorithm 2, paper Sec. 3.2): ``|predicted - measured| <= tolerance``, elementwise.
     """
     return np.abs(np.asarray(predicted) - measured) <= tolerance
+
+
+def height_levels(region_heights) -> np.ndarray:
+    """(R,) the height level of each region: regions within :data:`SAME_HEIGHT` of each other
+    share the lowest one's height exactly (one height class)."""
+    h = np.asarray(region_heights, dtype=float)
+    out = h.copy()
+    order = np.argsort(h, kind="stable")
+    for a, b in zip(order[:-1], order[1:], strict=False):
+        if h[b] - out[a] <= SAME_HEIGHT:
+            out[b] = out[a]
+    return out

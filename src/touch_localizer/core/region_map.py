@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from touch_localizer.core.felt_map import FeltMap
+from touch_localizer.core.felt_map import SAME_HEIGHT, FeltMap, height_levels
 
 try:  # the ament index (plain file access, no ROS runtime) exists only in a ROS install
     from ament_index_python.packages import get_package_share_directory
@@ -228,16 +228,29 @@ def validate(m: RegionMap, where: str) -> None:
             "the goal lies outside the grid"
         )
     # Touch heights are classified by the nearest region height; the tolerance bands of two
-    # regions must not overlap or one reading would match both.
-    order = np.argsort(m.region_heights)
-    gaps = np.diff(m.region_heights[order])
+    # levels must not overlap or one reading would match both. Regions at the SAME height are
+    # allowed (a through hole's table, a bore floor level with a step): a touch reads their
+    # height class and registration tells them apart by position (core/felt_map.py).
+    levels = np.unique(height_levels(m.region_heights))
+    gaps = np.diff(levels)
     for k in np.flatnonzero(gaps <= 2 * m.height_tolerance):
-        a, b = m.region_names[order[k]], m.region_names[order[k + 1]]
+        a = [
+            m.region_names[i]
+            for i in np.flatnonzero(
+                np.isclose(m.region_heights, levels[k], rtol=0, atol=SAME_HEIGHT)
+            )
+        ]
+        b = [
+            m.region_names[i]
+            for i in np.flatnonzero(
+                np.isclose(m.region_heights, levels[k + 1], rtol=0, atol=SAME_HEIGHT)
+            )
+        ]
         fail(
-            f"regions '{a}' and '{b}' are at heights {m.region_heights[order[k]]:.6g} and "
-            f"{m.region_heights[order[k + 1]]:.6g} m, within 2 x height_tolerance "
-            f"({2 * m.height_tolerance:.6g} m): a touch could not tell them apart "
-            "(merge them into one region)"
+            f"regions '{a[0]}' and '{b[0]}' are at heights {levels[k]:.6g} and "
+            f"{levels[k + 1]:.6g} m, within 2 x height_tolerance "
+            f"({2 * m.height_tolerance:.6g} m) but not at the same height: a touch could not "
+            "tell them apart (give them the same height, or move them further apart)"
         )
 
 

@@ -166,6 +166,8 @@ def build_map_from_mesh(
                 "point over the hole's bottom)"
             )
         goal_face = int(face_of[gi, gj])
+        seed = np.zeros(valid.shape, dtype=bool)
+        seed[gi, gj] = True
     else:
         gx0, gx1, gy0, gy1 = (float(v) for v in goal_region)
         inside = (
@@ -178,20 +180,34 @@ def build_map_from_mesh(
         if not inside.any():
             raise ValueError(f"no mesh surface inside the goal region {tuple(goal_region)}")
         goal_face = int(face_of[inside].min())  # faces are numbered by height
+        seed = inside & (face_of == goal_face)
 
     # labels: 0 = outside (no hit), faces 1..F in ascending height
     labels = np.where(valid, face_of + 1, 0)
+    # The goal is the connected part of its face at the goal point (or region): a through
+    # hole's table or a bore floor level with a step is another region at the same height.
+    face_cells = valid & (face_of == goal_face)
+    parts, _ = ndimage.label(face_cells)
+    goal_cells = np.isin(parts, np.unique(parts[seed & face_cells]))
+    heights = faces.copy()
+    names = [f"face_{k}" for k in range(1, faces.size + 1)]
+    goal_label = goal_face + 1
+    if np.any(face_cells & ~goal_cells):  # the face goes on elsewhere: the goal is its own
+        heights = np.append(heights, faces[goal_face])
+        names.append("goal")
+        goal_label = faces.size + 1
+        labels[goal_cells] = goal_label
+    else:
+        names[goal_face] = "goal"
     if grow_goal > 0:
         r = grow_goal / resolution
-        goal_cells = labels == goal_face + 1
-        dist = ndimage.distance_transform_edt(~goal_cells)
-        labels[dist <= r] = goal_face + 1
+        dist = ndimage.distance_transform_edt(labels != goal_label)
+        labels[dist <= r] = goal_label
     out_h = (
         round(float(faces.min() - 0.005), 7) if outside_height is None else float(outside_height)
     )
-    heights = np.concatenate([[out_h], faces])
-    names = ["outside"] + [f"face_{k}" for k in range(1, faces.size + 1)]
-    names[goal_face + 1] = "goal"
+    heights = np.concatenate([[out_h], heights])
+    names = ["outside"] + names
     # drop faces that no cell uses any more (e.g. swallowed by the grown goal)
     used = np.unique(labels)
     keep = np.union1d(used, [0])
@@ -205,7 +221,7 @@ def build_map_from_mesh(
             origin=[xs[0], ys[0]],
             region_names=[names[k] for k in keep],
             region_heights=heights[keep],
-            goal_label=int(remap[goal_face + 1]),
+            goal_label=int(remap[goal_label]),
             outside_label=0,
             tip_radius=tip_radius,
             height_tolerance=height_tolerance,

@@ -4,6 +4,11 @@ S(0) = cells of the first touch's region; each step touches at d = p_g - p_e (p_
 of S nearest its centroid) and keeps the hypotheses that predict the region felt there.
 Noise-free, the true cell is never removed and S shrinks strictly (paper, Appendix): the
 touch aimed from p_e lands in the goal if p_e is the truth, so a miss removes p_e.
+
+When the goal's height is shared with other cells (``FeltMap.goal_unique`` False) reading it
+does not prove the hole: the touch is the hole only when every survivor puts it in the goal
+component (the decision-region rule), and a p_e whose goal touch read the goal's height
+without proving it is not aimed from again (``CandidateSetMethod._aim_cell``).
 """
 
 from __future__ import annotations
@@ -16,14 +21,16 @@ from touch_localizer.methods.candidate_set import CandidateSet
 
 class Alg1(CandidateSetMethod):
     name = "alg1"
+    handles_shared_goal_height = True
 
     def __init__(self, region_map, **kw):
         super().__init__(region_map, **kw)
         self.candidates: CandidateSet | None = None
+        self._aimed_from = None  # p_e of the pending touch
 
     def _propose(self) -> TouchRequest:
-        d = self._goal_shift_from(self.candidates.estimate_cell())
-        return TouchRequest.touch(self.displacement_of(d))
+        self._aimed_from = self._aim_cell()
+        return TouchRequest.touch(self.displacement_of(self._goal_shift_from(self._aimed_from)))
 
     def _observe(self, request, outcome, label):
         shift = self.shift_of(request.point)
@@ -31,13 +38,16 @@ class Alg1(CandidateSetMethod):
             self.candidates = CandidateSet.of_label(self.felt, label)
         else:  # step 4
             self.candidates.keep_consistent(shift, label)
-        if label == self.felt.goal_label:
+        goal = label == self.felt.goal_label
+        if goal and (self.felt.goal_unique or self._goal_proven(shift)):
             self._finish(
                 "found",
                 found_at=self._hole_of_cells(self.candidates.cells(), fallback=request.point),
             )
         elif len(self.candidates) == 0:
             self._finish("inconsistent")
+        elif goal and self._aimed_from is not None:
+            self._mark_tried(self._aimed_from)
         return label
 
     def _estimate(self) -> np.ndarray:

@@ -35,6 +35,7 @@ from touch_localizer.methods.candidate_set import CandidateSet
 
 class Alg2(CandidateSetMethod):
     name = "alg2"
+    handles_shared_goal_height = True
     works_without_base_height = True
     #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
     bench_base_height_known = False
@@ -57,7 +58,7 @@ class Alg2(CandidateSetMethod):
     def _propose(self) -> TouchRequest:
         self._aimed_from = None
         if self.base is not None:
-            p_e = self.candidates.estimate_cell()
+            p_e = self._aim_cell()
             self._aimed_from = p_e
             return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
         # a random point of the search area (the grid), seen from a random hypothesis
@@ -94,12 +95,16 @@ class Alg2(CandidateSetMethod):
         if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
         goal = self.felt.goal_label
+        unique = self.felt.goal_unique
         here = self.candidates.predict(shift)
+        in_goal = here == goal if unique else self.candidates.in_goal(shift)
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
         p_e = self._aimed_from
         # p_e surviving its own goal touch proves the goal only once the base is known
+        # (with a shared goal height p_e's survival is no proof: others read that height too)
         aimed_hit = (
-            resolved_before
+            unique
+            and resolved_before
             and p_e is not None
             and self.candidates.contains(p_e)
             and self.felt.labels_at_cells(p_e + shift) == goal
@@ -109,11 +114,10 @@ class Alg2(CandidateSetMethod):
         # tip-rounded rim can classify as the goal while the tip is not in the felt goal
         # (the oracle's and the robot's "in the hole"). Every survivor predicting the goal,
         # or p_e surviving its own goal touch, is exact.
-        if np.all(here == goal) or aimed_hit:
+        if np.all(in_goal) or aimed_hit:
             if self.base is None:
                 self.base = float(np.mean(offsets))
             cells = self.candidates.cells()
-            in_goal = here == goal
             self._finish(
                 "found",
                 found_at=self._hole_of_cells(
@@ -121,6 +125,8 @@ class Alg2(CandidateSetMethod):
                 ),
             )
             return goal
+        if not unique and p_e is not None and self.candidates.contains(p_e):
+            self._mark_tried(p_e)  # its goal touch did not decide: aim from another
         # a goal reading that the survivors do not all explain is not the goal
         return _common(here) if lab == goal else lab
 

@@ -89,6 +89,9 @@ class Method:
     name = "base"
     #: False for methods that need the base height (heights in the map datum).
     works_without_base_height = False
+    #: True for methods that decide the hole by registration when the goal's height class
+    #: holds other cells (``FeltMap.goal_unique`` False); the others refuse such maps.
+    handles_shared_goal_height = False
 
     def __init__(
         self,
@@ -118,6 +121,13 @@ class Method:
             )
         self.map = region_map
         self.felt = region_map.felt()
+        if self.felt.goal_height_shared and not self.handles_shared_goal_height:
+            raise ValueError(
+                f"method '{self.name}' decides the hole by its height, but on map "
+                f"'{region_map.name}' other cells read the goal's height too "
+                f"({self.felt.label_name(self.felt.goal_label)}); use alg1, alg2 or "
+                "probabilistic, which decide it by registration"
+            )
         self.max_touches = int(max_touches)
         self.base_height_known = bool(base_height_known)
         self.rng = np.random.default_rng(seed)
@@ -230,6 +240,14 @@ class Method:
         xy = self.map.xy_of_cells(cells)
         return self.map.goal_centroid() - np.average(xy, axis=0, weights=w)
 
+    def _half_goal_disk(self) -> np.ndarray:
+        """(K, 2) cell offsets within half the felt goal's equivalent radius: aims closer
+        than that to a touch already made would repeat it (for a near-flat belief)."""
+        r = 0.5 * np.sqrt(self.felt.goal_area() / np.pi) / self.map.resolution
+        k = int(np.floor(r))
+        ii, jj = np.mgrid[-k : k + 1, -k : k + 1]
+        return np.argwhere(ii**2 + jj**2 <= max(r * r, 0.25)) - k
+
     def _goal_shift_from(self, cell) -> np.ndarray:
         """Cell shift from hypothesis ``cell`` to the goal target p_g (Alg. 1 step 3)."""
         return self.felt.goal_target_cell() - np.asarray(cell)
@@ -270,6 +288,61 @@ class CandidateSetMethod(Method):
     None before the first touch): Algorithm 1 and Algorithm 2 (paper, Sec. 3.1-3.2)."""
 
     candidates = None
+    #: (H, W) bool: hypotheses p_e whose goal touch read the goal's (shared) height without
+    #: proving the hole; not aimed from again (None while the goal's height is unique).
+    _tried = None
+
+    def _aim_cell(self) -> np.ndarray:
+        """p_e for the next move p_g - p_e (Alg. 1 steps 2-3), skipping tried hypotheses."""
+        if self._tried is None:
+            return self.candidates.estimate_cell()
+        p = self.candidates.estimate_cell(exclude=self._tried)
+        if p is None:  # every survivor was tried: aim from where the best split comes
+            p = self.felt.goal_target_cell() - self._splitting_shift()
+        return p
+
+    #: Random candidate touches scored when every survivor was tried.
+    SPLIT_CANDIDATES = 64
+
+    def _splitting_shift(self) -> np.ndarray:
+        """A cell shift that decides the hole for every survivor if one of the candidates
+        does, else the one whose largest outcome (the height class read: the goal and the
+        faces at its height read alike) keeps the fewest survivors. Candidates: the goal
+        seen from random survivors, and random shifts."""
+        cells = self.candidates.cells()
+        n, k = len(cells), self.SPLIT_CANDIDATES
+        h, w = self.felt.shape
+        shifts = np.concatenate(
+            [
+                self.felt.goal_target_cell() - cells[self.rng.integers(n, size=k)],
+                self.rng.integers([-h, -w], [h, w], size=(k, 2)),
+            ]
+        )
+        pts = cells[None, :, :] + shifts[:, None, :]  # (K, N, 2)
+        in_goal = self.felt.goal_at_cells(pts)
+        decide = np.flatnonzero(in_goal.all(axis=1))
+        if decide.size:
+            return shifts[decide[0]]
+        out = self.felt.labels_at_cells(pts)
+        values = np.unique(out)
+        largest = (out[:, :, None] == values[None, None, :]).sum(axis=1).max(axis=1)
+        return shifts[int(np.argmin(largest))]
+
+    def _goal_proven(self, shift) -> bool:
+        """The decision-region rule (as infogain's): every surviving hypothesis puts a touch
+        at cell ``shift`` in the felt goal component. Needed when the goal's height class
+        holds other cells, where the height alone does not prove the hole."""
+        return bool(np.all(self.candidates.in_goal(shift)))
+
+    def _mark_tried(self, cell) -> None:
+        """p_e and the hypotheses within half the goal's radius of it: their aims would
+        repeat the touch just made."""
+        if self._tried is None:
+            self._tried = np.zeros(self.felt.shape, dtype=bool)
+            self._tried_disk = self._half_goal_disk()
+        cells = np.asarray(cell) + self._tried_disk
+        ok = self.map.in_grid(cells)
+        self._tried[cells[ok, 0], cells[ok, 1]] = True
 
     def candidate_area(self) -> float:
         return 0.0 if self.candidates is None else self.candidates.area()

@@ -130,6 +130,8 @@ class CandidateSet:
         if self._sub is not None:
             i0, i1, j0, j1 = self._box
             return i0 <= i < i1 and j0 <= j < j1 and bool(self._sub[i - i0, j - j0])
+        if not (0 <= i < self._h and 0 <= j < self._w):
+            return False
         k = i * self._w + j
         pos = np.searchsorted(self._idx, k)
         return pos < self._idx.size and self._idx[pos] == k
@@ -158,6 +160,13 @@ class CandidateSet:
             i0, i1, j0, j1 = self._box
             return self.felt.heights[i0:i1, j0:j1][self._sub]
         return self.felt.heights.ravel()[self._idx]
+
+    def in_goal(self, shift) -> np.ndarray:
+        """(N,) bool per member (in :meth:`flat_indices` order): a touch at cell shift lands in
+        the felt goal (``FeltMap.goal_mask``)."""
+        if self._sub is not None:
+            return self.felt.shifted_goal(shift, self._box)[self._sub]
+        return self.felt.goal_at_cells(self.cells() + np.asarray(shift))
 
     def keep_consistent(self, shift, label: int) -> None:
         """S <- {p in S : label(p + shift) = label} (paper, Alg. 1 step 4)."""
@@ -191,10 +200,21 @@ class CandidateSet:
             self._idx = self._idx[keep]
             self._n = int(self._idx.size)
 
-    def estimate_cell(self) -> np.ndarray:
-        """p_e: the member nearest the centroid of S (paper, Alg. 1 step 2). Needs N > 0."""
+    def estimate_cell(self, exclude: np.ndarray | None = None) -> np.ndarray | None:
+        """p_e: the member nearest the centroid of S (paper, Alg. 1 step 2). Needs N > 0.
+
+        ``exclude``: (H, W) bool, members not to pick (their centroid still counts); None
+        when every member is excluded."""
         if self._n == 0:
             raise ValueError("the candidate set is empty")
-        if self._sub is not None:
-            return nearest_in_mask(self._sub) + [self._box[0], self._box[2]]
-        return nearest_to_centroid(self.cells())
+        if exclude is None:
+            if self._sub is not None:
+                return nearest_in_mask(self._sub) + [self._box[0], self._box[2]]
+            return nearest_to_centroid(self.cells())
+        cells = self.cells()
+        ok = ~exclude[cells[:, 0], cells[:, 1]]
+        if not ok.any():
+            return None
+        c = cells.mean(axis=0)
+        cand = cells[ok]
+        return cand[int(np.argmin(((cand - c) ** 2).sum(axis=1)))]

@@ -134,6 +134,13 @@ class Belief:
             np.add(acc, tmp, out=acc)
         return acc, 1.0 / 65000
 
+    def goal_mass(self, shift) -> float:
+        """Probability that a touch at cell ``shift`` lands in the felt goal component (the
+        frozen cells count as missing it, so this never overstates)."""
+        i0, i1, j0, j1 = self._box
+        hit = self.felt.shifted_goal(shift, self._box)
+        return float(self._raw[i0:i1, j0:j1][hit].sum() / self._total)
+
     def observe(self, shifts, weights, label: int, floor: float) -> bool:
         """P <- P (likelihood + floor), normalised, on the live cells. False: no mass left
         (P unchanged)."""

@@ -6,6 +6,10 @@ uncertain: N(mu_d = |d|, sigma_d) over N_d bins; the update marginalises over th
 P'(p) = P(p) (sum_n w_n [label(p + d_n) = t] + floor), then normalises. The floor likelihood
 keeps one wrong reading from wiping out the truth (the extracted formula in the paper is
 garbled; this is the marginalisation its text in Sec. 3.3 describes).
+
+When the goal's height is shared with other cells, reading it is the hole only when the
+belief puts the touch in the goal component with probability >= 1 - epsilon (the
+decision-region rule): :meth:`goal_proven`.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from touch_localizer.methods.length_bins import length_bins
 
 class Probabilistic(Method):
     name = "probabilistic"
+    handles_shared_goal_height = True
 
     def __init__(
         self,
@@ -51,10 +56,7 @@ class Probabilistic(Method):
         # Hypotheses whose aim point was already touched (see _propose); the felt goal's
         # equivalent radius / 2, in cells
         self._tried = np.zeros(self.felt.shape, dtype=bool)
-        r = 0.5 * np.sqrt(self.felt.goal_area() / np.pi) / region_map.resolution
-        k = int(np.floor(r))
-        ii, jj = np.mgrid[-k : k + 1, -k : k + 1]
-        self._tried_disk = np.argwhere(ii**2 + jj**2 <= max(r * r, 0.25)) - k
+        self._tried_disk = self._half_goal_disk()
 
     def displacement_model(self, d: np.ndarray):
         """Cell shifts (K, 2) and weights (K,) for a commanded displacement d (2,) m."""
@@ -78,13 +80,18 @@ class Probabilistic(Method):
 
     def _mark_tried(self, shift) -> None:
         cells = self.felt.goal_target_cell() - np.asarray(shift) + self._tried_disk
-        ok = (
-            (cells[:, 0] >= 0)
-            & (cells[:, 0] < self._tried.shape[0])
-            & (cells[:, 1] >= 0)
-            & (cells[:, 1] < self._tried.shape[1])
-        )
+        ok = self.map.in_grid(cells)
         self._tried[cells[ok, 0], cells[ok, 1]] = True
+
+    def goal_proven(self, d, label: int) -> bool:
+        """A reading ``label`` at commanded displacement d (2,) m is the hole: it reads the
+        goal's height class and, if that class holds other cells too, the belief puts the
+        touch in the goal component with probability >= 1 - epsilon."""
+        if label != self.felt.goal_label:
+            return False
+        return self.felt.goal_unique or (
+            self.posterior.goal_mass(self.shift_of(d)) >= 1.0 - self.epsilon
+        )
 
     def observe_at(self, d, label: int) -> bool:
         """Belief update for one reading ``label`` at commanded displacement d (2,) m."""
@@ -94,7 +101,7 @@ class Probabilistic(Method):
     def _observe(self, request, outcome, label):
         if not self.observe_at(request.point, label):
             self._finish("inconsistent")
-        elif label == self.felt.goal_label:
+        elif self.goal_proven(request.point, label):
             # the touch point itself: the posterior mean of the hole (as alg1 / infogain
             # report) was measured worse here (0.71 vs 0.70 mm noise-free, 0.90 vs 0.67 mm at
             # displacement scale 1.2), the per-touch length model cannot explain a systematic

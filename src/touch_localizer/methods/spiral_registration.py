@@ -8,6 +8,10 @@ samples back into the belief and the search goes on (back on the spiral where it
 
 The spiral is requested in chunks of ``chunk`` m of path (one sweep each, a sweep counts as
 one touch) so the belief can be checked between them.
+
+A sweep that ends with a drop is the hole only when the drop says so (:meth:`_drop_is_hole`):
+the robot reports a drop whenever the tip falls ``drop_depth`` below the recent samples,
+which it also does when it slides off a raised face (the connector's collar) onto the panel.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from touch_localizer.methods.spiral_path import arc_length_to_radius, spiral_poi
 
 class SpiralRegistration(Method):
     name = "spiral_registration"
+    handles_shared_goal_height = True
 
     def __init__(
         self,
@@ -84,7 +89,7 @@ class SpiralRegistration(Method):
         if request.kind != SWEEP:  # the first touch
             self._feed(request.point, label)
             self._last_used = request.point
-            if label == self.felt.goal_label:
+            if self.reg.goal_proven(request.point, label):
                 self._finish("found", found_at=request.point)
             return label
         lab = label
@@ -95,7 +100,7 @@ class SpiralRegistration(Method):
             self._feed(p, lab)
             self._last_used = p
         self._here = outcome.points[-1] if len(outcome.points) else request.points[-1]
-        if outcome.dropped:
+        if outcome.dropped and self._drop_is_hole(outcome.points[-1], outcome.heights[-1]):
             self._finish("found", found_at=outcome.points[-1])
             return self.felt.goal_label
         if self.reg.done and self.reg.status == "inconsistent":
@@ -103,6 +108,21 @@ class SpiralRegistration(Method):
         elif self._s >= self._s_end and not self.reg.candidate_area() < self.goal_area:
             self._finish("exhausted")
         return lab
+
+    def _drop_is_hole(self, d, height: float) -> bool:
+        """Whether a sweep's drop, last sample at displacement d (2,) m and ``height`` m, went
+        into the hole. The sweep stops mid-fall, so the height need not be the goal's yet; it
+        is the hole when it reads the goal's height, or lies below every other face by more
+        than the tolerance (only the hole is there), and, if the goal's height class holds
+        other cells, the belief puts d in the goal component (the decision-region rule).
+        A fall that ends above a face (off a raised face onto a lower one) is not the hole."""
+        m = self.map
+        others = np.delete(m.region_heights, m.goal_label)
+        label = self.felt.classify(height)
+        below_all = height < others.min() - m.height_tolerance
+        if not (label == self.felt.goal_label or below_all):
+            return False
+        return self.felt.goal_unique or self.reg.goal_proven(d, self.felt.goal_label)
 
     def _feed(self, d, label) -> None:
         if not self.reg.observe_at(d, label):
