@@ -332,7 +332,7 @@ class CandidateSetMethod(Method):
         """The decision-region rule (as infogain's): every surviving hypothesis puts a touch
         at cell ``shift`` in the felt goal component. Needed when the goal's height class
         holds other cells, where the height alone does not prove the hole."""
-        return bool(np.all(self.candidates.in_goal(shift)))
+        return self.candidates.goal_mass(shift) >= 1.0
 
     def _mark_tried(self, cell) -> None:
         """p_e and the hypotheses within half the goal's radius of it: their aims would

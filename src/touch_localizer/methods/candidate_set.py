@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.core.grid_index import cells_of_flat
+from touch_localizer.methods.hypotheses import HypothesisModel
 
 #: Below this many cells the set is kept as index arrays instead of a dense mask.
 SPARSE_BELOW = 1 << 14
@@ -58,7 +59,7 @@ def nearest_in_mask(mask: np.ndarray) -> np.ndarray:
     return np.array(np.unravel_index(int(np.argmin(d2)), mask.shape))
 
 
-class CandidateSet:
+class CandidateSet(HypothesisModel):
     """The set S of first-touch cells consistent with all touches so far.
 
     Large sets are a dense boolean grid restricted to their bounding box (updates cost the
@@ -139,6 +140,12 @@ class CandidateSet:
     def area(self) -> float:
         """m^2 covered by the members."""
         return self._n * self.felt.resolution**2
+
+    def candidate_area(self) -> float:
+        return self.area()
+
+    def goal_mass(self, shift) -> float:
+        return float(np.mean(self.in_goal(shift))) if self._n else 0.0
 
     # ----------------------------------------------------------------- reasoning
     def predict(self, shift) -> np.ndarray:

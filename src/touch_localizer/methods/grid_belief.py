@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.methods.candidate_set import nearest_in_mask
+from touch_localizer.methods.hypotheses import HypothesisModel
 
 
 def _ring_sum(a: np.ndarray, outer, inner) -> float:
@@ -36,8 +37,11 @@ def _ring_sum(a: np.ndarray, outer, inner) -> float:
 FROZEN = 1e-12
 
 
-class Belief:
+class Belief(HypothesisModel):
     """P(p): probability that the first touch landed in cell p over the (H, W) grid."""
+
+    #: candidate_area holds 1 - epsilon of the belief
+    epsilon = 0.01
 
     def __init__(self, felt, prior: np.ndarray | None = None):
         self.felt = felt
@@ -208,6 +212,12 @@ class Belief:
         k = int(np.searchsorted(np.cumsum(mass), (1 - epsilon) * self._total))
         k = min(k, nb - 1)
         return top * 10 ** (-(k + 1) / 4)
+
+    def estimate_cell(self) -> np.ndarray:
+        return self.mode_cell()
+
+    def candidate_area(self) -> float:
+        return self.mass_area(self.epsilon)
 
     def mass_area(self, epsilon: float = 0.01) -> float:
         """m^2 of (about) the smallest set of cells holding 1 - epsilon of the belief."""

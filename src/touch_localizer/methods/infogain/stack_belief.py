@@ -21,6 +21,7 @@ import numpy as np
 
 from touch_localizer.core.felt_map import rises_agree
 from touch_localizer.core.grid_index import bins_of_flat, cells_of_flat, unflatten
+from touch_localizer.methods.hypotheses import HypothesisModel
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.scoring import touched_labels
@@ -41,7 +42,7 @@ def displacement_scales(n_d: int, sigma_rel: float) -> tuple[np.ndarray, np.ndar
     return length_bins(1.0, sigma_rel, int(n_d))
 
 
-class StackBelief:
+class StackBelief(HypothesisModel):
     """Belief over the hypotheses of a stack; see the module docstring."""
 
     def __init__(
@@ -227,6 +228,13 @@ class StackBelief:
                 self.belief[0].copy() if len(self.belief) == 1 else self.belief.sum(axis=0)
             )
         return self._marginal
+
+    def goal_mass(self, shift) -> float:
+        """Mass of the hypotheses whose touch at ``shift`` (2,) cells lands in the goal."""
+        st = self.stack
+        goal = (st.labels == st.goal_label).astype(np.uint8)
+        hit = touched_labels(goal, 0, self.support, np.asarray(shift, float), st.bin_scale)
+        return float(self.mass @ (hit > 0))
 
     def support_size(self) -> int:
         return int(self.support.size)
