@@ -38,3 +38,10 @@ def test_a_fall_below_every_other_face_is_the_hole():
     _, method, sweep = _after_first_touch_on_the_collar()
     method.update(sweep, _sweep_outcome(sweep, -0.0021))  # stopped mid-fall into the socket
     assert method.found and method.last_region() == "socket"
+
+
+def test_a_sweep_that_stops_in_the_hole_without_a_drop_flag_is_the_hole():
+    _, method, sweep = _after_first_touch_on_the_collar()
+    outcome = _sweep_outcome(sweep, -0.0039)  # the goal's height (-4 mm) at the last sample
+    method.update(sweep, TouchOutcome(outcome.height, outcome.points, outcome.heights, False))
+    assert method.found

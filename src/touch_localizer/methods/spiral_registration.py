@@ -9,9 +9,11 @@ samples back into the belief and the search goes on (back on the spiral where it
 The spiral is requested in chunks of ``chunk`` m of path (one sweep each, a sweep counts as
 one touch) so the belief can be checked between them.
 
-A sweep that ends with a drop is the hole only when the drop says so (:meth:`_drop_is_hole`):
-the robot reports a drop whenever the tip falls ``drop_depth`` below the recent samples,
-which it also does when it slides off a raised face (the connector's collar) onto the panel.
+A sweep ends in the hole when its last sample says so (:meth:`_ends_in_hole`), not merely
+because the robot reports a drop: it does so whenever the tip falls ``drop_depth`` below the
+recent samples, which it also does when it slides off a raised face (the connector's collar)
+onto the panel; and a sweep can end in the hole without a drop flag (the slide to the
+estimate stops there).
 """
 
 from __future__ import annotations
@@ -100,7 +102,9 @@ class SpiralRegistration(Method):
             self._feed(p, lab)
             self._last_used = p
         self._here = outcome.points[-1] if len(outcome.points) else request.points[-1]
-        if outcome.dropped and self._drop_is_hole(outcome.points[-1], outcome.heights[-1]):
+        if len(outcome.points) and self._ends_in_hole(
+            outcome.points[-1], outcome.heights[-1], outcome.dropped
+        ):
             self._finish("found", found_at=outcome.points[-1])
             return self.felt.goal_label
         if self.reg.done and self.reg.status == "inconsistent":
@@ -109,18 +113,18 @@ class SpiralRegistration(Method):
             self._finish("exhausted")
         return lab
 
-    def _drop_is_hole(self, d, height: float) -> bool:
-        """Whether a sweep's drop, last sample at displacement d (2,) m and ``height`` m, went
-        into the hole. The sweep stops mid-fall, so the height need not be the goal's yet; it
-        is the hole when it reads the goal's height, or lies below every other face by more
-        than the tolerance (only the hole is there), and, if the goal's height class holds
-        other cells, the belief puts d in the goal component (the decision-region rule).
-        A fall that ends above a face (off a raised face onto a lower one) is not the hole."""
+    def _ends_in_hole(self, d, height: float, dropped: bool) -> bool:
+        """Whether a sweep whose last sample is at displacement d (2,) m and ``height`` m
+        ended in the hole: that height reads the goal's, or, after a drop (the sweep stops
+        mid-fall, so the height need not be the goal's yet), lies below every other face by
+        more than the tolerance (only the hole is there); and, if the goal's height class
+        holds other cells, the belief puts d in the goal (the decision-region rule). A fall
+        that ends above a face (off a raised face onto a lower one) is not the hole."""
         m = self.map
         others = np.delete(m.region_heights, m.goal_label)
-        label = self.felt.classify(height)
-        below_all = height < others.min() - m.height_tolerance
-        if not (label == self.felt.goal_label or below_all):
+        reads_goal = self.felt.classify(height) == self.felt.goal_label
+        below_all = dropped and height < others.min() - m.height_tolerance
+        if not (reads_goal or below_all):
             return False
         return self.felt.goal_unique or self.reg.goal_proven(d, self.felt.goal_label)
 
