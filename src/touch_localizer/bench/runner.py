@@ -7,7 +7,6 @@ randomness from ``[S, k, 1]`` and ``[S, k, 2]``.
 
 from __future__ import annotations
 
-import math
 import platform
 from dataclasses import dataclass, field
 
@@ -15,7 +14,7 @@ import numpy as np
 import scipy
 
 from touch_localizer import __version__ as tl_version
-from touch_localizer.bench.bounds import decision_tree_bound
+from touch_localizer.bench.bounds import information_bound, tree_bound  # noqa: F401 (re-export)
 from touch_localizer.bench.oracle import TouchOracle, perturbed_map
 from touch_localizer.core.region_map import RegionMap
 from touch_localizer.core.trials import draw_first_touch
@@ -50,6 +49,7 @@ class TrialResult:
     propose_s: list = field(default_factory=list)
     p0: np.ndarray | None = None
     hole_error: float | None = None  # m: reported hole position vs the true one (found trials)
+    goal_distance: float | None = None  # m: the last touch point from the true felt goal
     masks: list | None = None  # per touch (H, W) candidate masks, when recorded
     executed: list | None = None  # per request (M, 2) true positions, map frame
 
@@ -120,7 +120,9 @@ def run_trial(
         hole_error = float(np.linalg.norm(method.estimate() - true_hole))
     return TrialResult(
         touches=method.touches,
-        success=bool(method.found and oracle.in_goal),
+        # success means the hole: the touch that ended the search is in the goal component
+        success=bool(method.found and oracle.goal_distance == 0.0),
+        goal_distance=oracle.goal_distance,
         status=method.status,
         path_length=oracle.path_length,
         update_s=run.update_s,
@@ -176,31 +178,11 @@ def summarise(results: list) -> dict:
                 "success": bool(r.success),
                 "path_length": round(float(r.path_length), 6),
                 "hole_error": None if r.hole_error is None else round(r.hole_error, 7),
+                "goal_distance": round(float(r.goal_distance), 7),
             }
             for r in results
         ],
     }
-
-
-def information_bound(region_map: RegionMap) -> float:
-    """log(hypotheses / goal cells) / log(distinct touch outcomes), touches (paper's limit).
-
-    Hypotheses are the grid's cells (the first touch lands anywhere on it); goal cells and
-    outcomes are those of the felt map.
-    """
-    felt = region_map.felt()
-    h, w = felt.shape
-    goal = int(felt.goal_mask().sum())
-    k = felt.n_outcomes()
-    return math.log(h * w / goal) / math.log(k) if k > 1 else float("inf")
-
-
-def tree_bound(region_map: RegionMap) -> float:
-    """Least expected touches of ANY noise-free search on the map (``decision_tree_bound``):
-    unlike :func:`information_bound`, it knows that one touch lands in the goal for at
-    most G hypotheses and reads label k for at most label k's area."""
-    felt = region_map.felt()
-    return decision_tree_bound(felt.labels, region_map.goal_label, region_map.outside_label)
 
 
 def versions() -> dict:

@@ -20,6 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
+from touch_localizer.bench.bounds import information_bound, tree_bound, unique_goal_tree_bound
+from touch_localizer.core.felt_map import EDGE
+from touch_localizer.core.region_map import MapError, load_map, save_map
+from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
+from touch_localizer.mapping.synthetic import BUILDERS
+
 
 def _floats(n):
     def parse(text):
@@ -138,8 +144,6 @@ def parse_args(argv=None):
 
 def main(argv=None) -> int:
     args = parse_args(argv)
-    from touch_localizer.core.region_map import MapError
-
     try:
         return {"build": cmd_build, "info": cmd_info, "render": cmd_render, "synth": cmd_synth}[
             args.cmd
@@ -150,9 +154,6 @@ def main(argv=None) -> int:
 
 
 def cmd_build(args) -> int:
-    from touch_localizer.core.region_map import save_map
-    from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
-
     if not args.mesh.is_file():
         raise ValueError(f"{args.mesh}: no such mesh file")
     mesh = load_mesh(args.mesh, args.units)
@@ -194,16 +195,11 @@ def cmd_build(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from touch_localizer.core.region_map import load_map
-
     print(summary(load_map(args.map)))
     return 0
 
 
 def summary(m) -> str:
-    from touch_localizer.bench.runner import information_bound, tree_bound
-    from touch_localizer.core.felt_map import EDGE
-
     felt = m.felt()
     h, w = m.shape
     cell = m.resolution**2
@@ -217,11 +213,20 @@ def summary(m) -> str:
         "  label  region           height mm   bare mm^2   felt mm^2",
     ]
     bare = m.region_areas()
+    # felt area per region: the goal's felt cells, the rest of a height class to its lowest
+    # label (regions sharing a height are told apart by registration, not by the tip)
+    felt_cells = np.where(
+        felt.region_class == np.arange(m.n_regions),
+        [np.count_nonzero(felt.labels == k) for k in range(m.n_regions)],
+        0,
+    )
+    felt_cells[felt.goal_label] -= int(felt.goal_mask().sum())
+    felt_cells[m.goal_label] += int(felt.goal_mask().sum())
     for k in np.argsort(-m.region_heights):
         tags = (" goal" if k == m.goal_label else "") + (" outside" if k == m.outside_label else "")
         lines.append(
             f"  {k:5d}  {m.region_names[k]:<15s}  {m.region_heights[k] * 1e3:9.3f}  "
-            f"{bare[k] * 1e6:10.2f}  {(felt.labels == k).sum() * cell * 1e6:10.2f}{tags}"
+            f"{bare[k] * 1e6:10.2f}  {felt_cells[k] * cell * 1e6:10.2f}{tags}"
         )
     edge_mm2 = (felt.labels == EDGE).sum() * cell * 1e6
     lines.append(f"  edge (felt height matches no region): {edge_mm2:.2f} mm^2")
@@ -234,19 +239,27 @@ def summary(m) -> str:
     lines.append(
         f"  information bound: {information_bound(m):.2f} touches ({felt.n_outcomes()} outcomes)"
     )
-    lines.append(
-        f"  decision-tree bound: {tree_bound(m):.2f} touches (no noise-free search averages fewer)"
-    )
+    tb = tree_bound(m)
+    lines.append(f"  decision-tree bound: {tb:.2f} touches (no noise-free search averages fewer)")
+    if not felt.goal_unique:
+        own = unique_goal_tree_bound(m)
+        lines += [
+            f"  goal height not unique: {felt.label_name(felt.goal_label)} share it, so a "
+            "touch at that height is no proof of the hole;",
+            "    alg1, alg2 and probabilistic decide it by registration (infogain, random "
+            "and spiral refuse this map);",
+            f"    extra touches by the bounds: {tb - own:.2f} (decision-tree bound {tb:.2f} "
+            f"vs {own:.2f} were the goal's height unique)",
+        ]
     return "\n".join(line for line in lines if line)
 
 
 def cmd_render(args) -> int:
+    # matplotlib is heavy (about 0.5 s): loaded only for this subcommand
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from touch_localizer.core.region_map import load_map
 
     m = load_map(args.map)
     ext = np.array(m.extent()) * 1e3
@@ -280,9 +293,6 @@ def cmd_render(args) -> int:
 
 
 def cmd_synth(args) -> int:
-    from touch_localizer.core.region_map import save_map
-    from touch_localizer.mapping.synthetic import BUILDERS
-
     if args.name not in BUILDERS:
         raise ValueError(f"unknown analytic map {args.name!r}; valid: {', '.join(BUILDERS)}")
     kw = {} if args.resolution is None else {"resolution": args.resolution}

@@ -16,23 +16,26 @@ hole; ``explore="random"`` draws it uniformly over the grid (the paper's literal
 about 1 touch more on the audio socket). (Algorithm 1's centroid rule is no use here: before
 the base is known, a touch that p_e's hypothesis explains need not shrink the set.) Phase B:
 Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
-exact height-difference test. A touch is the goal when every hypothesis says so, when p_e
-(the hypothesis it was aimed from, which predicts the goal) survives it, or when its height
-with the resolved base reads as the goal. Noise-free the truth is never removed, and a touch
-that is not the goal removes p_e, so the set shrinks strictly in phase B.
+exact height-difference test. A touch is the goal when every hypothesis says so or when p_e
+(the hypothesis it was aimed from, which predicts the goal) survives it; never from its
+height with the resolved base alone (that base is a mean over survivors, off by up to the
+tolerance, so a tip on the goal's rounded rim could read as the goal). Noise-free the truth
+is never removed, and a touch that is not the goal removes p_e, so the set shrinks strictly
+in phase B.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.core.felt_map import EDGE
+from touch_localizer.core.felt_map import EDGE, rises_agree
 from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
 from touch_localizer.methods.candidate_set import CandidateSet
 
 
 class Alg2(CandidateSetMethod):
     name = "alg2"
+    handles_shared_goal_height = True
     works_without_base_height = True
     #: touch-bench runs it with a hidden base offset (its purpose); others get the base height
     bench_base_height_known = False
@@ -55,7 +58,7 @@ class Alg2(CandidateSetMethod):
     def _propose(self) -> TouchRequest:
         self._aimed_from = None
         if self.base is not None:
-            p_e = self.candidates.estimate_cell()
+            p_e = self._aim_cell()
             self._aimed_from = p_e
             return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
         # a random point of the search area (the grid), seen from a random hypothesis
@@ -83,7 +86,7 @@ class Alg2(CandidateSetMethod):
         else:
             c = self.candidates
             diff = c.predict_heights(shift) - c.own_heights()
-            c.keep_members(np.abs(diff - (z - self.z0)) <= self.map.height_tolerance)
+            c.keep_members(rises_agree(diff, z - self.z0, self.map.height_tolerance))
         if len(self.candidates) == 0:
             self._finish("inconsistent")
             return EDGE
@@ -92,21 +95,29 @@ class Alg2(CandidateSetMethod):
         if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
         goal = self.felt.goal_label
+        unique = self.felt.goal_unique
         here = self.candidates.predict(shift)
+        in_goal = here == goal if unique else self.candidates.in_goal(shift)
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
         p_e = self._aimed_from
         # p_e surviving its own goal touch proves the goal only once the base is known
+        # (with a shared goal height p_e's survival is no proof: others read that height too)
         aimed_hit = (
-            resolved_before
+            unique
+            and resolved_before
             and p_e is not None
             and self.candidates.contains(p_e)
             and self.felt.labels_at_cells(p_e + shift) == goal
         )
-        if np.all(here == goal) or aimed_hit or lab == goal:
+        # Found is decided by registration, never by the height alone: the base estimate
+        # (the survivors' mean offset) can be off by up to the tolerance, so a reading on a
+        # tip-rounded rim can classify as the goal while the tip is not in the felt goal
+        # (the oracle's and the robot's "in the hole"). Every survivor predicting the goal,
+        # or p_e surviving its own goal touch, is exact.
+        if np.all(in_goal) or aimed_hit:
             if self.base is None:
                 self.base = float(np.mean(offsets))
             cells = self.candidates.cells()
-            in_goal = here == goal
             self._finish(
                 "found",
                 found_at=self._hole_of_cells(
@@ -114,7 +125,10 @@ class Alg2(CandidateSetMethod):
                 ),
             )
             return goal
-        return lab
+        if not unique and p_e is not None and self.candidates.contains(p_e):
+            self._mark_tried(p_e)  # its goal touch did not decide: aim from another
+        # a goal reading that the survivors do not all explain is not the goal
+        return _common(here) if lab == goal else lab
 
     # -------------------------------------------------------------- reporting
     def _estimate(self) -> np.ndarray:

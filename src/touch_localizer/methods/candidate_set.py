@@ -15,6 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.core.grid_index import cells_of_flat
+from touch_localizer.methods.hypotheses import HypothesisModel
+
 #: Below this many cells the set is kept as index arrays instead of a dense mask.
 SPARSE_BELOW = 1 << 14
 
@@ -56,7 +59,7 @@ def nearest_in_mask(mask: np.ndarray) -> np.ndarray:
     return np.array(np.unravel_index(int(np.argmin(d2)), mask.shape))
 
 
-class CandidateSet:
+class CandidateSet(HypothesisModel):
     """The set S of first-touch cells consistent with all touches so far.
 
     Large sets are a dense boolean grid restricted to their bounding box (updates cost the
@@ -111,8 +114,7 @@ class CandidateSet:
 
     def cells(self) -> np.ndarray:
         """(N, 2) int [row, col] of the member cells."""
-        idx = self.flat_indices()
-        return np.stack([idx // self._w, idx % self._w], axis=1)
+        return cells_of_flat(self.flat_indices(), (self._h, self._w))
 
     def mask(self) -> np.ndarray:
         """(H, W) bool grid of the members."""
@@ -129,6 +131,8 @@ class CandidateSet:
         if self._sub is not None:
             i0, i1, j0, j1 = self._box
             return i0 <= i < i1 and j0 <= j < j1 and bool(self._sub[i - i0, j - j0])
+        if not (0 <= i < self._h and 0 <= j < self._w):
+            return False
         k = i * self._w + j
         pos = np.searchsorted(self._idx, k)
         return pos < self._idx.size and self._idx[pos] == k
@@ -136,6 +140,12 @@ class CandidateSet:
     def area(self) -> float:
         """m^2 covered by the members."""
         return self._n * self.felt.resolution**2
+
+    def candidate_area(self) -> float:
+        return self.area()
+
+    def goal_mass(self, shift) -> float:
+        return float(np.mean(self.in_goal(shift))) if self._n else 0.0
 
     # ----------------------------------------------------------------- reasoning
     def predict(self, shift) -> np.ndarray:
@@ -157,6 +167,13 @@ class CandidateSet:
             i0, i1, j0, j1 = self._box
             return self.felt.heights[i0:i1, j0:j1][self._sub]
         return self.felt.heights.ravel()[self._idx]
+
+    def in_goal(self, shift) -> np.ndarray:
+        """(N,) bool per member (in :meth:`flat_indices` order): a touch at cell shift lands in
+        the felt goal (``FeltMap.goal_mask``)."""
+        if self._sub is not None:
+            return self.felt.shifted_goal(shift, self._box)[self._sub]
+        return self.felt.goal_at_cells(self.cells() + np.asarray(shift))
 
     def keep_consistent(self, shift, label: int) -> None:
         """S <- {p in S : label(p + shift) = label} (paper, Alg. 1 step 4)."""
@@ -190,10 +207,21 @@ class CandidateSet:
             self._idx = self._idx[keep]
             self._n = int(self._idx.size)
 
-    def estimate_cell(self) -> np.ndarray:
-        """p_e: the member nearest the centroid of S (paper, Alg. 1 step 2). Needs N > 0."""
+    def estimate_cell(self, exclude: np.ndarray | None = None) -> np.ndarray | None:
+        """p_e: the member nearest the centroid of S (paper, Alg. 1 step 2). Needs N > 0.
+
+        ``exclude``: (H, W) bool, members not to pick (their centroid still counts); None
+        when every member is excluded."""
         if self._n == 0:
             raise ValueError("the candidate set is empty")
-        if self._sub is not None:
-            return nearest_in_mask(self._sub) + [self._box[0], self._box[2]]
-        return nearest_to_centroid(self.cells())
+        if exclude is None:
+            if self._sub is not None:
+                return nearest_in_mask(self._sub) + [self._box[0], self._box[2]]
+            return nearest_to_centroid(self.cells())
+        cells = self.cells()
+        ok = ~exclude[cells[:, 0], cells[:, 1]]
+        if not ok.any():
+            return None
+        c = cells.mean(axis=0)
+        cand = cells[ok]
+        return cand[int(np.argmin(((cand - c) ** 2).sum(axis=1)))]

@@ -1,6 +1,6 @@
 """A probability grid over first-touch cells: the probabilistic registration's P (paper, Sec. 3.3).
 
-Reusable by other methods (e.g. information-gain touch selection): :func:`length_bins`,
+Reusable by other methods (e.g. information-gain touch selection):
 :meth:`Belief.likelihood`, :meth:`Belief.observe`, :meth:`Belief.mode_cell`,
 :meth:`Belief.mass_area`, :attr:`Belief.p`.
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.methods.candidate_set import nearest_in_mask
+from touch_localizer.methods.hypotheses import HypothesisModel
 
 
 def _ring_sum(a: np.ndarray, outer, inner) -> float:
@@ -36,22 +37,11 @@ def _ring_sum(a: np.ndarray, outer, inner) -> float:
 FROZEN = 1e-12
 
 
-def length_bins(mu: float, sigma: float, n: int, span: float = 2.45):
-    """N_d displacement lengths over [mu - span*sigma, mu + span*sigma] and their weights.
-
-    ``span = 2.45``: the Gaussian is at 5 % of its peak at the interval ends (paper, Sec. 3.3).
-    Lengths below 0 are dropped. Returns ((K,) lengths m, (K,) weights summing to 1), K <= n.
-    """
-    if n == 1 or sigma <= 0:
-        return np.array([mu]), np.array([1.0])
-    lengths = np.linspace(mu - span * sigma, mu + span * sigma, n)
-    lengths = lengths[lengths >= 0]
-    w = np.exp(-0.5 * ((lengths - mu) / sigma) ** 2)
-    return lengths, w / w.sum()
-
-
-class Belief:
+class Belief(HypothesisModel):
     """P(p): probability that the first touch landed in cell p over the (H, W) grid."""
+
+    #: candidate_area holds 1 - epsilon of the belief
+    epsilon = 0.01
 
     def __init__(self, felt, prior: np.ndarray | None = None):
         self.felt = felt
@@ -148,6 +138,13 @@ class Belief:
             np.add(acc, tmp, out=acc)
         return acc, 1.0 / 65000
 
+    def goal_mass(self, shift) -> float:
+        """Probability that a touch at cell ``shift`` lands in the felt goal component (the
+        frozen cells count as missing it, so this never overstates)."""
+        i0, i1, j0, j1 = self._box
+        hit = self.felt.shifted_goal(shift, self._box)
+        return float(self._raw[i0:i1, j0:j1][hit].sum() / self._total)
+
     def observe(self, shifts, weights, label: int, floor: float) -> bool:
         """P <- P (likelihood + floor), normalised, on the live cells. False: no mass left
         (P unchanged)."""
@@ -215,6 +212,12 @@ class Belief:
         k = int(np.searchsorted(np.cumsum(mass), (1 - epsilon) * self._total))
         k = min(k, nb - 1)
         return top * 10 ** (-(k + 1) / 4)
+
+    def estimate_cell(self) -> np.ndarray:
+        return self.mode_cell()
+
+    def candidate_area(self) -> float:
+        return self.mass_area(self.epsilon)
 
     def mass_area(self, epsilon: float = 0.01) -> float:
         """m^2 of (about) the smallest set of cells holding 1 - epsilon of the belief."""
