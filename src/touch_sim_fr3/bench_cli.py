@@ -19,7 +19,17 @@ import platform
 import sys
 import time
 
+import mujoco
 import numpy as np
+import pinocchio
+from scipy.ndimage import distance_transform_edt
+from tqdm import tqdm
+
+from touch_localizer.core.region_map import load_map
+from touch_sim_fr3.config import SimConfig, default_config_path, from_flat, load_params_file
+from touch_sim_fr3.scene import NORMAL_AXES
+from touch_sim_fr3.sim import Simulation
+from touch_sim_fr3.touch_robot import CONTACT, NO_CONTACT
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -58,8 +68,6 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _config(args):
-    from touch_sim_fr3.config import SimConfig, default_config_path, from_flat, load_params_file
-
     path = args.config or default_config_path()
     flat = load_params_file(path) if path else {}
     cfg = from_flat(flat) if flat else SimConfig()
@@ -75,8 +83,6 @@ def _config(args):
         cfg.yaw = args.yaw
     if cfg.normal_axis != "+z":
         # A sideways object in front of the robot at a comfortable height (reach, joint 6).
-        from touch_sim_fr3.scene import NORMAL_AXES
-
         n = NORMAL_AXES[cfg.normal_axis][:, 2]
         centre = np.array([0.56, 0.0, 0.5])
         cfg.guess = tuple(centre)
@@ -88,8 +94,6 @@ def _config(args):
 
 def _face_points(region_map, n_touches, rng, tip_radius, margin):
     """(N, 2) map points and (N,) labels: faces in turn, each point well inside its face."""
-    from scipy.ndimage import distance_transform_edt
-
     labels = region_map.labels
     need = (tip_radius + margin) / region_map.resolution
     pools = []
@@ -117,13 +121,6 @@ def _face_points(region_map, n_touches, rng, tip_radius, margin):
 
 
 def run(args) -> dict:
-    import mujoco
-    import pinocchio
-
-    from touch_localizer.core.region_map import load_map
-    from touch_sim_fr3.sim import Simulation
-    from touch_sim_fr3.touch_robot import CONTACT, NO_CONTACT
-
     cfg, cfg_path = _config(args)
     region_map = load_map(cfg.map_name)
     t_build = time.perf_counter()
@@ -131,7 +128,7 @@ def run(args) -> dict:
     build_s = time.perf_counter() - t_build
     renderer = None
     if args.render:
-        from touch_sim_fr3.render import SnapshotRenderer
+        from touch_sim_fr3.render import SnapshotRenderer  # MuJoCo rendering: only with --render
 
         renderer = SnapshotRenderer(
             sim.scene.model, args.render, log=lambda s: print(s, file=sys.stderr)
@@ -156,12 +153,7 @@ def run(args) -> dict:
     sim_t0 = robot.time
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
-    try:
-        from tqdm import tqdm
-
-        it = tqdm(range(len(pts)), desc="touches", disable=args.quiet, file=sys.stderr)
-    except ImportError:  # pragma: no cover
-        it = range(len(pts))
+    it = tqdm(range(len(pts)), desc="touches", disable=args.quiet, file=sys.stderr)
     for k in it:
         h_face = float(region_map.region_heights[labs[k]])
         res = sim.touch(start_of(pts[k]), a, max_travel_for(h_face), args.speed, args.threshold)
@@ -312,7 +304,7 @@ def _print(out: dict) -> None:
 
 
 def _plot(out: dict, path: str) -> None:
-    import matplotlib
+    import matplotlib  # heavy and optional: only with --plot
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

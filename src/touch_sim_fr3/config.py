@@ -14,10 +14,11 @@ from pathlib import Path
 
 import yaml
 
+from touch_localizer.core.region_map import config_dir
+from touch_localizer.executor.guarded_touch import MotionConfig
 from touch_sim_fr3.controller import ImpedanceGains
 from touch_sim_fr3.error_knobs import ErrorKnobs
 from touch_sim_fr3.scene import SceneOptions
-from touch_sim_fr3.touch_robot import MotionConfig
 
 NODE_NAME = "sim_node"
 GROUPS = {
@@ -115,8 +116,6 @@ def load_params_file(path) -> dict:
 
 def default_config_path() -> Path | None:
     try:
-        from touch_localizer.core.region_map import config_dir
-
         p = Path(config_dir()) / "sim.yaml"
         return p if p.is_file() else None
     except Exception:  # noqa: BLE001 - a missing config dir just means "defaults"

@@ -5,27 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from touch_localizer.executor.guarded_touch import tool_rotation  # noqa: F401 - re-exported
+
 # FR3 "ready" posture (libfranka examples): elbow up, flange pointing down.
 READY_Q = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])
 SHOULDER = np.array([0.0, 0.0, 0.333])
 REACH = 0.855  # m: FR3 maximum reach from the shoulder (datasheet), to the flange
 JOINT_MARGIN = 0.05  # rad: keep this far from the joint limits
-
-
-def tool_rotation(approach: np.ndarray) -> np.ndarray:
-    """Probe orientation whose z axis is the approach direction.
-
-    x is the robot's +x projected onto the plane normal to the approach (the probe frame of
-    Franka's ready posture for a vertical approach), or the robot's -z when the approach is
-    along x.
-    """
-    a = np.asarray(approach, dtype=float)
-    a = a / np.linalg.norm(a)
-    ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 0.0, -1.0])
-    x = ref - (ref @ a) * a
-    x /= np.linalg.norm(x)
-    y = np.cross(a, x)
-    return np.column_stack([x, y, a])
 
 
 def solve_ik(

@@ -10,7 +10,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import mujoco
 import numpy as np
+from PIL import Image
 
 
 class SnapshotRenderer:
@@ -28,8 +30,6 @@ class SnapshotRenderer:
         self.reason = ""
         os.environ.setdefault("MUJOCO_GL", "egl")
         try:
-            import mujoco
-
             self._mujoco = mujoco
             self.renderer = mujoco.Renderer(model, height, width)
             self.out_dir.mkdir(parents=True, exist_ok=True)
@@ -55,8 +55,6 @@ class SnapshotRenderer:
 
     def snapshot(self, data, name: str, cameras=("overview", "closeup")) -> list[Path]:
         """Write one PNG per camera; returns the paths written (none without GL)."""
-        from PIL import Image
-
         paths = []
         for cam in cameras:
             img = self._render(data, cam)
@@ -79,8 +77,6 @@ class SnapshotRenderer:
     def write_gif(self, name: str = "run", fps: int = 10) -> Path | None:
         if not self.frames:
             return None
-        from PIL import Image
-
         p = self.out_dir / f"{name}.gif"
         imgs = [Image.fromarray(f) for f in self.frames]
         imgs[0].save(p, save_all=True, append_images=imgs[1:], duration=int(1000 / fps), loop=0)

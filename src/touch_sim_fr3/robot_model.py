@@ -20,6 +20,7 @@ from importlib import resources
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 JOINT_NAMES = tuple(f"fr3_joint{i}" for i in range(1, 8))
 # FR3 datasheet torque limits (Nm) and the FCI's torque-rate limit (Nm per 1 ms sample).
@@ -239,8 +240,6 @@ class PinocchioModel:
 
 def pinocchio_model(probe: ProbeGeometry, dt: float = 0.001) -> PinocchioModel:
     """Pinocchio model of the same arm + probe, from the robot-only MJCF of ``robot_spec``."""
-    import pinocchio as pin
-
     spec = robot_spec(probe, dt, visual=False)  # no meshes: Pinocchio needs only the bodies
     _explicit_inertials(spec)
     xml = spec.to_xml()

@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 
+from touch_localizer.core.region_map import load_map
 from touch_sim_fr3.config import SimConfig
 from touch_sim_fr3.error_knobs import DisplacementModel, perturbed_grid
 from touch_sim_fr3.placement import hole_opening_map, place_for_trial, placement_from_p0
@@ -24,8 +25,6 @@ class Simulation:
     """One placed object and the arm that touches it."""
 
     def __init__(self, cfg: SimConfig, hook=None, region_map=None):
-        from touch_localizer.core.region_map import load_map
-
         cfg.errors.validate()
         if cfg.normal_axis not in NORMAL_AXES:
             raise ValueError(

@@ -29,7 +29,12 @@ import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -38,6 +43,8 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from touch_localizer.core.frames import quaternion_from_rotation
+from touch_localizer.executor.result import FAULT, TouchFault, TouchResult
 from touch_msgs.msg import Contact, ProbeTarget
 from touch_sim_fr3.config import (
     SimConfig,
@@ -47,7 +54,6 @@ from touch_sim_fr3.config import (
     load_params_file,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
-from touch_sim_fr3.touch_robot import FAULT, TouchFault, TouchResult
 
 FRAME = "fr3_link0"
 SPIN_SLICE = 0.1  # s
@@ -80,7 +86,7 @@ RANGES = {  # float parameters with a natural range (others are checked by the c
 }
 GROUP_DESCRIPTIONS = {
     "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
-    "motion": "touch/sweep motion and detection (touch_sim_fr3.touch_robot.MotionConfig)",
+    "motion": "touch/sweep motion and detection (touch_localizer.executor.MotionConfig)",
     "scene": "scene building (touch_sim_fr3.scene.SceneOptions)",
     "errors": "error knob for robustness experiments, off by default (touch_sim_fr3.error_knobs)",
 }
@@ -177,8 +183,6 @@ class SimNode(Node):
         return from_flat(values)
 
     def _on_set_parameters(self, params):
-        from rcl_interfaces.msg import SetParametersResult
-
         for p in params:
             if p.name == "real_time_factor":
                 v = float(p.value)
@@ -187,7 +191,7 @@ class SimNode(Node):
                         successful=False, reason="real_time_factor must be >= 0"
                     )
                 self.sim.robot.real_time_factor = v
-                self.sim.robot._wall0 = None
+                self.sim.robot.restart_pacing()
         return SetParametersResult(successful=True)
 
     # ---- publishing ---------------------------------------------------------------------------
@@ -219,22 +223,19 @@ class SimNode(Node):
         js.name = list(JOINT_NAMES)
         js.position, js.velocity, js.effort = q.tolist(), dq.tolist(), tau.tolist()
         self.pub_joints.publish(js)
-        w = robot.wrench()
+        w = robot.contact_wrench()
         ws = WrenchStamped()
         ws.header.stamp, ws.header.frame_id = stamp, FRAME
         ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = (float(v) for v in w[:3])
         ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = (float(v) for v in w[3:])
         self.pub_wrench.publish(ws)
         p, R = robot.tip_pose()
-        qw = np.zeros(4)
-        import mujoco
-
-        mujoco.mju_mat2Quat(qw, R.reshape(-1))
+        qx, qy, qz, qw = quaternion_from_rotation(R)
         ps = PoseStamped()
         ps.header.stamp, ps.header.frame_id = stamp, FRAME
         ps.pose.position = _point(p)
-        ps.pose.orientation.w, ps.pose.orientation.x = float(qw[0]), float(qw[1])
-        ps.pose.orientation.y, ps.pose.orientation.z = float(qw[2]), float(qw[3])
+        ps.pose.orientation.x, ps.pose.orientation.y = float(qx), float(qy)
+        ps.pose.orientation.z, ps.pose.orientation.w = float(qz), float(qw)
         self.pub_tip.publish(ps)
 
     def _hook(self, robot) -> None:
@@ -257,6 +258,7 @@ class SimNode(Node):
 
     def _work(self) -> None:
         if self.cfg.render:
+            # MuJoCo rendering (GL) loads only when pictures are asked for
             from touch_sim_fr3.render import SnapshotRenderer
 
             self.renderer = SnapshotRenderer(

@@ -4,27 +4,28 @@ Touch down at the start like a discrete touch, then keep the tip pressed with a 
 compliant along the approach, while the lateral setpoint slides through the waypoints at a
 constant speed. The tip's lowest point is sampled every ``sample_spacing`` of lateral motion;
 the sweep ends when the tip falls ``drop_depth`` below the last sample (into the hole).
+Built on the public steps of ``GuardedTouch``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from touch_sim_fr3.kinematics import check_reachable
-from touch_sim_fr3.touch_robot import CONTACT, FAULT, TouchFault, TouchResult
+from touch_localizer.executor.guarded_touch import GuardedTouch
+from touch_localizer.executor.result import CONTACT, FAULT, TouchFault, TouchResult
 
 MAX_WAYPOINTS = 20000
 MAX_PATH = 0.3  # m
 
 
-def _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0):
+def _validate(gt: GuardedTouch, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0):
     wps = np.asarray(waypoints, dtype=float).reshape(-1, 3)
     if len(wps) == 0:
         raise TouchFault("invalid sweep: no waypoints")
     if len(wps) > MAX_WAYPOINTS:
         raise TouchFault(f"invalid sweep: {len(wps)} waypoints (limit {MAX_WAYPOINTS})")
     for name, v, hi in (
-        ("press_force", press_force, robot.motion.max_force_threshold),
+        ("press_force", press_force, gt.motion.max_force_threshold),
         ("sample_spacing", sample_spacing, 0.05),
         ("drop_depth", drop_depth, 0.05),
     ):
@@ -36,19 +37,16 @@ def _validate(robot, waypoints, press_force, sample_spacing, drop_depth, a, R_go
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     if length > MAX_PATH:
         raise TouchFault(f"invalid sweep: path {length:.3f} m long (limit {MAX_PATH} m)")
+    gt.check_in_workspace(lat, "sweep waypoint")
     idx = np.unique(np.linspace(0, len(lat) - 1, min(len(lat), 8)).astype(int))
-    q_seed = robot.data.qpos[:7].copy()
-    for i in idx:
-        ok, why, q_seed = check_reachable(
-            robot.pm, lat[i], R_goal, q_seed, robot.scene.probe.length
-        )
-        if not ok:
-            raise TouchFault(f"{why} (waypoint {i})")
+    bad = gt.robot.reachable(lat[idx], R_goal)
+    if bad is not None:
+        raise TouchFault(f"{bad[1]} (waypoint {idx[bad[0]]})")
     return path, length
 
 
 def run_sweep(
-    robot,
+    gt: GuardedTouch,
     start,
     approach,
     max_travel,
@@ -59,75 +57,64 @@ def run_sweep(
     sample_spacing,
     drop_depth,
 ) -> TouchResult:
-    t_begin = robot.time
+    """Touch down at start, then slide pressed through the waypoints; never raises for bad
+    requests (FAULT with a reason instead)."""
+    robot = gt.robot
+    t_begin = robot.now()
     try:
-        start, a, c0, R_goal = robot._validate(start, approach, max_travel, speed, force_threshold)
-        path, length = _validate(
-            robot, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0
-        )
+        start, a, c0, R_goal = gt.validate(start, approach, max_travel, speed, force_threshold)
+        path, _ = _validate(gt, waypoints, press_force, sample_spacing, drop_depth, a, R_goal, c0)
     except TouchFault as exc:
-        return TouchResult(status=FAULT, reason=str(exc), stamp=robot.time)
+        return TouchResult(status=FAULT, reason=str(exc), stamp=robot.now())
     try:
-        res = _sweep(
-            robot,
-            a,
-            c0,
-            R_goal,
-            max_travel,
-            speed,
-            force_threshold,
-            path,
-            press_force,
-            sample_spacing,
-            drop_depth,
-        )
+        down, phases = gt.touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
+        if down.status != CONTACT:
+            t = robot.now()
+            gt.retract(c0, a, R_goal)
+            phases["retract"] = robot.now() - t
+            down.phases = phases
+            res = down
+        else:
+            res = _slide(
+                gt,
+                a,
+                c0,
+                R_goal,
+                max_travel,
+                path,
+                press_force,
+                sample_spacing,
+                drop_depth,
+                down,
+                phases,
+            )
     except TouchFault as exc:
-        robot._recover()
-        return TouchResult(
-            status=FAULT, reason=str(exc), stamp=robot.time, sim_time=robot.time - t_begin
-        )
-    res.sim_time = robot.time - t_begin
+        return gt.fault(exc, t_begin)
+    res.sim_time = robot.now() - t_begin
     return res
 
 
-def _sweep(
-    robot,
-    a,
-    c0,
-    R_goal,
-    max_travel,
-    speed,
-    force_threshold,
-    path,
-    press_force,
-    sample_spacing,
-    drop_depth,
+def _slide(
+    gt, a, c0, R_goal, max_travel, path, press_force, sample_spacing, drop_depth, down, phases
 ) -> TouchResult:
-    ctrl, m, r, dt = robot.ctrl, robot.motion, robot.tip_radius, robot.dt
-    down, phases = robot._touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
-    if down.status != CONTACT:
-        t = robot.time
-        robot._retract(c0, a, R_goal)
-        phases["retract"] = robot.time - t
-        down.phases = phases
-        return down
-    t = robot.time
+    robot, m, r, dt = gt.robot, gt.motion, gt.tip_radius, gt.dt
+    t = robot.now()
     # Pressing: the setpoint along the approach rides `offset` ahead of the tip, so the
     # spring pushes with K * offset; an integral loop on the measured force trims the offset
     # (joint stiction otherwise carries part of the press force). A virtual floor at
     # max_travel from the start caps the setpoint.
-    k_press = ctrl.k_normal
+    k_press = gt.stiffness.touching
     offset = press_force / k_press
     offset_max = 3.0 * press_force / k_press
     k_force = m.sweep_force_gain / k_press  # m of offset per N of force error per second
-    k_stiff = ctrl.gains.k_normal_stiff
+    k_stiff = gt.stiffness.moving
     P = np.eye(3) - np.outer(a, a)
     seg = np.diff(path, axis=0)
     seg_len = np.linalg.norm(seg, axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg_len)])
     total = cum[-1]
     v = m.sweep_speed
-    p_tip, _ = robot.tip_pose()
+    p_tip, _ = robot.tool_pose()
     samples = [p_tip + r * a]
     # The surface level a drop is measured from: the highest of the recent samples, so that
     # a fall spread over several sample spacings still counts as one drop.
@@ -146,21 +133,22 @@ def _sweep(
         i = min(int(np.searchsorted(cum, s, side="right") - 1), len(seg) - 1)
         u = seg[i] / seg_len[i] if seg_len[i] > 0 else np.zeros(3)
         lat = path[i] + u * (s - cum[i])
-        tip = ctrl.p
         if climbing:
             # Stiff along the approach, the setpoint rising at climb speed from where the
             # step stopped the tip; the lateral setpoint waits ahead of it.
             lift += m.sweep_climb_speed * dt
             depth = climb_from - lift
-            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, -a * m.sweep_climb_speed)
+            p_d = P @ lat + a * (a @ c0) + a * depth
+            gt.command(p_d, R_goal, -a * m.sweep_climb_speed)
         else:
-            depth = min(float((tip - c0) @ a) + offset, max_travel)
-            ctrl.set_target(P @ lat + a * (a @ c0) + a * depth, R_goal, u * v)
-        robot._step(integrate=False)  # sliding against friction: no integral wind-up
-        p_tip, _ = robot.tip_pose()
+            depth = min(float((p_tip - c0) @ a) + offset, max_travel)
+            p_d = P @ lat + a * (a @ c0) + a * depth
+            gt.command(p_d, R_goal, u * v)
+        gt.cycle(integrate=False)  # sliding against friction: no integral wind-up
+        p_tip, _ = robot.tool_pose()
         low = p_tip + r * a
-        f = float(robot.wrench()[:3] @ a)
-        lag = float(np.linalg.norm(P @ (p_tip - ctrl.p_d)))
+        f = float(gt.wrench()[:3] @ a)
+        lag = float(np.linalg.norm(P @ (p_tip - p_d)))
         if not climbing:
             forces.append(f)
             offset = min(max(offset + k_force * (press_force - f) * dt, 0.0), offset_max)
@@ -175,30 +163,30 @@ def _sweep(
         if climbing:
             if lag < m.sweep_climb_done_lag:  # over the edge: press and slide again
                 climbing = False
-                ctrl.set_axis_stiffness(a, k_press)
+                robot.set_axis_stiffness(a, k_press)
                 offset = press_force / k_press
-            elif float((tip - c0) @ a) < 0.0:  # a step higher than the start: give up
+            elif float((p_tip - c0) @ a) < 0.0:  # a step higher than the start: give up
                 samples.append(low)
                 break
         elif lag > m.sweep_climb_lag:
             # Held back by a step up: lift over it (a pressed sphere cannot climb a step
             # higher than its radius) instead of dragging the arm against it.
             climbing = True
-            climb_from = float((tip - c0) @ a)
+            climb_from = float((p_tip - c0) @ a)
             lift = 0.0
-            ctrl.set_axis_stiffness(a, k_stiff)
+            robot.set_axis_stiffness(a, k_stiff)
         if s >= total and not climbing:
             break
         if k % 50 == 0:
-            robot._check_tracking_touch(a)
+            gt.check_tracking_touch(a)
     if climbing:
-        ctrl.set_axis_stiffness(a, k_press)
-    phases["sweep"] = robot.time - t
+        robot.set_axis_stiffness(a, k_press)
+    phases["sweep"] = robot.now() - t
     p_end = samples[-1]
-    t = robot.time
+    t = robot.now()
     # Retract along the approach to the start's level above where the sweep ended.
-    robot._retract(P @ (p_end - r * a) + a * (a @ c0), a, R_goal)
-    phases["retract"] = robot.time - t
+    gt.retract(P @ (p_end - r * a) + a * (a @ c0), a, R_goal)
+    phases["retract"] = robot.now() - t
     return TouchResult(
         status=CONTACT,
         point=p_end,

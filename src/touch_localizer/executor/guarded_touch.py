@@ -1,0 +1,443 @@
+"""The guarded touch: approach, settle, tare, descend to a debounced force trigger, retract.
+
+ROS-free, written once against ``robot.ToolRobot``. It follows the paper's touch (Sec. 2:
+move along the surface normal until the force rises, read the height from the robot's
+kinematics) the way a Franka user would program it: stiff approach to the start point,
+settle, tare the wrench, descend compliant along the approach at the commanded speed,
+trigger when the force stays above the threshold for a debounce time (the first sample
+after impact is a ~200 N spike, src/touch_sim_fr3/README.md), report the tip's lowest point
+from the robot's kinematics, retract. ``sweep.run_sweep`` builds the pressed slide on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT, TouchFault, TouchResult
+
+
+@dataclass
+class MotionConfig:
+    move_speed: float = 0.25  # m/s peak of the min-jerk approach moves
+    min_move_time: float = 0.15  # s
+    settle_time: float = 0.1  # s after each approach move (the integrator pulls in)
+    tare_time: float = 0.01  # s of wrench samples averaged for the tare
+    debounce_time: float = 0.01  # s the force must stay above the threshold
+    contact_onset_force: float = 1.0  # N: from here on the descent treats the tip as in contact
+    stiffen_time: float = 0.05  # s to ramp the approach-axis stiffness back up after contact
+    retract_speed: float = 0.15  # m/s peak of the retract move
+    end_of_travel_wait: float = 0.2  # s to wait at the setpoint's end for the tip to catch up
+    travel_overshoot: float = 0.002  # m: setpoint run beyond max_travel + 1.5 threshold / K
+    max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
+    max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
+    max_contact_force: float = 30.0  # N: a larger force while touching stops it with a FAULT
+    force_limit_time: float = 0.005  # s above max_contact_force (an impact spike is 1-2 ms)
+    retract_tolerance: float = 0.0005  # m: the tip must be this close to the start after a retract
+    retract_check_time: float = 0.3  # s allowed for that (a jam released late swings)
+    max_speed: float = 0.1  # m/s: refuse faster approach speeds
+    max_travel_limit: float = 0.2  # m: refuse longer travels
+    max_force_threshold: float = 50.0  # N
+    sweep_speed: float = 0.01  # m/s along the sweep path
+    sweep_force_gain: float = 10.0  # 1/s: integral trim of the press force
+    sweep_drop_window: float = 0.002  # m of path: a drop is measured from the highest sample in it
+    sweep_climb_lag: float = 0.0004  # m: a tip held back this far by a step lifts over it
+    sweep_climb_done_lag: float = 0.0001  # m: ... until it is back this close to the path
+    sweep_climb_speed: float = 0.01  # m/s of the lift
+    sweep_climb_time_max: float = 5.0  # s of climbing allowed per sweep
+
+
+@dataclass
+class ApproachStiffness:
+    """Stiffness along the approach (N/m): while moving, and while descending / pressing.
+    With a fixed-gain controller both are its translational stiffness."""
+
+    moving: float = 6000.0
+    touching: float = 400.0
+
+
+def min_jerk(s: float) -> tuple[float, float, float]:
+    """Min-jerk profile: position, velocity and acceleration factors for s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return (
+        s**3 * (10 - 15 * s + 6 * s * s),
+        30 * s * s * (1 - s) ** 2,
+        60 * s * (1 - s) * (1 - 2 * s),
+    )
+
+
+def tool_rotation(approach: np.ndarray) -> np.ndarray:
+    """Probe orientation whose z axis is the approach direction.
+
+    x is the robot's +x projected onto the plane normal to the approach (the probe frame of
+    Franka's ready posture for a vertical approach), or the robot's -z when the approach is
+    along x.
+    """
+    a = np.asarray(approach, dtype=float)
+    a = a / np.linalg.norm(a)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 0.0, -1.0])
+    x = ref - (ref @ a) * a
+    x /= np.linalg.norm(x)
+    y = np.cross(a, x)
+    return np.column_stack([x, y, a])
+
+
+class GuardedTouch:
+    """Runs touches on one robot; not thread-safe: one request at a time.
+
+    ``workspace`` ((3,), (3,)) is a box the tip centre must stay in (checked on the whole
+    path before any motion); ``tip_radius`` turns the tip centre into its lowest point."""
+
+    def __init__(
+        self,
+        robot,
+        motion: MotionConfig,
+        stiffness: ApproachStiffness,
+        tip_radius: float,
+        workspace: tuple[np.ndarray, np.ndarray] | None = None,
+        orientation=tool_rotation,
+    ):
+        self.robot = robot
+        self.motion = motion
+        self.stiffness = stiffness
+        self.tip_radius = float(tip_radius)
+        self.workspace = workspace
+        self.orientation = orientation
+        self.dt = float(robot.dt)
+        self.tare = np.zeros(6)
+        self.on_trigger = None  # called at each touch's trigger / end of travel
+        self._over_force = 0
+        self._p_seen = np.zeros(3)  # the tool position the last control cycle acted on
+        self._cmd = np.zeros(3)  # the position commanded in that cycle
+        self._cmd_now = np.zeros(3)
+
+    # ---- one control cycle ----------------------------------------------------------------------
+    def command(self, p, R, v=None, acc=None) -> None:
+        self._cmd_now = p
+        self.robot.command(p, R, v, acc)
+
+    def cycle(self, integrate: bool = True) -> None:
+        self._cmd = self._cmd_now
+        self._p_seen, _ = self.robot.cycle(integrate)
+
+    @property
+    def tracking_error(self) -> np.ndarray:
+        """Tip minus setpoint as the last control cycle saw them (3,)."""
+        return self._p_seen - self._cmd
+
+    @property
+    def p_seen(self) -> np.ndarray:
+        return self._p_seen
+
+    def wrench(self) -> np.ndarray:
+        """Tared wrench (6,): the contact wrench on the probe."""
+        return self.robot.wrench() - self.tare
+
+    def idle(self, duration: float) -> None:
+        """Hold the current setpoint for ``duration`` s."""
+        for _ in range(int(round(duration / self.dt))):
+            self.cycle()
+
+    def do_tare(self) -> None:
+        n = max(1, int(round(self.motion.tare_time / self.dt)))
+        acc = np.zeros(6)
+        for _ in range(n):
+            self.cycle()
+            acc += self.robot.wrench()
+        self.tare = acc / n
+
+    # ---- checks ---------------------------------------------------------------------------------
+    def _check_collision(self, retracting: bool) -> None:
+        """A free-space move that meets a lasting force is a collision (the FR3 would
+        reflex-stop). Called every 5 ms; a force above the limit on 3 calls in a row counts
+        (brushing a hole's wall on the way out gives 1-2 ms spikes of ~40 N)."""
+        f = float(np.linalg.norm(self.wrench()[:3]))
+        self._over_force = self._over_force + 1 if f > self.motion.max_move_force else 0
+        if self._over_force >= 3:
+            self._over_force = 0
+            limit = f"(limit {self.motion.max_move_force:.0f} N)"
+            if retracting:
+                raise TouchFault(
+                    f"probe stuck: {f:.0f} N pulling it back to the start {limit}; "
+                    f"jammed in a hole narrower than the tip?"
+                )
+            raise TouchFault(
+                f"collision: {f:.0f} N on the probe while moving to the start point "
+                f"{limit}; is the start clear of the object?"
+            )
+
+    def _check_tracking(self) -> None:
+        err = float(np.linalg.norm(self.tracking_error))
+        if err > self.motion.max_tracking_error:
+            f = float(np.linalg.norm(self.wrench()[:3]))
+            why = (
+                f"the probe is blocked (force {f:.0f} N): the path to the start point runs "
+                f"into the object?"
+                if f > 5.0
+                else "controller fault"
+            )
+            raise TouchFault(
+                f"{why}: tracking error {err * 1e3:.1f} mm "
+                f"(limit {self.motion.max_tracking_error * 1e3:.0f} mm)"
+            )
+
+    def check_tracking_touch(self, a: np.ndarray) -> None:
+        e = self.tracking_error
+        err = float(np.linalg.norm(e - a * (e @ a)))
+        if err > self.motion.max_tracking_error:
+            raise TouchFault(f"controller fault: lateral tracking error {err * 1e3:.1f} mm")
+
+    def check_in_workspace(self, centres: np.ndarray, what: str) -> None:
+        if self.workspace is None:
+            return
+        lo, hi = self.workspace
+        tips = np.atleast_2d(centres)
+        out = np.any((tips < lo) | (tips > hi), axis=1)
+        if np.any(out):
+            p = np.round(tips[int(np.argmax(out))], 4).tolist()
+            raise TouchFault(
+                f"outside the workspace: {what} {p} not in the box "
+                f"{np.round(lo, 4).tolist()} .. {np.round(hi, 4).tolist()}"
+            )
+
+    # ---- moves ----------------------------------------------------------------------------------
+    def move_to(self, p_goal, R_goal, speed: float, retracting: bool = False) -> float:
+        """Min-jerk move of the tip setpoint, stiff on every axis; returns the time used."""
+        m = self.motion
+        p0, R0 = self.robot.commanded_pose()
+        dist = float(np.linalg.norm(p_goal - p0))
+        ang = float(np.linalg.norm(pin.log3(R0.T @ R_goal)))
+        T = max(m.min_move_time, 1.875 * dist / speed, 1.875 * ang / 1.0)
+        n = int(np.ceil(T / self.dt))
+        dp = p_goal - p0
+        w = pin.log3(R0.T @ R_goal)
+        self._over_force = 0
+        # The integrator rests while the setpoint moves (integrating the lag winds it up and
+        # the overshoot then unwinds slowly against stiction) and restarts from zero at the goal.
+        for k in range(1, n + 1):
+            s, ds, dds = min_jerk(k / n)
+            R = R0 @ pin.exp3(w * s) if ang > 1e-9 else R_goal
+            self.command(p0 + s * dp, R, dp * ds / T, dp * dds / (T * T))
+            self.cycle(integrate=False)
+            if k % 5 == 0:
+                self._check_collision(retracting)
+            if k % 50 == 0:
+                self._check_tracking()
+        self.command(p_goal.copy(), R_goal)
+        self.robot.move_done()
+        return n * self.dt
+
+    def approach_path(self, c_start, axis, R_goal) -> float:
+        """Go to c_start without sweeping low over the object: rise first if the start is
+        higher (along -axis), else traverse first and descend last."""
+        p_cur, _ = self.robot.commanded_pose()
+        h_cur, h_goal = -(p_cur @ axis), -(c_start @ axis)
+        t = 0.0
+        if h_goal > h_cur + 1e-6:
+            mid = p_cur + (h_goal - h_cur) * (-axis)
+        else:
+            mid = c_start + (h_cur - h_goal) * (-axis)
+        if np.linalg.norm(mid - p_cur) > 1e-6:
+            t += self.move_to(mid, R_goal, self.motion.move_speed)
+        t += self.move_to(c_start, R_goal, self.motion.move_speed)
+        return t
+
+    # ---- validation -----------------------------------------------------------------------------
+    def validate(self, start, approach, max_travel, speed, force_threshold):
+        """Checked request -> (start, unit approach, start's tip centre, tool rotation)."""
+        m = self.motion
+        vals = np.concatenate(
+            [np.ravel(start), np.ravel(approach), [max_travel, speed, force_threshold]]
+        ).astype(float)
+        if not np.all(np.isfinite(vals)):
+            raise TouchFault(
+                "invalid target: non-finite value (NaN or inf) in start, approach, "
+                "max_travel, approach_speed or force_threshold"
+            )
+        start = np.asarray(start, dtype=float).reshape(3)
+        a = np.asarray(approach, dtype=float).reshape(3)
+        na = float(np.linalg.norm(a))
+        if abs(na - 1.0) > 0.01:
+            raise TouchFault(
+                f"invalid target: approach must be a unit vector, |approach| = {na:.4g}"
+            )
+        a = a / na
+        if not 0 < max_travel <= m.max_travel_limit:
+            raise TouchFault(
+                f"invalid target: max_travel {max_travel!r} m not in (0, {m.max_travel_limit}]"
+            )
+        if not 0 < speed <= m.max_speed:
+            raise TouchFault(
+                f"invalid target: approach_speed {speed!r} m/s not in (0, {m.max_speed}]"
+            )
+        if not 0 < force_threshold <= m.max_force_threshold:
+            raise TouchFault(
+                f"invalid target: force_threshold {force_threshold!r} N not in (0, "
+                f"{m.max_force_threshold}]"
+            )
+        R_goal = self.orientation(a)
+        c0 = start - self.tip_radius * a
+        ends = np.array([c0, c0 + max_travel * a])
+        self.check_in_workspace(ends, "touch path end")
+        bad = self.robot.reachable(ends, R_goal)
+        if bad is not None:
+            i, why = bad
+            label = ("start", "end of travel")[i]
+            raise TouchFault(
+                f"{why} ({label} {np.round(ends[i] + self.tip_radius * a, 4).tolist()})"
+            )
+        return start, a, c0, R_goal
+
+    # ---- the discrete touch ---------------------------------------------------------------------
+    def touch(self, start, approach, max_travel, speed, force_threshold) -> TouchResult:
+        """One discrete touch; never raises for bad requests (FAULT with a reason instead)."""
+        t_begin = self.robot.now()
+        try:
+            start, a, c0, R_goal = self.validate(
+                start, approach, max_travel, speed, force_threshold
+            )
+        except TouchFault as exc:
+            return TouchResult(status=FAULT, reason=str(exc), stamp=self.robot.now())
+        try:
+            res, phases = self.touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
+            t = self.robot.now()
+            self.retract(c0, a, R_goal)
+            phases["retract"] = self.robot.now() - t
+            res.phases = phases
+        except TouchFault as exc:
+            return self.fault(exc, t_begin)
+        res.sim_time = self.robot.now() - t_begin
+        return res
+
+    def fault(self, exc: TouchFault, t_begin: float) -> TouchResult:
+        """A fault mid-motion: the robot recovers to a safe rest; FAULT with the reason."""
+        self.robot.recover()
+        now = self.robot.now()
+        return TouchResult(status=FAULT, reason=str(exc), stamp=now, sim_time=now - t_begin)
+
+    def touch_down(self, c0, a, R_goal, max_travel, speed, force_threshold):
+        """Approach stiffly to c0, settle, tare, then descend compliant until the trigger or
+        max_travel (the first half of a touch and of a sweep).
+
+        Returns (TouchResult of the descent, phases {"approach": s, "descend": s})."""
+        robot = self.robot
+        phases = {}
+        t = robot.now()
+        robot.refresh_dynamics()
+        self.approach_path(c0, a, R_goal)
+        self.idle(self.motion.settle_time)
+        self.do_tare()
+        phases["approach"] = robot.now() - t
+        t = robot.now()
+        result = self.descend(c0, a, R_goal, max_travel, speed, force_threshold)
+        phases["descend"] = robot.now() - t
+        return result, phases
+
+    def descend(self, c0, a, R_goal, max_travel, speed, force_threshold) -> TouchResult:
+        """Move compliant along the approach until the debounced force trigger or max_travel.
+
+        Leaves the tip where it stopped (compliant along the approach)."""
+        robot, m, r = self.robot, self.motion, self.tip_radius
+        k_touch = self.stiffness.touching
+        robot.begin_compliant(a, k_touch)
+        v = speed * a
+        n_debounce = max(1, int(round(m.debounce_time / self.dt)))
+        n_limit = max(1, int(round(m.force_limit_time / self.dt)))
+        above = over = 0
+        onset = False
+        # max_travel limits the TIP. The compliant setpoint may run up to `overshoot` beyond it:
+        # a tip stopped by a face just before max_travel needs the spring to build the
+        # threshold force (threshold / K: 10 mm for 4 N at 400 N/m).
+        overshoot = 1.5 * force_threshold / k_touch + m.travel_overshoot
+        s_end = max_travel + overshoot
+        n_travel = int(np.ceil(s_end / speed / self.dt))
+        n_wait = int(np.ceil(m.end_of_travel_wait / self.dt))
+        result = None
+        lateral_P = np.eye(3) - np.outer(a, a)
+        p_now, _ = robot.tool_pose()
+        diag = {"lateral_at_tare": float(np.linalg.norm(lateral_P @ (p_now - c0)))}
+        for k in range(1, n_travel + n_wait + 1):
+            if k <= n_travel:
+                self.command(c0 + a * min(k * self.dt * speed, s_end), R_goal, v)
+            else:
+                self.command(c0 + a * s_end, R_goal)
+            self.cycle()
+            f3 = robot.wrench()[:3] - self.tare[:3]
+            f, f2 = float(f3 @ a), float(f3 @ f3)  # f: the tool pressing along the approach
+            if not onset and f2 > m.contact_onset_force**2:
+                # Contact (face, edge or a hole's wall): the controller stops treating the
+                # tip as moving freely.
+                onset = True
+                robot.contact_onset()
+                diag["lateral_at_onset"] = float(np.linalg.norm(lateral_P @ (self._p_seen - c0)))
+            over = over + 1 if f2 > m.max_contact_force**2 else 0
+            if over >= n_limit:
+                raise TouchFault(
+                    f"force limit: {np.sqrt(f2):.1f} N on the probe for "
+                    f"{n_limit * self.dt * 1e3:.0f} ms (limit {m.max_contact_force:.0f} N)"
+                )
+            above = above + 1 if f > force_threshold else 0
+            if above >= n_debounce:
+                p_tip, _ = robot.tool_pose()
+                result = TouchResult(
+                    status=CONTACT,
+                    point=p_tip + r * a,
+                    force=float(f),
+                    travel=float((p_tip - c0) @ a),
+                    stamp=robot.now(),
+                    lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))),
+                )
+                break
+            if (self._p_seen - c0) @ a >= max_travel:
+                break  # the tip used up max_travel: NO_CONTACT
+            if k % 50 == 0:
+                self.check_tracking_touch(a)
+        if result is None:
+            p_tip, _ = robot.tool_pose()
+            result = TouchResult(
+                status=NO_CONTACT,
+                point=p_tip + r * a,
+                force=float(self.wrench()[:3] @ a),
+                travel=float(min((p_tip - c0) @ a, max_travel)),
+                stamp=robot.now(),
+                lateral_error=float(np.linalg.norm(lateral_P @ (p_tip - c0))),
+            )
+        result.diagnostics = diag
+        if self.on_trigger is not None:
+            self.on_trigger()
+        return result
+
+    def retract(self, c0, a, R_goal) -> None:
+        """Hold where the tip is, stiffen the approach axis, back along the approach to the
+        start's level (straight out: a tip against a hole's wall is not dragged along it)."""
+        robot, m = self.robot, self.motion
+        p_tip, _ = robot.tool_pose()
+        self.command(p_tip, R_goal)
+        c_out = p_tip + a * float((c0 - p_tip) @ a)
+        n = max(1, int(round(m.stiffen_time / self.dt)))
+        k_lo, k_hi = self.stiffness.touching, self.stiffness.moving
+        for i in range(1, n + 1):
+            robot.set_axis_stiffness(a, k_lo + (k_hi - k_lo) * i / n)
+            self.cycle(integrate=False)
+        robot.end_compliant()
+        self.move_to(c_out, R_goal, m.retract_speed, retracting=True)
+        # The probe must be free again: a tip jammed in a hole stays behind its setpoint.
+        n_check = max(1, int(round(m.retract_check_time / self.dt)))
+        n_hold = max(1, int(round(0.02 / self.dt)))
+        held = 0
+        for _ in range(n_check):
+            if np.linalg.norm(self.tracking_error) < m.retract_tolerance:
+                held += 1
+                if held >= n_hold:  # 20 ms at the start: free and at rest
+                    return
+            else:
+                held = 0
+            self.cycle()
+        err = float(np.linalg.norm(self.tracking_error))
+        raise TouchFault(
+            f"probe stuck: {err * 1e3:.2f} mm short of the start point after the "
+            f"retract (force {np.linalg.norm(self.wrench()[:3]):.1f} N); jammed in a "
+            f"hole?"
+        )
