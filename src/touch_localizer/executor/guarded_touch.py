@@ -16,7 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT, TouchFault, TouchResult
+from touch_localizer.executor.result import (
+    CONTACT,
+    FAULT,
+    NO_CONTACT,
+    ForceLimit,
+    TouchFault,
+    TouchResult,
+)
 
 
 @dataclass
@@ -280,7 +287,9 @@ class GuardedTouch:
         R_goal = self.orientation(a)
         c0 = start - self.tip_radius * a
         ends = np.array([c0, c0 + max_travel * a])
-        self.check_in_workspace(ends, "touch path end")
+        # the compliant setpoint runs beyond max_travel (see descend): the box must hold it
+        s_end = max_travel + self.overshoot(force_threshold)
+        self.check_in_workspace(np.array([c0, c0 + s_end * a]), "touch path end")
         bad = self.robot.reachable(ends, R_goal)
         if bad is not None:
             i, why = bad
@@ -306,6 +315,8 @@ class GuardedTouch:
             self.retract(c0, a, R_goal)
             phases["retract"] = self.robot.now() - t
             res.phases = phases
+        except ForceLimit as exc:
+            return self.force_limit_fault(exc, c0, a, R_goal, t_begin)
         except TouchFault as exc:
             return self.fault(exc, t_begin)
         res.sim_time = self.robot.now() - t_begin
@@ -316,6 +327,36 @@ class GuardedTouch:
         self.robot.recover()
         now = self.robot.now()
         return TouchResult(status=FAULT, reason=str(exc), stamp=now, sim_time=now - t_begin)
+
+    def force_limit_fault(self, exc: ForceLimit, c0, a, R_goal, t_begin: float) -> TouchResult:
+        """Over the force limit: stop pressing and retract to the start, then FAULT."""
+        try:
+            self.retract(c0, a, R_goal)
+            reason = f"{exc}; retracted"
+        except TouchFault as again:
+            self.robot.recover()
+            reason = f"{exc}; retract failed: {again}"
+        now = self.robot.now()
+        return TouchResult(status=FAULT, reason=reason, stamp=now, sim_time=now - t_begin)
+
+    def overshoot(self, force_threshold: float) -> float:
+        """How far the compliant setpoint may run beyond max_travel: a tip stopped by a face
+        just before max_travel needs the spring to build the threshold force (threshold / K:
+        10 mm for 4 N at 400 N/m)."""
+        return 1.5 * force_threshold / self.stiffness.touching + self.motion.travel_overshoot
+
+    def check_force_limit(self, f2: float, over: int) -> int:
+        """Count of cycles in a row over the absolute force limit (f2: squared force);
+        raises ForceLimit once it lasts ``force_limit_time``."""
+        m = self.motion
+        over = over + 1 if f2 > m.max_contact_force**2 else 0
+        n_limit = max(1, int(round(m.force_limit_time / self.dt)))
+        if over >= n_limit:
+            raise ForceLimit(
+                f"force limit: {np.sqrt(f2):.1f} N on the probe for "
+                f"{n_limit * self.dt * 1e3:.0f} ms (limit {m.max_contact_force:.0f} N)"
+            )
+        return over
 
     def touch_down(self, c0, a, R_goal, max_travel, speed, force_threshold):
         """Approach stiffly to c0, settle, tare, then descend compliant until the trigger or
@@ -344,14 +385,10 @@ class GuardedTouch:
         robot.begin_compliant(a, k_touch)
         v = speed * a
         n_debounce = max(1, int(round(m.debounce_time / self.dt)))
-        n_limit = max(1, int(round(m.force_limit_time / self.dt)))
         above = over = 0
         onset = False
-        # max_travel limits the TIP. The compliant setpoint may run up to `overshoot` beyond it:
-        # a tip stopped by a face just before max_travel needs the spring to build the
-        # threshold force (threshold / K: 10 mm for 4 N at 400 N/m).
-        overshoot = 1.5 * force_threshold / k_touch + m.travel_overshoot
-        s_end = max_travel + overshoot
+        # max_travel limits the TIP; the compliant setpoint may run beyond it (overshoot)
+        s_end = max_travel + self.overshoot(force_threshold)
         n_travel = int(np.ceil(s_end / speed / self.dt))
         n_wait = int(np.ceil(m.end_of_travel_wait / self.dt))
         result = None
@@ -372,12 +409,7 @@ class GuardedTouch:
                 onset = True
                 robot.contact_onset()
                 diag["lateral_at_onset"] = float(np.linalg.norm(lateral_P @ (self._p_seen - c0)))
-            over = over + 1 if f2 > m.max_contact_force**2 else 0
-            if over >= n_limit:
-                raise TouchFault(
-                    f"force limit: {np.sqrt(f2):.1f} N on the probe for "
-                    f"{n_limit * self.dt * 1e3:.0f} ms (limit {m.max_contact_force:.0f} N)"
-                )
+            over = self.check_force_limit(f2, over)
             above = above + 1 if f > force_threshold else 0
             if above >= n_debounce:
                 p_tip, _ = robot.tool_pose()

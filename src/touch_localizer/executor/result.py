@@ -33,3 +33,7 @@ class TouchResult:
 
 class TouchFault(Exception):
     """A request that cannot be executed; the message is the Contact's reason."""
+
+
+class ForceLimit(TouchFault):
+    """The contact force passed the absolute limit: stop, retract, FAULT."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.executor.guarded_touch import GuardedTouch
-from touch_localizer.executor.result import CONTACT, FAULT, TouchFault, TouchResult
+from touch_localizer.executor.result import CONTACT, FAULT, ForceLimit, TouchFault, TouchResult
 
 MAX_WAYPOINTS = 20000
 MAX_PATH = 0.3  # m
@@ -88,6 +88,8 @@ def run_sweep(
                 down,
                 phases,
             )
+    except ForceLimit as exc:
+        return gt.force_limit_fault(exc, c0, a, R_goal, t_begin)
     except TouchFault as exc:
         return gt.fault(exc, t_begin)
     res.sim_time = robot.now() - t_begin
@@ -122,6 +124,7 @@ def _slide(
     last_lat = P @ p_tip
     dropped = False
     forces = []
+    over = 0  # cycles in a row over the absolute force limit
     s = 0.0  # path length done (the lateral setpoint pauses while climbing)
     climbing = False
     climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
@@ -147,7 +150,9 @@ def _slide(
         gt.cycle(integrate=False)  # sliding against friction: no integral wind-up
         p_tip, _ = robot.tool_pose()
         low = p_tip + r * a
-        f = float(gt.wrench()[:3] @ a)
+        f3 = gt.wrench()[:3]
+        f = float(f3 @ a)
+        over = gt.check_force_limit(float(f3 @ f3), over)
         lag = float(np.linalg.norm(P @ (p_tip - p_d)))
         if not climbing:
             forces.append(f)

@@ -1,0 +1,219 @@
+"""A robot reached through streamed feedback and commands (the touch executor's robot).
+
+ROS-free and thread-safe. Feedback arrives from another thread (``on_pose``, ``on_wrench``:
+the ROS subscriptions of touch_localizer.ros.touch_executor); each control ``cycle`` of the
+guarded touch waits for the next pose sample, so the state machine runs at the robot's
+feedback rate, and sends one command. The robot's own Cartesian impedance controller
+(franka_ros2's cartesian_impedance_example_controller, FZI's cartesian_compliance_controller)
+has fixed gains: the compliance calls are no-ops (``FixedGains``).
+
+Safety, all raising ``TouchFault`` (the touch then answers FAULT and the arm holds):
+- every command is range-checked before it is sent: finite, tip inside the workspace box,
+  at most ``max_step`` and ``max_command_speed`` * period from the previous command (or
+  from the measured tip);
+- a feedback watchdog: no pose or no wrench sample for ``watchdog`` s (wall time);
+- a feedback error (a message in the wrong frame) raised at the next cycle.
+``hold()`` commands the measured pose: on a fault, and on shutdown.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from touch_localizer.executor.result import TouchFault
+from touch_localizer.executor.robot import FixedGains
+
+
+@dataclass
+class SafetyLimits:
+    workspace_min: np.ndarray = field(default_factory=lambda: np.array([0.2, -0.4, 0.0]))
+    workspace_max: np.ndarray = field(default_factory=lambda: np.array([0.8, 0.4, 0.6]))
+    max_command_speed: float = 0.3  # m/s of the commanded tip
+    max_step: float = 0.002  # m between two commands
+    watchdog: float = 0.1  # s without a pose or wrench sample
+    startup_timeout: float = 2.0  # s to wait for the first feedback
+
+
+class StreamedRobot(FixedGains):
+    """``send(p, R)`` publishes a command of the controlled frame; poses passed to
+    ``on_pose`` are of that frame, and ``tip_offset`` (in that frame) leads to the tip
+    centre the guarded touch works with. Wrenches passed to ``on_wrench`` are already in
+    the base frame, as the force the tool exerts (the node converts frames and signs)."""
+
+    def __init__(
+        self,
+        send,
+        period: float,
+        tip_offset,
+        limits: SafetyLimits,
+        pose_source: str = "pose",
+        wrench_source: str = "wrench",
+        clock=time.monotonic,
+    ):
+        self.send = send
+        self.dt = float(period)
+        self.tip_offset = np.asarray(tip_offset, dtype=float).reshape(3)
+        self.limits = limits
+        self.pose_source, self.wrench_source = pose_source, wrench_source
+        self.clock = clock
+        self._cond = threading.Condition()
+        self._pose = None  # (p_tip, R, stamp, wall time)
+        self._n_pose = 0
+        self._n_seen = 0
+        self._wrench = None  # (w, wall time)
+        self._error: str | None = None
+        self._stopping = False
+        self._cmd: tuple[np.ndarray, np.ndarray] | None = None  # tip centre, R
+        self.n_commands = 0
+
+    # ---- feedback (any thread) ------------------------------------------------------------------
+    def on_pose(self, p, R, stamp: float) -> None:
+        R = np.asarray(R, dtype=float)
+        p_tip = np.asarray(p, dtype=float) + R @ self.tip_offset
+        with self._cond:
+            self._pose = (p_tip, R, float(stamp), self.clock())
+            self._n_pose += 1
+            self._cond.notify_all()
+
+    def on_wrench(self, w) -> None:
+        with self._cond:
+            self._wrench = (np.asarray(w, dtype=float).reshape(6), self.clock())
+
+    def feedback_error(self, why: str) -> None:
+        with self._cond:
+            self._error = why
+            self._cond.notify_all()
+
+    def clear_error(self) -> None:
+        with self._cond:
+            self._error = None
+
+    def stop(self) -> None:
+        """Shutting down: the running touch faults at its next cycle."""
+        with self._cond:
+            self._stopping = True
+            self._cond.notify_all()
+
+    def missing_feedback(self) -> list[str]:
+        """Sources that never sent a sample."""
+        with self._cond:
+            return [
+                s
+                for s, v in ((self.pose_source, self._pose), (self.wrench_source, self._wrench))
+                if v is None
+            ]
+
+    def wait_for_feedback(self, timeout: float) -> list[str]:
+        """Wait up to ``timeout`` s for a first pose and wrench; returns what is missing."""
+        end = self.clock() + timeout
+        with self._cond:
+            while (self._pose is None or self._wrench is None) and not self._stopping:
+                left = end - self.clock()
+                if left <= 0:
+                    break
+                self._cond.wait(min(left, 0.05))
+        return self.missing_feedback()
+
+    # ---- the robot interface --------------------------------------------------------------------
+    def now(self) -> float:
+        with self._cond:
+            return self._pose[2] if self._pose is not None else 0.0
+
+    def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        with self._cond:
+            if self._pose is None:
+                raise TouchFault(f"no pose received on {self.pose_source}")
+            return self._pose[0].copy(), self._pose[1].copy()
+
+    def wrench(self) -> np.ndarray:
+        with self._cond:
+            if self._wrench is None:
+                raise TouchFault(f"no wrench received on {self.wrench_source}")
+            return self._wrench[0].copy()
+
+    def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._cmd is None:
+            return self.tool_pose()
+        return self._cmd[0].copy(), self._cmd[1].copy()
+
+    def command(self, p, R, v=None, acc=None) -> None:
+        p = np.asarray(p, dtype=float)
+        R = np.asarray(R, dtype=float)
+        self._check_command(p, R)
+        self._cmd = (p.copy(), R.copy())
+        self._send(p, R)
+
+    def cycle(self, integrate: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        lim = self.limits
+        with self._cond:
+            deadline = self.clock() + lim.watchdog
+            while self._n_pose == self._n_seen and not self._stopping and self._error is None:
+                left = deadline - self.clock()
+                if left <= 0:
+                    break
+                self._cond.wait(left)
+            if self._stopping:
+                raise TouchFault("touch_executor is shutting down")
+            if self._error is not None:
+                raise TouchFault(self._error)
+            now = self.clock()
+            if self._n_pose == self._n_seen:
+                age = (now - self._pose[3]) * 1e3 if self._pose else float("inf")
+                raise TouchFault(
+                    f"feedback watchdog: no pose on {self.pose_source} for {age:.0f} ms "
+                    f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
+                )
+            if self._wrench is None or now - self._wrench[1] > lim.watchdog:
+                age = (now - self._wrench[1]) * 1e3 if self._wrench else float("inf")
+                raise TouchFault(
+                    f"feedback watchdog: no wrench on {self.wrench_source} for {age:.0f} ms "
+                    f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
+                )
+            self._n_seen = self._n_pose
+            return self._pose[0].copy(), self._pose[1].copy()
+
+    def reachable(self, centres, R):
+        return None  # the workspace box (GuardedTouch.workspace) is the check here
+
+    def recover(self) -> None:
+        self.hold()
+
+    def hold(self) -> None:
+        """Command the measured pose (stop where the arm is); nothing without feedback."""
+        with self._cond:
+            pose = self._pose
+        if pose is None:
+            return
+        self._cmd = (pose[0].copy(), pose[1].copy())
+        self._send(pose[0], pose[1])
+
+    # ---- commands -------------------------------------------------------------------------------
+    def _send(self, p_tip: np.ndarray, R: np.ndarray) -> None:
+        self.n_commands += 1
+        self.send(p_tip - R @ self.tip_offset, R)
+
+    def _check_command(self, p: np.ndarray, R: np.ndarray) -> None:
+        lim = self.limits
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
+            raise TouchFault("refused command: non-finite pose")
+        if np.any(p < lim.workspace_min) or np.any(p > lim.workspace_max):
+            raise TouchFault(
+                f"refused command: tip {np.round(p, 4).tolist()} outside the workspace box "
+                f"{np.round(lim.workspace_min, 4).tolist()} .. "
+                f"{np.round(lim.workspace_max, 4).tolist()}"
+            )
+        # A step is measured from the previous command or from the measured tip, whichever is
+        # nearer: moving the setpoint back onto the arm (releasing a press) is never a jump.
+        here = self.tool_pose()[0]
+        prev = self._cmd[0] if self._cmd is not None else here
+        step = float(min(np.linalg.norm(p - prev), np.linalg.norm(p - here)))
+        if step > lim.max_step or step > lim.max_command_speed * self.dt * 1.0001:
+            raise TouchFault(
+                f"refused command: a {step * 1e3:.2f} mm step in one cycle (limits "
+                f"{lim.max_step * 1e3:.2f} mm, {lim.max_command_speed:.2f} m/s x "
+                f"{self.dt * 1e3:.1f} ms)"
+            )

@@ -1,0 +1,66 @@
+"""How a robot answers /touch/probe_target: one Contact per target, the same target_id.
+
+Shared by the sim node and the touch executor (docs/ARCHITECTURE.md, "Delivery of targets"):
+a target_id received again (a localizer re-sends a pending target to a robot it thinks
+restarted) is answered with the stored Contact, never touched twice; ids that go down mean a
+new localizer run.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time
+
+from touch_localizer.executor.result import FAULT, TouchResult
+from touch_localizer.ros.convert import fill_point
+from touch_msgs.msg import Contact, ProbeTarget
+
+
+def stamp_of(t: float) -> Time:
+    sec = int(math.floor(t))
+    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+
+
+def seconds_of(stamp) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+class AnsweredTargets:
+    """The last target and its Contact."""
+
+    def __init__(self):
+        self.last_id: int | None = None
+        self.last_contact: Contact | None = None
+
+    def repeat_of(self, msg: ProbeTarget) -> Contact | None:
+        """The stored answer if ``msg`` is the last target again, else None."""
+        if msg.target_id == self.last_id and self.last_contact is not None:
+            return self.last_contact
+        return None
+
+    def begin(self, msg: ProbeTarget) -> bool:
+        """Start serving ``msg``; True if its id went down (a new localizer run)."""
+        restarted = self.last_id is not None and msg.target_id < self.last_id
+        self.last_id = msg.target_id
+        self.last_contact = None
+        return restarted
+
+    def answered(self, contact: Contact) -> None:
+        self.last_contact = contact
+
+
+def contact_for(msg: ProbeTarget, res: TouchResult, frame: str) -> Contact:
+    c = Contact()
+    c.header.stamp, c.header.frame_id = stamp_of(res.stamp), frame
+    c.target_id = msg.target_id
+    c.status = int(res.status)
+    c.reason = res.reason if res.status == FAULT else ""
+    if np.all(np.isfinite(res.point)):
+        fill_point(c.point, res.point)
+    c.force = float(res.force) if math.isfinite(res.force) else 0.0
+    c.travel = float(res.travel) if math.isfinite(res.travel) else 0.0
+    c.samples = [fill_point(type(c.point)(), p) for p in res.samples]
+    c.dropped = bool(res.dropped)
+    return c

@@ -1,0 +1,84 @@
+"""The ROS-free guarded touch on a stand-in arm: contact heights, tare, and its safety rules."""
+
+import numpy as np
+import pytest
+from spring_arm import DOWN, SpringArm, SpringArmRobot
+
+from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT
+from touch_localizer.executor.sweep import run_sweep
+
+BOX = (np.array([0.3, -0.2, -0.05]), np.array([0.7, 0.2, 0.2]))
+
+
+def _touching(arm=None, **motion):
+    robot = SpringArmRobot(arm or SpringArm())
+    k = robot.arm.K
+    gt = GuardedTouch(robot, MotionConfig(**motion), ApproachStiffness(k, k), 0.0, BOX)
+    return robot, gt
+
+
+def test_touch_reports_the_floor_height_and_retracts():
+    robot, gt = _touching()
+    start = np.array([0.5, 0.0, 0.01])
+    res = gt.touch(start, DOWN, 0.02, 0.02, 4.0)
+    assert res.status == CONTACT, res.reason
+    # pressed into the floor by about threshold / k_env (20 um), never more than 50 um
+    assert -50e-6 < res.point[2] - robot.arm.floor_z < 0.0
+    assert res.force > 4.0
+    assert abs(robot.arm.p[2] - start[2]) < MotionConfig().retract_tolerance  # back at the start
+    assert set(res.phases) == {"approach", "descend", "retract"}
+
+
+def test_no_contact_when_the_floor_is_beyond_max_travel():
+    robot, gt = _touching(SpringArm(floor_z=-0.03))
+    res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+    assert res.status == NO_CONTACT
+    assert res.travel == pytest.approx(0.02, abs=1e-4)
+
+
+def test_tare_before_every_touch_removes_a_changing_bias():
+    robot, gt = _touching()
+    for bias_z in (1.5, -2.0):  # a wrench estimate's pose-dependent bias of 1-2 N
+        robot.arm.bias[:] = 0.0
+        robot.arm.bias[2] = bias_z
+        res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+        assert res.status == CONTACT
+        assert gt.tare[2] == pytest.approx(bias_z)
+        assert -50e-6 < res.point[2] < 0.0
+
+
+def test_force_limit_stops_retracts_and_faults():
+    robot, gt = _touching(max_contact_force=30.0)
+    start = np.array([0.5, 0.0, 0.01])
+    res = gt.touch(start, DOWN, 0.02, 0.02, 45.0)  # a threshold above the limit
+    assert res.status == FAULT
+    assert "force limit" in res.reason and "retracted" in res.reason
+    assert abs(robot.arm.p[2] - start[2]) < 1e-3  # lifted off again
+    assert robot.arm.force()[2] == 0.0
+
+
+@pytest.mark.parametrize(
+    "start, approach, words",
+    [
+        ([0.9, 0.0, 0.01], DOWN, "outside the workspace"),
+        ([0.5, 0.0, 0.01], [0.0, 0.0, np.nan], "non-finite"),
+        ([0.5, 0.0, 0.01], [0.0, 0.0, -2.0], "unit vector"),
+        ([0.5, 0.0, -0.04], DOWN, "outside the workspace"),  # end of travel below the box
+    ],
+)
+def test_bad_targets_fault_before_any_motion(start, approach, words):
+    robot, gt = _touching()
+    res = gt.touch(start, approach, 0.02, 0.02, 4.0)
+    assert res.status == FAULT and words in res.reason
+    assert robot.commands == 0
+
+
+def test_sweep_slides_pressed_and_samples_the_floor():
+    robot, gt = _touching()
+    start = np.array([0.5, 0.0, 0.01])
+    res = run_sweep(gt, start, DOWN, 0.02, 0.02, 4.0, [[0.505, 0.0, 0.01]], 3.0, 0.0005, 0.001)
+    assert res.status == CONTACT, res.reason
+    assert len(res.samples) >= 8 and not res.dropped
+    assert np.all(np.abs(res.samples[:, 2]) < 50e-6)
+    assert res.samples[-1, 0] > 0.504

@@ -1,0 +1,126 @@
+"""The executor's streamed robot: the guarded touch at the feedback rate, with its command
+checks, feedback watchdog and hold, against a SpringArm fed from another thread."""
+
+import threading
+import time
+
+import numpy as np
+import pytest
+from spring_arm import DOWN, R_DOWN, SpringArm
+
+from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
+from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
+
+PERIOD = 0.004  # s: 250 Hz feedback keeps the threads light on a shared machine
+OFFSET = np.array([0.0, 0.0, 0.1])  # tip 10 cm along the controlled frame's z
+
+
+class Feeder:
+    """Plays the robot: steps the arm toward the last command and streams pose + wrench."""
+
+    def __init__(self, robot_ref, arm: SpringArm):
+        self.arm, self.robot_ref = arm, robot_ref
+        self.feeding = threading.Event()
+        self.feeding.set()
+        self.done = threading.Event()
+        self.last_sent = None
+        self.stopped_at = None
+        self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def send(self, p_frame, R):
+        self.last_sent = (np.array(p_frame), np.array(R))
+        self.arm.cmd = np.asarray(p_frame) + R @ OFFSET  # the arm model works on the tip
+
+    def _run(self):
+        t = 0.0
+        while not self.done.is_set():
+            if self.feeding.is_set():
+                self.arm.step()
+                t += PERIOD
+                robot = self.robot_ref[0]
+                robot.on_wrench(self.arm.force())
+                robot.on_pose(self.arm.p - R_DOWN @ OFFSET, R_DOWN, t)
+            time.sleep(PERIOD)
+
+
+@pytest.fixture
+def rig():
+    arm = SpringArm(dt=PERIOD)
+    ref = [None]
+    feeder = Feeder(ref, arm)
+    limits = SafetyLimits(np.array([0.3, -0.2, -0.05]), np.array([0.7, 0.2, 0.2]))
+    robot = StreamedRobot(feeder.send, PERIOD, OFFSET, limits, "/pose", "/wrench")
+    ref[0] = robot
+    feeder.thread.start()
+    k = arm.K
+    motion = MotionConfig(settle_time=0.05, retract_tolerance=0.002)
+    gt = GuardedTouch(
+        robot, motion, ApproachStiffness(k, k), 0.0, (limits.workspace_min, limits.workspace_max)
+    )
+    assert robot.wait_for_feedback(2.0) == []
+    yield arm, feeder, robot, gt
+    feeder.done.set()
+    feeder.thread.join(timeout=2.0)
+
+
+def test_touch_through_streamed_feedback(rig):
+    arm, feeder, robot, gt = rig
+    res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+    assert res.status == CONTACT, res.reason
+    assert -50e-6 < res.point[2] < 0.0
+    # the commands were of the controlled frame: the tip offset is taken off again
+    p_frame, R = feeder.last_sent
+    assert np.allclose(p_frame + R @ OFFSET, arm.cmd)
+
+
+def test_watchdog_holds_and_faults_within_0_3_s_then_the_next_touch_works(rig):
+    arm, feeder, robot, gt = rig
+    out = {}
+
+    def stop_feedback_mid_touch():
+        while arm.force()[2] == 0.0:  # wait for the contact (mid-touch)
+            time.sleep(0.001)
+        feeder.feeding.clear()
+        feeder.stopped_at = time.monotonic()
+
+    killer = threading.Thread(target=stop_feedback_mid_touch, daemon=True)
+    killer.start()
+    out["res"] = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 40.0)  # never triggers
+    faulted_at = time.monotonic()
+    res = out["res"]
+    assert res.status == FAULT and "watchdog" in res.reason and "/pose" in res.reason
+    assert faulted_at - feeder.stopped_at < 0.3
+    # held: the last command is the last measured pose (where the arm is)
+    assert np.allclose(feeder.last_sent[0] + R_DOWN @ OFFSET, arm.p, atol=1e-6)
+    feeder.feeding.set()
+    ok = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+    assert ok.status == CONTACT, ok.reason
+
+
+def test_commands_are_range_checked_before_they_are_sent(rig):
+    arm, feeder, robot, gt = rig
+    p, R = robot.tool_pose()
+    n = robot.n_commands
+    for bad, words in (
+        (p + [0.0, 0.0, 0.01], "step"),  # a 10 mm jump in one cycle
+        (np.array([0.9, 0.0, 0.05]), "outside the workspace"),
+        (np.array([np.nan, 0.0, 0.05]), "non-finite"),
+    ):
+        with pytest.raises(TouchFault, match=words):
+            robot.command(bad, R)
+    assert robot.n_commands == n  # nothing was sent
+
+
+def test_feedback_error_faults_the_touch(rig):
+    arm, feeder, robot, gt = rig
+    robot.feedback_error("feedback on /pose is in frame 'world', the preset expects 'fr3_link0'")
+    res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+    assert res.status == FAULT and "'world'" in res.reason and "'fr3_link0'" in res.reason
+
+
+def test_no_feedback_is_reported_by_source():
+    robot = StreamedRobot(lambda p, R: None, PERIOD, OFFSET, SafetyLimits(), "/pose", "/wrench")
+    t0 = time.monotonic()
+    assert robot.wait_for_feedback(0.2) == ["/pose", "/wrench"]
+    assert time.monotonic() - t0 >= 0.2
