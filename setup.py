@@ -47,6 +47,7 @@ setup(
         'console_scripts': [
             'localizer_node = touch_localizer.ros.localizer_node:main',
             'sim_node = touch_sim_fr3.ros.sim_node:main',
+            'touch_executor = touch_localizer.ros.touch_executor:main',
             'touch-map = touch_localizer.cli.map:main',
             'touch-bench = touch_localizer.cli.bench:main',
             'touch-sim-bench = touch_sim_fr3.bench_cli:main',

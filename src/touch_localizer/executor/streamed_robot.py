@@ -92,6 +92,12 @@ class StreamedRobot(FixedGains):
         with self._cond:
             self._error = None
 
+    @property
+    def error(self) -> str | None:
+        """The last feedback error (a message in the wrong frame), if any."""
+        with self._cond:
+            return self._error
+
     def stop(self) -> None:
         """Shutting down: the running touch faults at its next cycle."""
         with self._cond:
@@ -108,10 +114,15 @@ class StreamedRobot(FixedGains):
             ]
 
     def wait_for_feedback(self, timeout: float) -> list[str]:
-        """Wait up to ``timeout`` s for a first pose and wrench; returns what is missing."""
+        """Wait up to ``timeout`` s for a first pose and wrench (or a feedback error);
+        returns what is missing."""
         end = self.clock() + timeout
         with self._cond:
-            while (self._pose is None or self._wrench is None) and not self._stopping:
+            while (
+                (self._pose is None or self._wrench is None)
+                and not self._stopping
+                and self._error is None
+            ):
                 left = end - self.clock()
                 if left <= 0:
                     break

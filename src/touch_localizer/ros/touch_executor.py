@@ -275,10 +275,11 @@ class TouchExecutorNode(Node):
                 f"target in frame '{msg.header.frame_id}', this robot works in '{self.base_frame}'",
                 stamp=now,
             )
+        self.robot.clear_error()
         missing = self.robot.wait_for_feedback(self.p["startup_timeout"])
         if missing:
-            return TouchResult(FAULT, self._no_feedback_reason(missing), stamp=now)
-        self.robot.clear_error()
+            why = self.robot.error or self._no_feedback_reason(missing)
+            return TouchResult(FAULT, why, stamp=now)
         start, a = point_array(msg.start), point_array(msg.approach)
         args = (start, a, msg.max_travel, msg.approach_speed, msg.force_threshold)
         if msg.mode == ProbeTarget.MODE_TOUCH:

@@ -1,0 +1,42 @@
+# touch_executor preset: any arm running FZI's cartesian_compliance_controller (ROS 2).
+# Names and QoS checked against the public sources, fzi-forschungszentrum-informatik/
+# cartesian_controllers, branch ros2 (commit f53f798, 2024-10-20; CI for Humble, Iron, Jazzy):
+# - <controller>/target_frame (PoseStamped, reliable, depth 3): a target whose frame_id is not
+#   robot_base_link is dropped ("Got target pose in wrong reference frame");
+# - <controller>/current_pose (PoseStamped of end_effector_link, frame robot_base_link,
+#   reliable);
+# - <controller>/ft_sensor_wrench (WrenchStamped, in the frame ft_sensor_ref_link): the
+#   controller subscribes it from the F/T sensor's driver; the executor listens to the same
+#   topic.
+# Set base_frame to the controller's robot_base_link and wrench_frame to its
+# ft_sensor_ref_link. See docs/real-robot.md.
+touch_executor:
+  ros__parameters:
+    command_topic: "/cartesian_compliance_controller/target_frame"
+    command_reliability: "reliable"
+    pose_topic: "/cartesian_compliance_controller/current_pose"
+    wrench_topic: "/cartesian_compliance_controller/ft_sensor_wrench"
+    feedback_reliability: "reliable"
+    base_frame: "fr3_link0"
+    wrench_frame: "fr3_probe_ft"
+    wrench_in_tool: true
+    sensor_orientation: [0.0, 0.0, 0.0, 1.0]  # x y z w: sensor frame in end_effector_link
+    wrench_sign: "on_robot"  # a F/T sensor reads the load on it; check with the dry run
+    tip_offset: [0.0, 0.0, 0.1]
+    tip_radius: 0.0005
+    tool_orientation: [1.0, 0.0, 0.0, 0.0]
+    feedback_rate: 500.0  # Hz: the controller_manager's update_rate
+    approach_stiffness: 2000.0  # the controller's stiffness.trans_z
+    workspace_min: [0.3, -0.3, 0.0]
+    workspace_max: [0.7, 0.3, 0.4]
+    max_command_speed: 0.3
+    max_step: 0.002
+    force_limit: 30.0
+    watchdog: 0.1
+    startup_timeout: 2.0
+    move_speed: 0.1
+    retract_speed: 0.05
+    settle_time: 0.2
+    debounce_time: 0.01
+    retract_tolerance: 0.002
+    max_tracking_error: 0.02

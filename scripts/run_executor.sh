@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Run the touch executor (the guarded touch over a robot's ROS 2 Cartesian impedance topics).
+#
+#   scripts/run_executor.sh PRESET [ROS args...]
+#   scripts/run_executor.sh franka_ros2                      # config/robots/franka_ros2.yaml
+#   scripts/run_executor.sh cartesian_controllers -p tip_offset:="[0.0, 0.0, 0.12]"
+#   scripts/run_executor.sh my_robot.yaml                    # a params file of your own
+#
+# Read docs/real-robot.md before using a real robot. Discovery stays on this machine
+# (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) unless ROS_AUTOMATIC_DISCOVERY_RANGE is set.
+set -euo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if [[ $# -lt 1 || "$1" == -* ]]; then
+  echo "usage: run_executor.sh PRESET|PARAMS.yaml [ROS args...]" >&2
+  echo "presets: $(cd "$REPO/config/robots" && ls ./*.yaml | sed 's|./||; s|.yaml||' | tr '\n' ' ')" >&2
+  exit 2
+fi
+PARAMS="$1"
+shift
+if [[ ! -f "$PARAMS" ]]; then
+  PARAMS="$REPO/config/robots/$PARAMS.yaml"
+fi
+if [[ ! -f "$PARAMS" ]]; then
+  echo "run_executor.sh: error: no preset or params file '$PARAMS'" >&2
+  exit 2
+fi
+if [[ ! -x "$REPO/.venv/bin/touch_executor" ]]; then
+  echo "run_executor.sh: error: $REPO/.venv is not set up: run scripts/setup.sh first" >&2
+  exit 2
+fi
+# shellcheck source=/dev/null
+source "$REPO/scripts/env.sh"
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+exec touch_executor --ros-args --params-file "$PARAMS" "$@"

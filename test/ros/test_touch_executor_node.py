@@ -1,0 +1,163 @@
+"""touch_executor in its own process, with the franka_ros2 preset, against a stand-in arm that
+speaks the preset's topics (best-effort feedback, force ON the robot): contacts by target_id,
+one answer per id, and its bad-input FAULTs (target frame, feedback frame, no feedback, QoS)."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+touch_msgs = pytest.importorskip("touch_msgs.msg")
+from geometry_msgs.msg import PoseStamped, WrenchStamped  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "executor"))
+from spring_arm import R_DOWN, SpringArm  # noqa: E402
+
+Contact, ProbeTarget = touch_msgs.Contact, touch_msgs.ProbeTarget
+BIN = os.path.dirname(sys.executable)
+PRESET = Path(__file__).resolve().parents[2] / "config" / "robots" / "franka_ros2.yaml"
+POSE = "/franka_robot_state_broadcaster/current_pose"
+WRENCH = "/franka_robot_state_broadcaster/external_wrench_in_base_frame"
+COMMAND = "/cartesian_impedance_example_controller/equilibrium_pose"
+OFFSET = np.array([0.0, 0.0, 0.1])  # the preset's tip_offset
+PERIOD = 0.004  # s: the stand-in publishes at 250 Hz
+FLOOR = 0.1
+TIMEOUT = 30.0
+
+
+class StandInArm:
+    """A SpringArm behind franka_ros2's topics, stepped by a timer of the test's node."""
+
+    def __init__(self, node, frame="fr3_link0", reliability=ReliabilityPolicy.BEST_EFFORT):
+        self.arm = SpringArm(floor_z=FLOOR, p0=(0.5, 0.0, 0.15), dt=PERIOD)
+        self.frame, self.node, self.commands = frame, node, 0
+        qos = QoSProfile(depth=10, reliability=reliability)
+        self.pub_pose = node.create_publisher(PoseStamped, POSE, qos)
+        self.pub_wrench = node.create_publisher(WrenchStamped, WRENCH, qos)
+        node.create_subscription(PoseStamped, COMMAND, self._on_command, 10)
+        self.timer = node.create_timer(PERIOD, self._tick)
+
+    def _on_command(self, msg):
+        self.commands += 1
+        p = msg.pose.position
+        self.arm.cmd = np.array([p.x, p.y, p.z]) + R_DOWN @ OFFSET
+
+    def _tick(self):
+        self.arm.step()
+        stamp = self.node.get_clock().now().to_msg()
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, self.frame
+        frame_p = self.arm.p - R_DOWN @ OFFSET
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, frame_p)
+        pose.pose.orientation.x = 1.0  # z down (the preset's tool_orientation)
+        pose.pose.orientation.w = 0.0
+        self.pub_pose.publish(pose)
+        w = WrenchStamped()
+        w.header.stamp, w.header.frame_id = stamp, "fr3_link0"
+        on_robot = -self.arm.force()
+        w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = map(float, on_robot[:3])
+        self.pub_wrench.publish(w)
+
+
+def _target(tid, frame="fr3_link0"):
+    t = ProbeTarget()
+    t.header.frame_id = frame
+    t.target_id = tid
+    t.mode = ProbeTarget.MODE_TOUCH
+    t.start.x, t.start.y, t.start.z = 0.5, 0.0, FLOOR + 0.01
+    t.approach.z = -1.0
+    t.max_travel = 0.02
+    t.approach_speed = 0.02
+    t.force_threshold = 4.0
+    return t
+
+
+@pytest.fixture
+def rig(ros_env, rclpy_context, spin_until):
+    procs = []
+    node = rclpy.create_node("executor_tester", context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    contacts = []
+    node.create_subscription(Contact, "/touch/contact", contacts.append, 10)
+    pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+
+    def start(*overrides):
+        exe = os.path.join(BIN, "touch_executor")
+        assert os.access(exe, os.X_OK), f"{exe} missing: run scripts/setup.sh"
+        # the stand-in arm has a point tip (its floor contact is the tip centre)
+        args = ["-p", "feedback_rate:=250.0", "-p", "settle_time:=0.05", "-p", "tip_radius:=0.0"]
+        args += list(overrides)
+        cmd = [exe, "--ros-args", "--params-file", str(PRESET), *args]
+        proc = subprocess.Popen(
+            cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        procs.append(proc)
+        up = spin_until(
+            executor, lambda: pub.get_subscription_count() > 0 or proc.poll() is not None, TIMEOUT
+        )
+        assert up and proc.poll() is None, "touch_executor did not come up"
+        return proc
+
+    def ask(msg, n_before=None):
+        n = len(contacts) if n_before is None else n_before
+        pub.publish(msg)
+        assert spin_until(executor, lambda: len(contacts) > n, TIMEOUT), "no answer"
+        return contacts[-1]
+
+    yield node, executor, contacts, start, ask, spin_until
+    for proc in procs:
+        proc.terminate()
+        proc.communicate(timeout=10)
+    node.destroy_node()
+
+
+def test_touch_answered_once_per_target_id(rig):
+    node, executor, contacts, start, ask, spin_until = rig
+    arm = StandInArm(node)
+    start()
+    c = ask(_target(7))
+    assert c.target_id == 7 and c.status == Contact.CONTACT, c.reason
+    assert c.header.frame_id == "fr3_link0"
+    assert -50e-6 < c.point.z - FLOOR < 0.0
+    n_commands = arm.commands
+    again = ask(_target(7))  # re-sent: the stored answer, no second touch
+    assert again.target_id == 7 and again.point.z == c.point.z
+    assert arm.commands == n_commands
+    c8 = ask(_target(8))
+    assert c8.target_id == 8 and c8.status == Contact.CONTACT
+
+
+def test_target_and_feedback_in_the_wrong_frame_fault_naming_both(rig):
+    node, executor, contacts, start, ask, spin_until = rig
+    StandInArm(node, frame="world")
+    start()
+    c = ask(_target(1, frame="panda_link0"))
+    assert c.status == Contact.FAULT
+    assert "'panda_link0'" in c.reason and "'fr3_link0'" in c.reason
+    c = ask(_target(2))
+    assert c.status == Contact.FAULT
+    assert "'world'" in c.reason and "'fr3_link0'" in c.reason and POSE in c.reason
+
+
+def test_no_feedback_faults_after_2_s_naming_the_topic(rig):
+    node, executor, contacts, start, ask, spin_until = rig
+    start()  # no arm at all
+    c = ask(_target(3))
+    assert c.status == Contact.FAULT
+    assert POSE in c.reason and "no publisher" in c.reason
+
+
+def test_reliable_subscriber_to_best_effort_feedback_is_named_as_a_qos_mismatch(rig):
+    node, executor, contacts, start, ask, spin_until = rig
+    StandInArm(node)  # best-effort, as franka_ros2 >= 3.3.0
+    start("-p", "feedback_reliability:=reliable")
+    c = ask(_target(4))
+    assert c.status == Contact.FAULT
+    assert "QoS mismatch" in c.reason and WRENCH in c.reason
