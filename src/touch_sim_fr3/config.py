@@ -48,6 +48,10 @@ class SimConfig:
     render: bool = False
     render_dir: str = "sim_render"
     render_every: int = 1  # snapshot every n-th request
+    # "touch": answer ProbeTargets (built-in guarded touch); or a robot preset's name
+    # (config/robots/<name>.yaml, e.g. franka_ros2): expose its command/pose/wrench topics
+    interface: str = "touch"
+    feedback_rate: float = 1000.0  # Hz of sim time: pose + wrench in the low-level mode
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     motion: MotionConfig = field(default_factory=MotionConfig)
     scene: SceneOptions = field(default_factory=SceneOptions)
@@ -112,6 +116,19 @@ def load_params_file(path) -> dict:
 
     walk("", node["ros__parameters"])
     return flat
+
+
+def robot_preset(name: str) -> dict:
+    """The touch_executor parameters of config/robots/<name>.yaml (topics, QoS, frames)."""
+    p = Path(config_dir()) / "robots" / f"{name}.yaml"
+    if not p.is_file():
+        known = sorted(q.stem for q in (Path(config_dir()) / "robots").glob("*.yaml"))
+        raise ValueError(f"unknown interface {name!r}: use touch or one of {known}")
+    doc = yaml.safe_load(p.read_text())
+    try:
+        return dict(doc["touch_executor"]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ValueError(f"{p}: expected 'touch_executor: {{ros__parameters: {{...}}}}'") from None
 
 
 def default_config_path() -> Path | None:

@@ -175,6 +175,7 @@ class TouchExecutorNode(Node):
         )
         self.answered = AnsweredTargets()
         self._warned: set[str] = set()
+        self._last_R = self._last_q = None
         self.create_subscription(PoseStamped, p["pose_topic"], self._on_pose, fb)
         self.create_subscription(WrenchStamped, p["wrench_topic"], self._on_wrench, fb)
         self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
@@ -227,7 +228,10 @@ class TouchExecutorNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = self.base_frame
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in p)
-        q = quaternion_from_rotation(R)
+        if self._last_R is None or not np.array_equal(R, self._last_R):
+            # the held tool orientation rarely changes: convert once (1 kHz of commands)
+            self._last_R, self._last_q = R.copy(), quaternion_from_rotation(R)
+        q = self._last_q
         o = msg.pose.orientation
         o.x, o.y, o.z, o.w = (float(v) for v in q)
         self.pub_cmd.publish(msg)

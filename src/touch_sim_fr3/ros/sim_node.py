@@ -52,8 +52,10 @@ from touch_sim_fr3.config import (
     flat_defaults,
     from_flat,
     load_params_file,
+    robot_preset,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
+from touch_sim_fr3.ros.low_level import LowLevelInterface
 
 FRAME = "fr3_link0"
 SPIN_SLICE = 0.1  # s
@@ -77,6 +79,9 @@ DESCRIPTIONS = {
     "render": "write PNG snapshots (and a GIF) of every request, headless (MUJOCO_GL=egl/osmesa)",
     "render_dir": "folder for the pictures",
     "render_every": "snapshot every n-th request",
+    "interface": "touch: answer ProbeTargets; franka_ros2 | cartesian_controllers: expose that "
+    "robot preset's command, pose and wrench topics (config/robots/) for the touch_executor",
+    "feedback_rate": "Hz of sim time: pose + wrench publishing in the low-level mode",
 }
 RANGES = {  # float parameters with a natural range (others are checked by the core)
     "real_time_factor": (0.0, 1000.0),
@@ -147,7 +152,15 @@ class SimNode(Node):
         self.renderer = None  # made on the worker thread: a GL context belongs to one thread
         self._publish_ground_truth()
         self._publish_state(force=True)
-        self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
+        self.low_level = None
+        if self.cfg.interface != "touch":
+            if self.cfg.real_time_factor <= 0:
+                raise ValueError("the low-level mode runs paced: set real_time_factor > 0")
+            preset = robot_preset(self.cfg.interface)
+            self.low_level = LowLevelInterface(self, self.sim, preset, self.cfg.feedback_rate)
+            self.sim.robot.hook_every = 2  # pace every 2 ms: a smooth feedback stream
+        else:
+            self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
         self.create_timer(1.0, self._publish_ground_truth)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         q = self.sim.map_orientation_xyzw
@@ -266,7 +279,10 @@ class SimNode(Node):
             )
             self.sim.robot.on_trigger = self._picture
         try:
-            self._serve_forever()
+            if self.low_level is not None:
+                self.low_level.run(self.stop)
+            else:
+                self._serve_forever()
         finally:
             if self.renderer is not None:
                 gif = self.renderer.write_gif("sim_run")

@@ -1,0 +1,120 @@
+"""sim_node's low-level mode: the simulated FR3 behind a real robot's topics.
+
+With ``interface:=franka_ros2`` (or ``cartesian_controllers``) the sim exposes the topics of
+that robot preset (config/robots/<name>.yaml, the file the touch_executor reads: one source
+for names, QoS, frames and the wrench's sign), so that the executor runs against it as it
+would against the robot:
+- the command (PoseStamped of the flange, robot base frame) is the Cartesian impedance
+  controller's equilibrium: the tip setpoint is the flange pose plus the probe along its z;
+- the flange pose and the external wrench are published every ``feedback_rate`` of sim time
+  with the preset's QoS; the wrench is the F/T reading less its free-space value at start-up
+  (the probe's weight, as a robot's load compensation removes it), in the preset's frame and
+  sign (force ON the robot for franka_ros2's O_F_ext_hat_K).
+The controller's gains stay fixed (no compliance calls) and it does not integrate, as the
+example controllers do; its measured-velocity friction term is off (it chatters against a
+stiff contact, src/touch_sim_fr3/README.md).
+"""
+
+from __future__ import annotations
+
+import threading
+
+import mujoco
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from touch_localizer.core.frames import rotation_from_quaternion
+from touch_localizer.executor.result import TouchFault
+from touch_localizer.ros.probe_reply import stamp_of
+
+RELIABILITY = {"best_effort": ReliabilityPolicy.BEST_EFFORT, "reliable": ReliabilityPolicy.RELIABLE}
+
+
+class LowLevelInterface:
+    def __init__(self, node, sim, preset: dict, feedback_rate: float):
+        self.node, self.robot = node, sim.robot
+        self.log = node.get_logger()
+        self.offset = np.array([0.0, 0.0, sim.probe.length])  # flange -> tip centre
+        self.frame = preset["base_frame"]
+        self.wrench_frame = preset["wrench_frame"]
+        self.in_tool = bool(preset["wrench_in_tool"])
+        self.R_sensor = rotation_from_quaternion(preset["sensor_orientation"])
+        self.sign = -1.0 if preset["wrench_sign"] == "on_robot" else 1.0
+        fb = QoSProfile(depth=10, reliability=RELIABILITY[preset["feedback_reliability"]])
+        cmd = QoSProfile(depth=10, reliability=RELIABILITY[preset["command_reliability"]])
+        self.pub_pose = node.create_publisher(PoseStamped, preset["pose_topic"], fb)
+        self.pub_wrench = node.create_publisher(WrenchStamped, preset["wrench_topic"], fb)
+        node.create_subscription(PoseStamped, preset["command_topic"], self._on_command, cmd)
+        self.every = max(1, int(round(1.0 / (feedback_rate * self.robot.dt))))
+        self.bias = self.robot.raw_wrench()
+        self.robot.ctrl.velocity_friction = False
+        self._lock = threading.Lock()
+        self._cmd = None
+        self._warned = False
+        self._q = np.zeros(4)
+        self.log.info(
+            f"low-level mode: command {preset['command_topic']}, feedback "
+            f"{preset['pose_topic']} + {preset['wrench_topic']} every {self.every} ms of sim time"
+        )
+
+    def _on_command(self, msg: PoseStamped) -> None:
+        if msg.header.frame_id != self.frame:
+            if not self._warned:  # as FZI's controller: a target in another frame is dropped
+                self._warned = True
+                self.log.warning(
+                    f"command in frame '{msg.header.frame_id}' ignored (expected '{self.frame}')"
+                )
+            return
+        p, o = msg.pose.position, msg.pose.orientation
+        try:
+            R = rotation_from_quaternion([o.x, o.y, o.z, o.w])
+        except ValueError:
+            return  # a degenerate quaternion: dropped, as franka's controller does
+        p = np.array([p.x, p.y, p.z])
+        if not np.all(np.isfinite(p)):
+            return
+        with self._lock:
+            self._cmd = (p + R @ self.offset, R)
+
+    def run(self, stop: threading.Event) -> None:
+        """Step the sim (paced by its real-time factor) until ``stop``."""
+        robot, k = self.robot, 0
+        try:
+            while not stop.is_set():
+                with self._lock:
+                    cmd, self._cmd = self._cmd, None
+                if cmd is not None:
+                    robot.command(*cmd)
+                robot.cycle(integrate=False)
+                k += 1
+                if k % self.every == 0:
+                    self._publish()
+        except TouchFault as exc:
+            if not stop.is_set():
+                self.log.error(f"low-level mode stopped: {exc}")
+
+    def _publish(self) -> None:
+        robot = self.robot
+        stamp = stamp_of(robot.time)
+        p, R = robot.tool_pose()
+        flange = p - R @ self.offset
+        w = self.sign * (robot.raw_wrench() - self.bias)
+        f, t = w[:3], w[3:]
+        if self.in_tool:
+            Rs = R @ self.R_sensor
+            f, t = Rs.T @ f, Rs.T @ t
+        msg = WrenchStamped()
+        msg.header.stamp, msg.header.frame_id = stamp, self.wrench_frame
+        msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = map(float, f)
+        msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = map(float, t)
+        self.pub_wrench.publish(msg)
+        # the pose last: it wakes the executor's control cycle, the wrench must be there
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, self.frame
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, flange)
+        q = self._q
+        mujoco.mju_mat2Quat(q, R.reshape(-1))  # w x y z; ~1 us (1 kHz of these)
+        o = pose.pose.orientation
+        o.w, o.x, o.y, o.z = map(float, q)
+        self.pub_pose.publish(pose)
