@@ -3,7 +3,7 @@
 # random hidden offset, by touch only.
 #
 #   scripts/demo.sh [--seed N] [--method NAME] [--map NAME] [--out DIR] [--max-touches N]
-#                   [--touch-timeout S] [--no-plot]
+#                   [--touch-timeout S] [--no-plot] [--robot sim|franka_ros2|cartesian_controllers]
 #
 # Starts the recorder (touch-record), the sim (sim_node) and the localizer (localizer_node) in
 # the background as console scripts -- what `ros2 run touch_localization <exe>` runs -- then
@@ -13,6 +13,9 @@
 # localization error in mm against the sim's ground truth, wall time), stops everything it
 # started, and leaves the MCAP recording, the result and a summary in the output folder.
 # The last line printed is one JSON object: success, touches, error_mm, wall_s, mcap.
+# --robot franka_ros2 (or cartesian_controllers) runs the sim in that robot's low-level mode
+# (real time) and the touch executor with the preset config/robots/<robot>.yaml in between;
+# the recording then also holds the command, pose and wrench topics.
 # Exit status 0 when the hole was found. Works from any directory; runs scripts/setup.sh
 # first (a few seconds when nothing changed).
 set -euo pipefail
@@ -25,6 +28,7 @@ OUT=""
 MAX_TOUCHES=60
 TOUCH_TIMEOUT=60
 PLOT=1
+ROBOT=sim
 BASE_HEIGHT=0.05          # m: the map datum along robot z (the sim's table + object)
 GUESS_X=0.5               # m, robot frame: where the caller believes the hole is
 GUESS_Y=0.0
@@ -42,6 +46,7 @@ while [[ $# -gt 0 ]]; do
     --max-touches) need_value "$@"; MAX_TOUCHES="$2"; shift 2 ;;
     --touch-timeout) need_value "$@"; TOUCH_TIMEOUT="$2"; shift 2 ;;
     --no-plot) PLOT=0; shift ;;
+    --robot) need_value "$@"; ROBOT="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -50,6 +55,8 @@ done
 [[ "$MAX_TOUCHES" =~ ^[1-9][0-9]*$ ]] || die "--max-touches must be a positive integer"
 [[ "$MAP" =~ ^[A-Za-z0-9][A-Za-z0-9_-]*$ ]] || die "--map must be a bare map name, got '$MAP'"
 [[ -f "$REPO/maps/$MAP.yaml" ]] || die "unknown map '$MAP' (maps: $(cd "$REPO/maps" && ls *.yaml | sed 's/\.yaml$//' | tr '\n' ' '))"
+
+[[ "$ROBOT" == sim || -f "$REPO/config/robots/$ROBOT.yaml" ]] || die "unknown --robot '$ROBOT' (sim, $(cd "$REPO/config/robots" && ls *.yaml | sed 's/\.yaml$//' | tr '\n' ' '))"
 
 T_START=$(date +%s.%N)
 TOUCH_SETUP_QUIET=1 "$REPO/scripts/setup.sh"
@@ -116,10 +123,24 @@ GUESS_Z=$(python -c "print($BASE_HEIGHT + 0.02)")
 echo "demo: map $MAP, method $METHOD, seed $SEED (hidden object offset), ROS_DOMAIN_ID $ROS_DOMAIN_ID"
 echo "demo: output in $OUT"
 
-start recorder touch-record -o "$MCAP" --flush-period 0.5
+SIM_ARGS=()
+RECORD_ARGS=()
+if [[ "$ROBOT" != sim ]]; then
+  PRESET="$REPO/config/robots/$ROBOT.yaml"
+  topic_of() { python -c "import yaml,sys; print(yaml.safe_load(open(sys.argv[1]))['touch_executor']['ros__parameters'][sys.argv[2]])" "$PRESET" "$1"; }
+  RECORD_ARGS=(--topic "$(topic_of command_topic):geometry_msgs/msg/PoseStamped"
+               --topic "$(topic_of pose_topic):geometry_msgs/msg/PoseStamped"
+               --topic "$(topic_of wrench_topic):geometry_msgs/msg/WrenchStamped")
+  SIM_ARGS=(-p "interface:=$ROBOT" -p "real_time_factor:=1.0")
+fi
+start recorder touch-record -o "$MCAP" --flush-period 0.5 "${RECORD_ARGS[@]}"
 wait_for 60 "the recorder" test -s "$MCAP"
 start sim sim_node --ros-args --params-file "$REPO/config/sim.yaml" -p "map_name:=$MAP" \
-  -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT"
+  -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT" \
+  "${SIM_ARGS[@]}"
+if [[ "$ROBOT" != sim ]]; then
+  start executor touch_executor --ros-args --params-file "$PRESET"
+fi
 start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml"
 wait_for 180 "the sim (sim ready)" grep -q "sim ready" "$OUT/sim.log"
 # What the sim and the localizer publish is recorded once the recorder has matched them.

@@ -92,7 +92,7 @@ def _config(args):
     return cfg, path
 
 
-def _face_points(region_map, n_touches, rng, tip_radius, margin):
+def face_points(region_map, n_touches, rng, tip_radius, margin):
     """(N, 2) map points and (N,) labels: faces in turn, each point well inside its face."""
     labels = region_map.labels
     need = (tip_radius + margin) / region_map.resolution
@@ -135,7 +135,7 @@ def run(args) -> dict:
         )
     rng = np.random.default_rng([args.seed, 1])
     r_tip = sim.probe.tip_radius
-    pts, labs = _face_points(region_map, args.touches, rng, r_tip, args.edge_margin)
+    pts, labs = face_points(region_map, args.touches, rng, r_tip, args.edge_margin)
     n = sim.placement.normal
     a = -n
     top = float(np.max(sim.grid.heights))

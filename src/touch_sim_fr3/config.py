@@ -51,7 +51,7 @@ class SimConfig:
     # "touch": answer ProbeTargets (built-in guarded touch); or a robot preset's name
     # (config/robots/<name>.yaml, e.g. franka_ros2): expose its command/pose/wrench topics
     interface: str = "touch"
-    feedback_rate: float = 1000.0  # Hz of sim time: pose + wrench in the low-level mode
+    feedback_rate: float = 0.0  # Hz of sim time, low-level mode; 0 = the preset's feedback_rate
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     motion: MotionConfig = field(default_factory=MotionConfig)
     scene: SceneOptions = field(default_factory=SceneOptions)

@@ -81,7 +81,8 @@ DESCRIPTIONS = {
     "render_every": "snapshot every n-th request",
     "interface": "touch: answer ProbeTargets; franka_ros2 | cartesian_controllers: expose that "
     "robot preset's command, pose and wrench topics (config/robots/) for the touch_executor",
-    "feedback_rate": "Hz of sim time: pose + wrench publishing in the low-level mode",
+    "feedback_rate": "Hz of sim time: pose + wrench publishing in the low-level mode; 0 = the "
+    "preset's feedback_rate (the executor's control period must match it)",
 }
 RANGES = {  # float parameters with a natural range (others are checked by the core)
     "real_time_factor": (0.0, 1000.0),
@@ -157,7 +158,8 @@ class SimNode(Node):
             if self.cfg.real_time_factor <= 0:
                 raise ValueError("the low-level mode runs paced: set real_time_factor > 0")
             preset = robot_preset(self.cfg.interface)
-            self.low_level = LowLevelInterface(self, self.sim, preset, self.cfg.feedback_rate)
+            rate = self.cfg.feedback_rate or float(preset["feedback_rate"])
+            self.low_level = LowLevelInterface(self, self.sim, preset, rate)
             self.sim.robot.hook_every = 2  # pace every 2 ms: a smooth feedback stream
         else:
             self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)

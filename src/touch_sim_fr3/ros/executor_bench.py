@@ -1,0 +1,227 @@
+"""Benchmark: touches through the touch_executor against the sim's low-level mode, side by side
+with the sim's built-in touch on the same points (not a test: it prints figures, writes JSON).
+
+    python -m touch_sim_fr3.ros.executor_bench --robot franka_ros2 --touches 20 --json out.json
+    python -m touch_sim_fr3.ros.executor_bench --feedback-rate 100 --speed 0.04
+
+Starts sim_node (``interface:=<robot>``, real time) and touch_executor (the preset, with the
+built-in touch's motion settings) as processes, sends touches at the points touch-sim-bench
+uses (faces in turn, seeded) and compares each contact with the face's true height (height
+error), the commanded start (lateral error, across the approach) and the sim time it took;
+then runs the same touches with the sim's built-in touch in this process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+
+from touch_localizer.core.region_map import load_map
+from touch_localizer.ros.probe_reply import seconds_of
+from touch_msgs.msg import Contact, ProbeTarget
+from touch_sim_fr3.bench_cli import face_points
+from touch_sim_fr3.config import SimConfig, default_config_path, from_flat, load_params_file
+from touch_sim_fr3.sim import Simulation
+
+BIN = os.path.dirname(sys.executable)
+# the built-in touch's motion (touch_localizer.executor.MotionConfig defaults)
+BUILT_IN_MOTION = ["move_speed:=0.25", "retract_speed:=0.15", "settle_time:=0.1"]
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="executor_bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--robot", default="franka_ros2", help="robot preset (config/robots/)")
+    p.add_argument("--map", default="audio_socket")
+    p.add_argument("--touches", type=int, default=20)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--speed", type=float, default=0.02, help="m/s approach speed")
+    p.add_argument("--threshold", type=float, default=4.0, help="N")
+    p.add_argument("--feedback-rate", type=float, default=1000.0, help="Hz of sim time")
+    p.add_argument("--rtf", type=float, default=1.0, help="sim real-time factor")
+    p.add_argument("--clearance", type=float, default=0.003, help="m above the highest face")
+    p.add_argument("--json", metavar="FILE")
+    return p
+
+
+def _sim_config(args) -> SimConfig:
+    path = default_config_path()
+    cfg = from_flat(load_params_file(path)) if path else SimConfig()
+    cfg.map_name, cfg.seed = args.map, args.seed
+    return cfg
+
+
+def _target(tid, start, a, max_travel, args) -> ProbeTarget:
+    t = ProbeTarget()
+    t.header.frame_id = "fr3_link0"
+    t.target_id = tid
+    t.mode = ProbeTarget.MODE_TOUCH
+    t.start.x, t.start.y, t.start.z = (float(v) for v in start)
+    t.approach.x, t.approach.y, t.approach.z = (float(v) for v in a)
+    t.max_travel = float(max_travel)
+    t.approach_speed = float(args.speed)
+    t.force_threshold = float(args.threshold)
+    return t
+
+
+def _through_executor(args, jobs, env) -> list[dict]:
+    """(start, approach, max_travel) jobs -> one dict per touch: status, point, sim_s."""
+    preset = os.path.join(os.path.dirname(__file__), "..", "..", "..", "config", "robots")
+    preset = os.path.abspath(os.path.join(preset, f"{args.robot}.yaml"))
+    sim = [
+        os.path.join(BIN, "sim_node"),
+        "--ros-args",
+        "-p",
+        f"map_name:={args.map}",
+        "-p",
+        f"seed:={args.seed}",
+        "-p",
+        f"interface:={args.robot}",
+        "-p",
+        f"real_time_factor:={args.rtf}",
+        "-p",
+        f"feedback_rate:={args.feedback_rate}",
+    ]
+    ex = [
+        os.path.join(BIN, "touch_executor"),
+        "--ros-args",
+        "--params-file",
+        preset,
+        "-p",
+        f"feedback_rate:={args.feedback_rate}",
+        "-p",
+        "max_step:=0.003",
+    ]
+    for m in BUILT_IN_MOTION:
+        ex += ["-p", m]
+    procs = [
+        subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        for c in (sim, ex)
+    ]
+    rclpy.init()
+    node = rclpy.create_node("executor_bench")
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    contacts, clock = {}, [0.0]
+    node.create_subscription(
+        Contact, "/touch/contact", lambda m: contacts.__setitem__(m.target_id, m), 10
+    )
+    node.create_subscription(
+        Clock, "/clock", lambda m: clock.__setitem__(0, seconds_of(m.clock)), 10
+    )
+    pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+    rows = []
+    try:
+        t_end = time.monotonic() + 180
+        while (pub.get_subscription_count() == 0 or clock[0] == 0.0) and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.1)
+        t_end = time.monotonic() + 5.0  # let the sim's feedback reach the executor
+        while time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.1)
+        for k, (start, a, travel) in enumerate(jobs):
+            t0 = clock[0]
+            pub.publish(_target(1000 + k, start, a, travel, args))
+            t_end = time.monotonic() + 120
+            while 1000 + k not in contacts and time.monotonic() < t_end:
+                executor.spin_once(timeout_sec=0.05)
+            c = contacts.get(1000 + k)
+            rows.append(
+                {
+                    "status": c.status if c else Contact.FAULT,
+                    "reason": c.reason if c else "no answer",
+                    "point": [c.point.x, c.point.y, c.point.z] if c else [np.nan] * 3,
+                    "sim_s": clock[0] - t0,
+                }
+            )
+            print(
+                f"  executor touch {k}: {rows[-1]['status']} {rows[-1]['reason']}",
+                file=sys.stderr,
+                flush=True,
+            )
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for p in procs:
+            p.terminate()
+            p.wait(timeout=20)
+    return rows
+
+
+def _figures(rows, jobs, heights, n, datum) -> dict:
+    ok = [(r, j, h) for r, j, h in zip(rows, jobs, heights, strict=True) if r["status"] == 0]
+    P = np.eye(3) - np.outer(n, n)
+    herr = [(float(np.asarray(r["point"]) @ n) - datum - h) * 1e6 for r, _, h in ok]
+    lat = [float(np.linalg.norm(P @ (np.asarray(r["point"]) - j[0]))) * 1e6 for r, j, _ in ok]
+    return {
+        "contacts": len(ok),
+        "faults": [r["reason"] for r in rows if r["status"] == 2],
+        "height_error_um_mean": float(np.mean(herr)) if ok else None,
+        "height_error_um_max_abs": float(np.max(np.abs(herr))) if ok else None,
+        "lateral_error_um_mean": float(np.mean(lat)) if ok else None,
+        "lateral_error_um_max": float(np.max(lat)) if ok else None,
+        "sim_s_per_touch": float(np.mean([r["sim_s"] for r in rows])),
+    }
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    cfg = _sim_config(args)
+    region_map = load_map(args.map)
+    sim = Simulation(cfg, region_map=region_map)
+    rng = np.random.default_rng([args.seed, 1])
+    pts, labs = face_points(region_map, args.touches, rng, sim.probe.tip_radius, 0.0005)
+    n = sim.placement.normal
+    top = float(np.max(sim.grid.heights))
+    datum = float(sim.placement.translation @ n)
+    heights = [float(region_map.region_heights[lab]) for lab in labs]
+    jobs = [
+        (
+            sim.placement.to_robot(np.array([x, y, top + args.clearance])),
+            -n,
+            float(top + args.clearance - h + 0.005),
+        )
+        for (x, y), h in zip(pts, heights, strict=True)
+    ]
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    through = _through_executor(args, jobs, env)
+    built_in = []
+    for start, a, travel in jobs:
+        res = sim.touch(start, a, travel, args.speed, args.threshold)
+        built_in.append(
+            {
+                "status": res.status,
+                "reason": res.reason,
+                "point": res.point.tolist(),
+                "sim_s": res.sim_time,
+            }
+        )
+    out = {
+        "robot": args.robot,
+        "map": args.map,
+        "touches": args.touches,
+        "seed": args.seed,
+        "approach_speed": args.speed,
+        "feedback_rate_hz": args.feedback_rate,
+        "real_time_factor": args.rtf,
+        "executor": _figures(through, jobs, heights, n, datum),
+        "built_in": _figures(built_in, jobs, heights, n, datum),
+    }
+    e, b = out["executor"], out["built_in"]
+    out["time_ratio"] = e["sim_s_per_touch"] / b["sim_s_per_touch"]
+    print(json.dumps(out, indent=2))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
