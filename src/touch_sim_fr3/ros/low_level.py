@@ -90,6 +90,8 @@ class LowLevelInterface:
                 k += 1
                 if k % self.every == 0:
                     self._publish()
+                    if k == self.every:
+                        self.log.info("low-level mode: streaming pose and wrench")
         except TouchFault as exc:
             if not stop.is_set():
                 self.log.error(f"low-level mode stopped: {exc}")
