@@ -27,6 +27,8 @@ import numpy as np
 from touch_localizer.executor.result import TouchFault
 from touch_localizer.executor.robot import FixedGains
 
+WRENCH_GRACE = 0.01  # s: see cycle()
+
 
 @dataclass
 class SafetyLimits:
@@ -82,6 +84,7 @@ class StreamedRobot(FixedGains):
     def on_wrench(self, w) -> None:
         with self._cond:
             self._wrench = (np.asarray(w, dtype=float).reshape(6), self.clock())
+            self._cond.notify_all()
 
     def feedback_error(self, why: str) -> None:
         with self._cond:
@@ -178,6 +181,12 @@ class StreamedRobot(FixedGains):
                     f"feedback watchdog: no pose on {self.pose_source} for {age:.0f} ms "
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
+            # After a pause of this process the pose and the wrench wait in the queue
+            # together: give the wrench taken with this pose a moment to be delivered.
+            grace = now + WRENCH_GRACE
+            while (self._wrench is None or now - self._wrench[1] > lim.watchdog) and now < grace:
+                self._cond.wait(grace - now)
+                now = self.clock()
             if self._wrench is None or now - self._wrench[1] > lim.watchdog:
                 age = (now - self._wrench[1]) * 1e3 if self._wrench else float("inf")
                 raise TouchFault(

@@ -176,8 +176,9 @@ class TouchExecutorNode(Node):
         self.answered = AnsweredTargets()
         self._warned: set[str] = set()
         self._last_R = self._last_q = None
-        self.create_subscription(PoseStamped, p["pose_topic"], self._on_pose, fb)
+        # the wrench first: of a pose and a wrench both waiting, the wrench is taken first
         self.create_subscription(WrenchStamped, p["wrench_topic"], self._on_wrench, fb)
+        self.create_subscription(PoseStamped, p["pose_topic"], self._on_pose, fb)
         self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
         self._requests: queue.Queue = queue.Queue()
         self._stop = threading.Event()

@@ -1,0 +1,169 @@
+"""touch_executor against the sim's low-level mode, each in its own process: touches through
+franka_ros2's topics, and the executor's faults on the real path (sim feedback stopped
+mid-touch, force limit, workspace box); and the demo through the executor."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+touch_msgs = pytest.importorskip("touch_msgs.msg")
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+
+Contact, ProbeTarget = touch_msgs.Contact, touch_msgs.ProbeTarget
+REPO = Path(__file__).resolve().parents[2]
+BIN = os.path.dirname(sys.executable)
+PRESET = REPO / "config" / "robots" / "franka_ros2.yaml"
+COMMAND = "/cartesian_impedance_example_controller/equilibrium_pose"
+START_TIMEOUT = 120.0  # s: MuJoCo + Pinocchio load on a shared machine
+ANSWER_TIMEOUT = 60.0
+HOUSING = 0.05 + 0.008  # m: audio_socket's housing top with the sim's default base height
+
+
+def _target(tid, x=0.5, y=0.0, z=0.065, threshold=4.0):
+    t = ProbeTarget()
+    t.header.frame_id = "fr3_link0"
+    t.target_id = tid
+    t.mode = ProbeTarget.MODE_TOUCH
+    t.start.x, t.start.y, t.start.z = float(x), float(y), float(z)
+    t.approach.z = -1.0
+    t.max_travel = 0.03
+    t.approach_speed = 0.015
+    t.force_threshold = float(threshold)
+    return t
+
+
+def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, spin_until):
+    sim_cmd = [
+        os.path.join(BIN, "sim_node"),
+        "--ros-args",
+        "-p",
+        "interface:=franka_ros2",
+        "-p",
+        "real_time_factor:=1.0",
+    ]
+    ex_cmd = [os.path.join(BIN, "touch_executor"), "--ros-args", "--params-file", str(PRESET)]
+    procs = [
+        subprocess.Popen(
+            c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        for c in (sim_cmd, ex_cmd)
+    ]
+    sim = procs[0]
+    node = rclpy.create_node("executor_e2e", context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    contacts, commands = {}, []
+    node.create_subscription(
+        Contact,
+        "/touch/contact",
+        lambda m: contacts.__setitem__(m.target_id, (m, time.monotonic())),
+        10,
+    )
+    node.create_subscription(PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100)
+    pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+
+    def ask(msg):
+        pub.publish(msg)
+        assert spin_until(executor, lambda: msg.target_id in contacts, ANSWER_TIMEOUT)
+        return contacts[msg.target_id][0]
+
+    try:
+        # up when the executor listens and the sim's controller target has a subscriber
+        assert spin_until(
+            executor,
+            lambda: (
+                pub.get_subscription_count() > 0
+                and len(node.get_publishers_info_by_topic(COMMAND)) > 0
+                and node.count_subscribers(COMMAND) > 1
+            ),
+            START_TIMEOUT,
+        ), "sim_node / touch_executor did not come up"
+        c = ask(_target(1, y=0.012))
+        assert c.status == Contact.CONTACT, c.reason
+        assert c.point.z == pytest.approx(HOUSING, abs=20e-6) or c.point.z == pytest.approx(
+            0.05, abs=20e-6
+        )
+
+        # sim feedback stopped mid-touch: FAULT within 0.3 s, the executor holds
+        n = len(commands)
+        pub.publish(_target(2, y=0.012))
+        assert spin_until(executor, lambda: len(commands) > n + 200, ANSWER_TIMEOUT)  # moving
+        sim.send_signal(signal.SIGSTOP)
+        stopped = time.monotonic()
+        try:
+            assert spin_until(executor, lambda: 2 in contacts, 5.0)
+        finally:
+            sim.send_signal(signal.SIGCONT)
+        c, at = contacts[2]
+        assert c.status == Contact.FAULT and "watchdog" in c.reason, c.reason
+        assert at - stopped < 0.3
+        c = ask(_target(3, y=0.012))  # and the next touch works
+        assert c.status == Contact.CONTACT, c.reason
+
+        c = ask(_target(4, y=0.012, threshold=45.0))  # a threshold above the 30 N limit
+        assert c.status == Contact.FAULT and "force limit" in c.reason and "retracted" in c.reason
+
+        n = len(commands)
+        c = ask(_target(5, x=0.9))  # outside the preset's workspace box
+        assert c.status == Contact.FAULT and "outside the workspace" in c.reason
+        spin_until(executor, lambda: False, 0.3)
+        assert len(commands) == n  # refused before any motion
+    finally:
+        node.destroy_node()
+        for p in procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGCONT)
+                p.send_signal(signal.SIGINT)
+        for p in procs:
+            try:
+                p.communicate(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.communicate()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["franka_ros2", "cartesian_controllers"])
+def test_demo_through_the_executor_finds_the_hole(tmp_path, robot):
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 29 + 7) % 101))
+    p = subprocess.run(
+        [
+            "bash",
+            str(REPO / "scripts" / "demo.sh"),
+            "--robot",
+            robot,
+            "--seed",
+            "21",
+            "--method",
+            "alg1",
+            "--out",
+            str(out),
+            "--no-plot",
+        ],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    line = json.loads(p.stdout.strip().splitlines()[-1])
+    assert line["success"], p.stdout[-3000:]
+    assert line["error_mm"] < 1.0
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([out / "run.mcap"]) as reader:
+        counts = Counter(c.topic for c, _t, _raw in reader.messages())
+    preset = (REPO / "config" / "robots" / f"{robot}.yaml").read_text()
+    for key in ("command_topic", "pose_topic", "wrench_topic"):
+        topic = preset.split(f'{key}: "', 1)[1].split('"', 1)[0]
+        assert counts[topic] > 0, (topic, counts)
