@@ -28,14 +28,14 @@ ANSWER_TIMEOUT = 60.0
 HOUSING = 0.05 + 0.008  # m: audio_socket's housing top with the sim's default base height
 
 
-def _target(tid, x=0.5, y=0.0, z=0.065, threshold=4.0):
+def _target(tid, x=0.5, y=0.0, z=0.065, threshold=4.0, travel=0.03):
     t = ProbeTarget()
     t.header.frame_id = "fr3_link0"
     t.target_id = tid
     t.mode = ProbeTarget.MODE_TOUCH
     t.start.x, t.start.y, t.start.z = float(x), float(y), float(z)
     t.approach.z = -1.0
-    t.max_travel = 0.03
+    t.max_travel = float(travel)
     t.approach_speed = 0.015
     t.force_threshold = float(threshold)
     return t
@@ -68,7 +68,9 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         lambda m: contacts.__setitem__(m.target_id, (m, time.monotonic())),
         10,
     )
-    node.create_subscription(PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100)
+    command_sub = node.create_subscription(
+        PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100
+    )
     pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
 
     def ask(msg):
@@ -97,6 +99,8 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         n = len(commands)
         pub.publish(_target(2, y=0.012))
         assert spin_until(executor, lambda: len(commands) > n + 200, ANSWER_TIMEOUT)  # moving
+        # stop listening to the 1 kHz commands: a backlog would delay the Contact's callback
+        node.destroy_subscription(command_sub)
         sim.send_signal(signal.SIGSTOP)
         stopped = time.monotonic()
         try:
@@ -109,8 +113,14 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         c = ask(_target(3, y=0.012))  # and the next touch works
         assert c.status == Contact.CONTACT, c.reason
 
-        c = ask(_target(4, y=0.012, threshold=45.0))  # a threshold above the 30 N limit
-        assert c.status == Contact.FAULT and "force limit" in c.reason and "retracted" in c.reason
+        c = ask(_target(4, y=0.012, threshold=45.0, travel=0.02))  # above the 30 N limit
+        assert c.status == Contact.FAULT, c.reason
+        assert "force limit" in c.reason and "retracted" in c.reason, c.reason
+
+        node.create_subscription(
+            PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100
+        )
+        spin_until(executor, lambda: False, 0.5)  # (a hold after the retract)
 
         n = len(commands)
         c = ask(_target(5, x=0.9))  # outside the preset's workspace box
