@@ -26,6 +26,7 @@ touch_executor:
     tip_radius: 0.0005
     tool_orientation: [1.0, 0.0, 0.0, 0.0]
     feedback_rate: 500.0  # Hz: the controller_manager's update_rate
+    command_rate: 500.0  # Hz: control cycles, one command each (<= feedback_rate)
     approach_stiffness: 2000.0  # the controller's stiffness.trans_z
     workspace_min: [0.3, -0.3, 0.0]
     workspace_max: [0.7, 0.3, 0.4]

@@ -27,7 +27,8 @@ touch_executor:
     tip_offset: [0.0, 0.0, 0.1]
     tip_radius: 0.0005
     tool_orientation: [1.0, 0.0, 0.0, 0.0]  # x y z w: EE z pointing down
-    feedback_rate: 1000.0  # Hz: the broadcaster's rate; one command per sample
+    feedback_rate: 1000.0  # Hz: the broadcaster's rate (the robot state at 1 kHz)
+    command_rate: 500.0  # Hz: control cycles, one command each (<= feedback_rate)
     # must equal the controller's translational_stiffness (raise it from 150 N/m: a soft
     # spring leaves mm of static error against the joints' friction)
     approach_stiffness: 2000.0

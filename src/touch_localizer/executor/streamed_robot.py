@@ -55,9 +55,14 @@ class StreamedRobot(FixedGains):
         pose_source: str = "pose",
         wrench_source: str = "wrench",
         clock=time.monotonic,
+        sample_period: float | None = None,
     ):
         self.send = send
         self.dt = float(period)
+        # feedback may come faster than the control period: a cycle takes the first sample
+        # stamped at least one period (less half a sample) after the previous cycle's
+        self.sample_period = float(sample_period or period)
+        self._last_stamp: float | None = None
         self.tip_offset = np.asarray(tip_offset, dtype=float).reshape(3)
         self.limits = limits
         self.pose_source, self.wrench_source = pose_source, wrench_source
@@ -164,9 +169,10 @@ class StreamedRobot(FixedGains):
     def cycle(self, integrate: bool = True) -> tuple[np.ndarray, np.ndarray]:
         lim = self.limits
         with self._cond:
-            deadline = self.clock() + lim.watchdog
-            while self._n_pose == self._n_seen and not self._stopping and self._error is None:
-                left = deadline - self.clock()
+            start = self.clock()
+            while not self._next_sample_ready() and not self._stopping and self._error is None:
+                seen = self._pose[3] if self._pose is not None else start
+                left = max(seen, start) + lim.watchdog - self.clock()
                 if left <= 0:
                     break
                 self._cond.wait(left)
@@ -175,7 +181,7 @@ class StreamedRobot(FixedGains):
             if self._error is not None:
                 raise TouchFault(self._error)
             now = self.clock()
-            if self._n_pose == self._n_seen:
+            if not self._next_sample_ready():
                 age = (now - self._pose[3]) * 1e3 if self._pose else float("inf")
                 raise TouchFault(
                     f"feedback watchdog: no pose on {self.pose_source} for {age:.0f} ms "
@@ -194,7 +200,16 @@ class StreamedRobot(FixedGains):
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
             self._n_seen = self._n_pose
+            self._last_stamp = self._pose[2]
             return self._pose[0].copy(), self._pose[1].copy()
+
+    def _next_sample_ready(self) -> bool:
+        """A pose sample not used yet, one control period after the last one used (or one
+        whose stamp does not move: a robot that does not stamp its feedback)."""
+        if self._n_pose == self._n_seen:
+            return False
+        last, stamp = self._last_stamp, self._pose[2]
+        return last is None or stamp == last or stamp >= last + self.dt - 0.5 * self.sample_period
 
     def reachable(self, centres, R):
         return None  # the workspace box (GuardedTouch.workspace) is the check here

@@ -77,7 +77,12 @@ PARAMETERS = {  # name: (default, description)
         [1.0, 0.0, 0.0, 0.0],
         "x y z w: controlled frame orientation held during touches (base frame)",
     ),
-    "feedback_rate": (1000.0, "Hz: pose feedback rate; one command is sent per sample"),
+    "feedback_rate": (1000.0, "Hz: the robot's pose feedback rate"),
+    "command_rate": (
+        500.0,
+        "Hz: control cycles of the guarded touch, one command each "
+        "(at most feedback_rate; a cycle takes the feedback sample one period on)",
+    ),
     "approach_stiffness": (
         2000.0,
         "N/m: the controller's translational stiffness (the "
@@ -134,8 +139,8 @@ class TouchExecutorNode(Node):
         self.sign = {"on_robot": -1.0, "by_robot": 1.0}.get(p["wrench_sign"])
         if self.sign is None:
             raise ValueError(f"wrench_sign must be on_robot or by_robot, got {p['wrench_sign']!r}")
-        if not p["feedback_rate"] > 0 or not p["approach_stiffness"] > 0:
-            raise ValueError("feedback_rate and approach_stiffness must be > 0")
+        if min(p["feedback_rate"], p["command_rate"], p["approach_stiffness"]) <= 0:
+            raise ValueError("feedback_rate, command_rate and approach_stiffness must be > 0")
         lo, hi = np.asarray(p["workspace_min"], float), np.asarray(p["workspace_max"], float)
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
             raise ValueError("workspace_min/max: 3 values each, min < max on every axis")
@@ -148,11 +153,12 @@ class TouchExecutorNode(Node):
         self.pub_contact = self.create_publisher(Contact, "/touch/contact", 10)
         self.robot = StreamedRobot(
             self._send,
-            1.0 / p["feedback_rate"],
+            1.0 / min(p["command_rate"], p["feedback_rate"]),
             p["tip_offset"],
             limits,
             p["pose_topic"],
             p["wrench_topic"],
+            sample_period=1.0 / p["feedback_rate"],
         )
         motion = MotionConfig(
             move_speed=p["move_speed"],

@@ -46,6 +46,7 @@ def _parser():
     p.add_argument("--speed", type=float, default=0.02, help="m/s approach speed")
     p.add_argument("--threshold", type=float, default=4.0, help="N")
     p.add_argument("--feedback-rate", type=float, default=1000.0, help="Hz of sim time")
+    p.add_argument("--command-rate", type=float, default=0.0, help="Hz; 0 = the preset's")
     p.add_argument("--rtf", type=float, default=1.0, help="sim real-time factor")
     p.add_argument("--clearance", type=float, default=0.003, help="m above the highest face")
     p.add_argument("--json", metavar="FILE")
@@ -102,6 +103,8 @@ def _through_executor(args, jobs, env) -> list[dict]:
     ]
     for m in BUILT_IN_MOTION:
         ex += ["-p", m]
+    if args.command_rate > 0:
+        ex += ["-p", f"command_rate:={args.command_rate}"]
     procs = [
         subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         for c in (sim, ex)
