@@ -27,7 +27,6 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -45,6 +44,7 @@ from sensor_msgs.msg import JointState
 
 from touch_localizer.core.frames import quaternion_from_rotation
 from touch_localizer.executor.result import FAULT, TouchFault, TouchResult
+from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, stamp_of
 from touch_msgs.msg import Contact, ProbeTarget
 from touch_sim_fr3.config import (
     SimConfig,
@@ -98,11 +98,6 @@ GROUP_DESCRIPTIONS = {
 }
 
 
-def _stamp(t: float) -> Time:
-    sec = int(math.floor(t))
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
-
-
 def _point(p) -> Point:
     return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
@@ -129,8 +124,7 @@ class SimNode(Node):
         self.cfg = self._declare_settings()
         self._last_state_wall = 0.0
         self._requests: queue.Queue = queue.Queue()
-        self._last_target_id: int | None = None
-        self._last_contact: Contact | None = None
+        self.answered = AnsweredTargets()
         self._n_requests = 0
         latched = QoSProfile(
             depth=1,
@@ -212,7 +206,7 @@ class SimNode(Node):
     # ---- publishing ---------------------------------------------------------------------------
     def _publish_ground_truth(self) -> None:
         t, q = self.sim.object_pose()
-        stamp = _stamp(self.sim.robot.time)
+        stamp = stamp_of(self.sim.robot.time)
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, FRAME
         pose.pose.position = _point(t)
@@ -230,7 +224,7 @@ class SimNode(Node):
             return
         self._last_state_wall = now
         robot = self.sim.robot
-        stamp = _stamp(robot.time)
+        stamp = stamp_of(robot.time)
         self.pub_clock.publish(Clock(clock=stamp))
         q, dq, tau = robot.joint_state()
         js = JointState()
@@ -264,7 +258,7 @@ class SimNode(Node):
         a picture, so pictures are taken once per request, not during the motion)."""
         if self.renderer is None or self._n_requests % max(1, self.cfg.render_every) != 0:
             return
-        self.renderer.snapshot(robot.data, f"target_{self._last_target_id:04d}")
+        self.renderer.snapshot(robot.data, f"target_{self.answered.last_id:04d}")
         self.renderer.add_frame()  # the close-up just rendered
 
     # ---- requests -----------------------------------------------------------------------------
@@ -322,16 +316,15 @@ class SimNode(Node):
                 )
 
     def _serve(self, msg: ProbeTarget) -> None:
-        if msg.target_id == self._last_target_id and self._last_contact is not None:
+        again = self.answered.repeat_of(msg)
+        if again is not None:
             # The same target again (a localizer re-sends a pending target to a robot it
             # thinks restarted): answer it again, do not touch twice.
             self.get_logger().info(f"target {msg.target_id} again: re-sending its contact")
-            self.pub_contact.publish(self._last_contact)
+            self.pub_contact.publish(again)
             return
-        if self._last_target_id is not None and msg.target_id < self._last_target_id:
+        if self.answered.begin(msg):
             self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
-        self._last_target_id = msg.target_id
-        self._last_contact = None
         self._n_requests += 1
         start = [msg.start.x, msg.start.y, msg.start.z]
         a = [msg.approach.x, msg.approach.y, msg.approach.z]
@@ -380,19 +373,9 @@ class SimNode(Node):
         )
 
     def _publish_contact(self, msg: ProbeTarget, res: TouchResult) -> None:
-        c = Contact()
-        c.header.stamp, c.header.frame_id = _stamp(res.stamp), FRAME
-        c.target_id = msg.target_id
-        c.status = int(res.status)
-        c.reason = res.reason if res.status == FAULT else ""
-        if np.all(np.isfinite(res.point)):
-            c.point = _point(res.point)
-        c.force = float(res.force) if math.isfinite(res.force) else 0.0
-        c.travel = float(res.travel) if math.isfinite(res.travel) else 0.0
-        c.samples = [_point(p) for p in res.samples]
-        c.dropped = bool(res.dropped)
+        c = contact_for(msg, res, FRAME)
         self.pub_contact.publish(c)
-        self._last_contact = c
+        self.answered.answered(c)
 
     def close(self) -> None:
         self.stop.set()
