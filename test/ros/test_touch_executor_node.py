@@ -3,6 +3,7 @@ speaks the preset's topics (best-effort feedback, force ON the robot): contacts 
 one answer per id, and its bad-input FAULTs (target frame, feedback frame, no feedback, QoS)."""
 
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -161,3 +162,23 @@ def test_reliable_subscriber_to_best_effort_feedback_is_named_as_a_qos_mismatch(
     c = ask(_target(4))
     assert c.status == Contact.FAULT
     assert "QoS mismatch" in c.reason and WRENCH in c.reason
+
+
+def test_shutdown_mid_touch_holds_the_measured_pose_and_exits(rig):
+    node, executor, contacts, start, ask, spin_until = rig
+    arm = StandInArm(node)
+    sent = []
+    node.create_subscription(PoseStamped, COMMAND, sent.append, 100)
+    proc = start()
+    pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, TIMEOUT)
+    pub.publish(_target(9))
+    assert spin_until(executor, lambda: len(sent) > 100, TIMEOUT)  # moving
+    proc.send_signal(signal.SIGINT)
+    assert spin_until(executor, lambda: proc.poll() is not None, TIMEOUT)
+    assert proc.returncode == 0
+    spin_until(executor, lambda: False, 0.5)  # the last commands arrive
+    last = sent[-1].pose.position
+    held_tip = np.array([last.x, last.y, last.z]) + R_DOWN @ OFFSET
+    assert np.linalg.norm(held_tip - arm.arm.p) < 1e-3  # the arm stays where it was stopped
+    assert 9 not in [c.target_id for c in contacts]  # no answer from a stopped executor
