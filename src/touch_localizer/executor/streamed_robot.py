@@ -76,6 +76,10 @@ class StreamedRobot(FixedGains):
         self._stopping = False
         self._cmd: tuple[np.ndarray, np.ndarray] | None = None  # tip centre, R
         self.n_commands = 0
+        # robot time the control cycles spanned: more than cycles * dt when this process
+        # cannot keep up (the touch then runs slower than planned, never faster)
+        self.cycles = 0
+        self.cycle_time = 0.0
 
     # ---- feedback (any thread) ------------------------------------------------------------------
     def on_pose(self, p, R, stamp: float) -> None:
@@ -200,6 +204,9 @@ class StreamedRobot(FixedGains):
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
             self._n_seen = self._n_pose
+            if self._last_stamp is not None:
+                self.cycles += 1
+                self.cycle_time += self._pose[2] - self._last_stamp
             self._last_stamp = self._pose[2]
             return self._pose[0].copy(), self._pose[1].copy()
 
