@@ -267,15 +267,18 @@ class TouchExecutorNode(Node):
             self.pub_contact.publish(again)
             return
         self.answered.begin(msg)
+        n0, t0 = self.robot.cycles, self.robot.cycle_time
         res = self._execute(msg)
+        n = self.robot.cycles - n0
+        period = (self.robot.cycle_time - t0) / n * 1e3 if n else float("nan")
         if self._stop.is_set():
             return
         self._answer(msg, res)
         level = self.get_logger().warning if res.status == FAULT else self.get_logger().info
         level(
             f"target {msg.target_id}: {res.status_name} point {np.round(res.point, 5).tolist()}"
-            f" force {res.force:.2f} N in {res.sim_time:.2f} s"
-            + (f": {res.reason}" if res.reason else "")
+            f" force {res.force:.2f} N in {res.sim_time:.2f} s, control cycle {period:.2f} ms"
+            f" (planned {self.robot.dt * 1e3:.2f})" + (f": {res.reason}" if res.reason else "")
         )
 
     def _execute(self, msg: ProbeTarget) -> TouchResult:
