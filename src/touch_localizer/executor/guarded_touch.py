@@ -350,7 +350,9 @@ class GuardedTouch:
         raises ForceLimit once it lasts ``force_limit_time``."""
         m = self.motion
         over = over + 1 if f2 > m.max_contact_force**2 else 0
-        n_limit = max(1, int(round(m.force_limit_time / self.dt)))
+        # at least 2 samples in a row: at a low feedback rate one sample may catch the
+        # 1-2 ms impact spike (hundreds of N, src/touch_sim_fr3/README.md)
+        n_limit = max(2, int(round(m.force_limit_time / self.dt)))
         if over >= n_limit:
             raise ForceLimit(
                 f"force limit: {np.sqrt(f2):.1f} N on the probe for "

@@ -50,6 +50,7 @@ def _parser():
     p.add_argument("--rtf", type=float, default=1.0, help="sim real-time factor")
     p.add_argument("--clearance", type=float, default=0.003, help="m above the highest face")
     p.add_argument("--json", metavar="FILE")
+    p.add_argument("--logs", metavar="DIR", help="write sim_node.log and touch_executor.log here")
     return p
 
 
@@ -105,10 +106,10 @@ def _through_executor(args, jobs, env) -> list[dict]:
         ex += ["-p", m]
     if args.command_rate > 0:
         ex += ["-p", f"command_rate:={args.command_rate}"]
-    procs = [
-        subprocess.Popen(c, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for c in (sim, ex)
-    ]
+    procs = []
+    for name, c in (("sim_node", sim), ("touch_executor", ex)):
+        log = open(os.path.join(args.logs, f"{name}.log"), "w") if args.logs else subprocess.DEVNULL
+        procs.append(subprocess.Popen(c, env=env, stdout=log, stderr=subprocess.STDOUT))
     rclpy.init()
     node = rclpy.create_node("executor_bench")
     executor = SingleThreadedExecutor()
