@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from touch_localizer.executor.guarded_touch import tool_rotation  # noqa: F401 - re-exported
+from touch_localizer.executor.motion import tool_rotation  # noqa: F401 - re-exported
 
 # FR3 "ready" posture (libfranka examples): elbow up, flange pointing down.
 READY_Q = np.array([0.0, -np.pi / 4, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4])

@@ -15,7 +15,8 @@ import time
 import mujoco
 import numpy as np
 
-from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.guarded_touch import GuardedTouch
+from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
 from touch_localizer.executor.result import (
     CONTACT,
     FAULT,

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.executor.guarded_touch import tool_rotation
+from touch_localizer.executor.motion import tool_rotation
 
 DOWN = np.array([0.0, 0.0, -1.0])
 R_DOWN = tool_rotation(DOWN)

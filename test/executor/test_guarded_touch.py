@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from spring_arm import DOWN, SpringArm, SpringArmRobot
 
-from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.guarded_touch import GuardedTouch
+from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
 from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT
 from touch_localizer.executor.sweep import run_sweep
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 from spring_arm import DOWN, R_DOWN, SpringArm
 
-from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.guarded_touch import GuardedTouch
+from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
 from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
 from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
 

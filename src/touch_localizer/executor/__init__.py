@@ -6,6 +6,6 @@ paper's touch (Sec. 2) and ``sweep.run_sweep`` the pressed slide of the continuo
 ``touch_executor`` node runs it over a real robot's ROS topics (touch_localizer.ros).
 """
 
-from touch_localizer.executor.guarded_touch import MotionConfig
+from touch_localizer.executor.motion import MotionConfig
 
 __all__ = ["MotionConfig"]

@@ -30,7 +30,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from touch_localizer.core.frames import quaternion_from_rotation, rotation_from_quaternion
-from touch_localizer.executor.guarded_touch import ApproachStiffness, GuardedTouch, MotionConfig
+from touch_localizer.executor.guarded_touch import GuardedTouch
+from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
 from touch_localizer.executor.result import FAULT, TouchResult
 from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
 from touch_localizer.executor.sweep import run_sweep

@@ -92,7 +92,7 @@ RANGES = {  # float parameters with a natural range (others are checked by the c
 }
 GROUP_DESCRIPTIONS = {
     "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
-    "motion": "touch/sweep motion and detection (touch_localizer.executor.MotionConfig)",
+    "motion": "touch/sweep motion and detection (touch_localizer.executor.motion.MotionConfig)",
     "scene": "scene building (touch_sim_fr3.scene.SceneOptions)",
     "errors": "error knob for robustness experiments, off by default (touch_sim_fr3.error_knobs)",
 }
