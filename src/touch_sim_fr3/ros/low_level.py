@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import threading
 
-import mujoco
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from touch_localizer.core.frames import rotation_from_quaternion
+from touch_localizer.core.frames import quaternion_from_rotation, rotation_from_quaternion
 from touch_localizer.executor.result import TouchFault
 from touch_localizer.ros.probe_reply import stamp_of
 
@@ -52,7 +51,6 @@ class LowLevelInterface:
         self._lock = threading.Lock()
         self._cmd = None
         self._warned = False
-        self._q = np.zeros(4)
         self.log.info(
             f"low-level mode: command {preset['command_topic']}, feedback "
             f"{preset['pose_topic']} + {preset['wrench_topic']} every {self.every} ms of sim time"
@@ -115,8 +113,6 @@ class LowLevelInterface:
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, self.frame
         pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = map(float, flange)
-        q = self._q
-        mujoco.mju_mat2Quat(q, R.reshape(-1))  # w x y z; ~1 us (1 kHz of these)
         o = pose.pose.orientation
-        o.w, o.x, o.y, o.z = map(float, q)
+        o.x, o.y, o.z, o.w = map(float, quaternion_from_rotation(R))
         self.pub_pose.publish(pose)
