@@ -93,7 +93,10 @@ def rig(ros_env, rclpy_context, spin_until):
         exe = os.path.join(BIN, "touch_executor")
         assert os.access(exe, os.X_OK), f"{exe} missing: run scripts/setup.sh"
         # the stand-in arm has a point tip (its floor contact is the tip centre)
+        # (a watchdog of 0.5 s: a pause of this test process is not what these tests check;
+        # the 100 ms watchdog is tested in test/executor and test/e2e/test_e2e_executor.py)
         args = ["-p", "feedback_rate:=250.0", "-p", "settle_time:=0.05", "-p", "tip_radius:=0.0"]
+        args += ["-p", "watchdog:=0.5"]
         args += list(overrides)
         cmd = [exe, "--ros-args", "--params-file", str(PRESET), *args]
         proc = subprocess.Popen(
