@@ -14,10 +14,11 @@ from pathlib import Path
 
 import yaml
 
+from touch_localizer.core.region_map import config_dir
+from touch_localizer.executor.motion import MotionConfig
 from touch_sim_fr3.controller import ImpedanceGains
 from touch_sim_fr3.error_knobs import ErrorKnobs
 from touch_sim_fr3.scene import SceneOptions
-from touch_sim_fr3.touch_robot import MotionConfig
 
 NODE_NAME = "sim_node"
 GROUPS = {
@@ -47,6 +48,10 @@ class SimConfig:
     render: bool = False
     render_dir: str = "sim_render"
     render_every: int = 1  # snapshot every n-th request
+    # "touch": answer ProbeTargets (built-in guarded touch); or a robot preset's name
+    # (config/robots/<name>.yaml, e.g. franka_ros2): expose its command/pose/wrench topics
+    interface: str = "touch"
+    feedback_rate: float = 0.0  # Hz of sim time, low-level mode; 0 = the preset's feedback_rate
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     motion: MotionConfig = field(default_factory=MotionConfig)
     scene: SceneOptions = field(default_factory=SceneOptions)
@@ -113,10 +118,21 @@ def load_params_file(path) -> dict:
     return flat
 
 
+def robot_preset(name: str) -> dict:
+    """The touch_executor parameters of config/robots/<name>.yaml (topics, QoS, frames)."""
+    p = Path(config_dir()) / "robots" / f"{name}.yaml"
+    if not p.is_file():
+        known = sorted(q.stem for q in (Path(config_dir()) / "robots").glob("*.yaml"))
+        raise ValueError(f"unknown interface {name!r}: use touch or one of {known}")
+    doc = yaml.safe_load(p.read_text())
+    try:
+        return dict(doc["touch_executor"]["ros__parameters"])
+    except (KeyError, TypeError):
+        raise ValueError(f"{p}: expected 'touch_executor: {{ros__parameters: {{...}}}}'") from None
+
+
 def default_config_path() -> Path | None:
     try:
-        from touch_localizer.core.region_map import config_dir
-
         p = Path(config_dir()) / "sim.yaml"
         return p if p.is_file() else None
     except Exception:  # noqa: BLE001 - a missing config dir just means "defaults"

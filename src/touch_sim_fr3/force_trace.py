@@ -50,7 +50,7 @@ class ForceTraceRecorder:
         """After a physics step (cheap when no descent is running)."""
         if not self._active:
             return
-        f, _ = robot.force_along(self._a)
+        f = float(robot.contact_wrench()[:3] @ self._a)  # tared, as the trigger reads it
         travel = float((robot.data.site_xpos[self._tip] - self._start) @ self._a)
         self._samples.append((float(robot.data.time), f, travel))
 

@@ -155,9 +155,9 @@ def test_node_answers_targets_faults_and_keeps_serving(ros_env, rclpy_context, s
 
 @pytest.mark.parametrize("t", [0.0, 0.5, 1.0 - 1e-10, 2.9999999999, 3.0000000001])
 def test_stamps_are_the_sim_time_to_the_nanosecond(t):
-    from touch_sim_fr3.ros.sim_node import _stamp
+    from touch_localizer.ros.probe_reply import stamp_of
 
-    s = _stamp(t)
+    s = stamp_of(t)
     assert 0 <= s.nanosec < 10**9 and abs(s.sec + s.nanosec * 1e-9 - t) < 1e-9
 
 

@@ -30,9 +30,13 @@ import time
 
 import numpy as np
 import rclpy
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    ParameterDescriptor,
+    ParameterType,
+    SetParametersResult,
+)
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -41,6 +45,9 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from touch_localizer.core.frames import quaternion_from_rotation
+from touch_localizer.executor.result import FAULT, TouchFault, TouchResult
+from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, stamp_of
 from touch_msgs.msg import Contact, ProbeTarget
 from touch_sim_fr3.config import (
     SimConfig,
@@ -48,11 +55,12 @@ from touch_sim_fr3.config import (
     flat_defaults,
     from_flat,
     load_params_file,
+    robot_preset,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
 from touch_sim_fr3.ros.force_trace_publisher import ForceTracePublisher
+from touch_sim_fr3.ros.low_level import LowLevelInterface
 from touch_sim_fr3.ros.tf_publisher import SimTfPublisher
-from touch_sim_fr3.touch_robot import FAULT, TouchFault, TouchResult
 
 FRAME = "fr3_link0"
 SPIN_SLICE = 0.1  # s
@@ -76,6 +84,10 @@ DESCRIPTIONS = {
     "render": "write PNG snapshots (and a GIF) of every request, headless (MUJOCO_GL=egl/osmesa)",
     "render_dir": "folder for the pictures",
     "render_every": "snapshot every n-th request",
+    "interface": "touch: answer ProbeTargets; franka_ros2 | cartesian_controllers: expose that "
+    "robot preset's command, pose and wrench topics (config/robots/) for the touch_executor",
+    "feedback_rate": "Hz of sim time: pose + wrench publishing in the low-level mode; 0 = the "
+    "preset's feedback_rate (the executor's control period must match it)",
 }
 RANGES = {  # float parameters with a natural range (others are checked by the core)
     "real_time_factor": (0.0, 1000.0),
@@ -85,17 +97,10 @@ RANGES = {  # float parameters with a natural range (others are checked by the c
 }
 GROUP_DESCRIPTIONS = {
     "gains": "Cartesian impedance controller (touch_sim_fr3.controller.ImpedanceGains)",
-    "motion": "touch/sweep motion and detection (touch_sim_fr3.touch_robot.MotionConfig)",
+    "motion": "touch/sweep motion and detection (touch_localizer.executor.motion.MotionConfig)",
     "scene": "scene building (touch_sim_fr3.scene.SceneOptions)",
     "errors": "error knob for robustness experiments, off by default (touch_sim_fr3.error_knobs)",
 }
-
-
-def _stamp(t: float) -> Time:
-    # whole nanoseconds first: splitting seconds off first turned t = 2.9999999999 into 2.0 s
-    # (the rounded fraction wrapped to 0), a stamp one second in the past
-    ns = round(t * 1e9)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def _point(p) -> Point:
@@ -124,8 +129,7 @@ class SimNode(Node):
         self.cfg = self._declare_settings()
         self._last_state_wall = 0.0
         self._requests: queue.Queue = queue.Queue()
-        self._last_target_id: int | None = None
-        self._last_contact: Contact | None = None
+        self.answered = AnsweredTargets()
         self._n_requests = 0
         latched = QoSProfile(
             depth=1,
@@ -148,10 +152,19 @@ class SimNode(Node):
         self.renderer = None  # made on the worker thread: a GL context belongs to one thread
         self.tf = SimTfPublisher(self, self.sim, FRAME)
         self.force_trace = ForceTracePublisher(self, FRAME)
-        self.tf.publish_static(_stamp(self.sim.robot.time))
+        self.tf.publish_static(stamp_of(self.sim.robot.time))
         self._publish_ground_truth()
         self._publish_state(force=True)
-        self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
+        self.low_level = None
+        if self.cfg.interface != "touch":
+            if self.cfg.real_time_factor <= 0:
+                raise ValueError("the low-level mode runs paced: set real_time_factor > 0")
+            preset = robot_preset(self.cfg.interface)
+            rate = self.cfg.feedback_rate or float(preset["feedback_rate"])
+            self.low_level = LowLevelInterface(self, self.sim, preset, rate)
+            self.sim.robot.hook_every = 2  # pace every 2 ms: a smooth feedback stream
+        else:
+            self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
         self.create_timer(1.0, self._publish_ground_truth)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         q = self.sim.map_orientation_xyzw
@@ -187,8 +200,6 @@ class SimNode(Node):
         return from_flat(values)
 
     def _on_set_parameters(self, params):
-        from rcl_interfaces.msg import SetParametersResult
-
         for p in params:
             if p.name == "real_time_factor":
                 v = float(p.value)
@@ -197,13 +208,13 @@ class SimNode(Node):
                         successful=False, reason="real_time_factor must be >= 0"
                     )
                 self.sim.robot.real_time_factor = v
-                self.sim.robot._wall0 = None
+                self.sim.robot.restart_pacing()
         return SetParametersResult(successful=True)
 
     # ---- publishing ---------------------------------------------------------------------------
     def _publish_ground_truth(self) -> None:
         t, q = self.sim.object_pose()
-        stamp = _stamp(self.sim.robot.time)
+        stamp = stamp_of(self.sim.robot.time)
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, FRAME
         pose.pose.position = _point(t)
@@ -221,7 +232,7 @@ class SimNode(Node):
             return
         self._last_state_wall = now
         robot = self.sim.robot
-        stamp = _stamp(robot.time)
+        stamp = stamp_of(robot.time)
         self.pub_clock.publish(Clock(clock=stamp))
         q, dq, tau = robot.joint_state()
         js = JointState()
@@ -229,22 +240,19 @@ class SimNode(Node):
         js.name = list(JOINT_NAMES)
         js.position, js.velocity, js.effort = q.tolist(), dq.tolist(), tau.tolist()
         self.pub_joints.publish(js)
-        w = robot.wrench()
+        w = robot.contact_wrench()
         ws = WrenchStamped()
         ws.header.stamp, ws.header.frame_id = stamp, FRAME
         ws.wrench.force.x, ws.wrench.force.y, ws.wrench.force.z = (float(v) for v in w[:3])
         ws.wrench.torque.x, ws.wrench.torque.y, ws.wrench.torque.z = (float(v) for v in w[3:])
         self.pub_wrench.publish(ws)
         p, R = robot.tip_pose()
-        qw = np.zeros(4)
-        import mujoco
-
-        mujoco.mju_mat2Quat(qw, R.reshape(-1))
+        qx, qy, qz, qw = quaternion_from_rotation(R)
         ps = PoseStamped()
         ps.header.stamp, ps.header.frame_id = stamp, FRAME
         ps.pose.position = _point(p)
-        ps.pose.orientation.w, ps.pose.orientation.x = float(qw[0]), float(qw[1])
-        ps.pose.orientation.y, ps.pose.orientation.z = float(qw[2]), float(qw[3])
+        ps.pose.orientation.x, ps.pose.orientation.y = float(qx), float(qy)
+        ps.pose.orientation.z, ps.pose.orientation.w = float(qz), float(qw)
         self.pub_tip.publish(ps)
         self.tf.publish(stamp)
 
@@ -259,7 +267,7 @@ class SimNode(Node):
         a picture, so pictures are taken once per request, not during the motion)."""
         if self.renderer is None or self._n_requests % max(1, self.cfg.render_every) != 0:
             return
-        self.renderer.snapshot(robot.data, f"target_{self._last_target_id:04d}")
+        self.renderer.snapshot(robot.data, f"target_{self.answered.last_id:04d}")
         self.renderer.add_frame()  # the close-up just rendered
 
     # ---- requests -----------------------------------------------------------------------------
@@ -268,6 +276,7 @@ class SimNode(Node):
 
     def _work(self) -> None:
         if self.cfg.render:
+            # MuJoCo rendering (GL) loads only when pictures are asked for
             from touch_sim_fr3.render import SnapshotRenderer
 
             self.renderer = SnapshotRenderer(
@@ -275,7 +284,10 @@ class SimNode(Node):
             )
             self.sim.robot.on_trigger = self._picture
         try:
-            self._serve_forever()
+            if self.low_level is not None:
+                self.low_level.run(self.stop)
+            else:
+                self._serve_forever()
         finally:
             if self.renderer is not None:
                 gif = self.renderer.write_gif("sim_run")
@@ -313,16 +325,15 @@ class SimNode(Node):
                 )
 
     def _serve(self, msg: ProbeTarget) -> None:
-        if msg.target_id == self._last_target_id and self._last_contact is not None:
+        again = self.answered.repeat_of(msg)
+        if again is not None:
             # The same target again (a localizer re-sends a pending target to a robot it
             # thinks restarted): answer it again, do not touch twice.
             self.get_logger().info(f"target {msg.target_id} again: re-sending its contact")
-            self.pub_contact.publish(self._last_contact)
+            self.pub_contact.publish(again)
             return
-        if self._last_target_id is not None and msg.target_id < self._last_target_id:
+        if self.answered.begin(msg):
             self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
-        self._last_target_id = msg.target_id
-        self._last_contact = None
         self._n_requests += 1
         start = [msg.start.x, msg.start.y, msg.start.z]
         a = [msg.approach.x, msg.approach.y, msg.approach.z]
@@ -372,19 +383,9 @@ class SimNode(Node):
         )
 
     def _publish_contact(self, msg: ProbeTarget, res: TouchResult) -> None:
-        c = Contact()
-        c.header.stamp, c.header.frame_id = _stamp(res.stamp), FRAME
-        c.target_id = msg.target_id
-        c.status = int(res.status)
-        c.reason = res.reason if res.status == FAULT else ""
-        if np.all(np.isfinite(res.point)):
-            c.point = _point(res.point)
-        c.force = float(res.force) if math.isfinite(res.force) else 0.0
-        c.travel = float(res.travel) if math.isfinite(res.travel) else 0.0
-        c.samples = [_point(p) for p in res.samples]
-        c.dropped = bool(res.dropped)
+        c = contact_for(msg, res, FRAME)
         self.pub_contact.publish(c)
-        self._last_contact = c
+        self.answered.answered(c)
 
     def close(self) -> None:
         self.stop.set()
