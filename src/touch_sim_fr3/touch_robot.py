@@ -170,6 +170,7 @@ class TouchRobot:
         self.touching.idle(duration)
 
     def _triggered(self) -> None:
+        self.force_trace.stop()  # the trace ends at the trigger (or the end of travel)
         if self.on_trigger is not None:
             self.on_trigger(self)
 
