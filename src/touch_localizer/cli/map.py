@@ -2,7 +2,8 @@
 
     touch-map build MESH --axis -z --resolution 0.0001 (--goal-point X,Y,Z | --goal-region
         XMIN,XMAX,YMIN,YMAX) --units mm \\
-        [--window XMIN,XMAX,YMIN,YMAX] [--grow-goal R] [--tip-radius R] --out FILE.yaml
+        [--window XMIN,XMAX,YMIN,YMAX] [--grow-goal R] [--tip-radius R | --tool pin:radius=R,..]
+        --out FILE.yaml
     touch-map info FILE_OR_NAME
     touch-map render FILE_OR_NAME --out PNG [--felt]
     touch-map synth NAME --out FILE.yaml          (the analytic shipped maps)
@@ -25,6 +26,8 @@ from touch_localizer.core.felt_map import EDGE
 from touch_localizer.core.region_map import MapError, load_map, save_map
 from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
 from touch_localizer.mapping.synthetic import BUILDERS
+from touch_localizer.mapping.tool_maps import mesh_tool_map
+from touch_localizer.mapping.tool_model import parse_tool
 
 
 def _floats(n):
@@ -100,6 +103,13 @@ def parse_args(argv=None):
         help="m: grow the goal by the plug radius + insertion tolerance",
     )
     b.add_argument("--tip-radius", type=float, default=0.0005, help="m (default 0.0005)")
+    b.add_argument(
+        "--tool",
+        default=None,
+        metavar="pin:radius=R,chamfer=C",
+        help="map the positions of an inserted tool's axis (maps/README.md, 'Tool models'); "
+        "keys radius, chamfer or rounding, friction (m; replaces --tip-radius)",
+    )
     b.add_argument("--height-tolerance", type=float, default=0.0003, help="m (default 0.0003)")
     b.add_argument(
         "--cluster-tol",
@@ -154,6 +164,7 @@ def main(argv=None) -> int:
 
 
 def cmd_build(args) -> int:
+    tool = parse_tool(args.tool) if args.tool else None  # a bad --tool fails before the build
     if not args.mesh.is_file():
         raise ValueError(f"{args.mesh}: no such mesh file")
     mesh = load_mesh(args.mesh, args.units)
@@ -168,7 +179,7 @@ def cmd_build(args) -> int:
         f"{args.units} --resolution {args.resolution} {goal_opt}"
         + (f" --window {','.join(map(str, args.window))}" if args.window else "")
         + (f" --grow-goal {args.grow_goal}" if args.grow_goal else "")
-        + f" --tip-radius {args.tip_radius}"
+        + (f" --tool {args.tool}" if args.tool else f" --tip-radius {args.tip_radius}")
     )
     m = build_map_from_mesh(
         mesh,
@@ -187,6 +198,8 @@ def cmd_build(args) -> int:
         source=source,
         description=args.description,
     )
+    if tool:
+        m = mesh_tool_map(mesh, m, args.axis, tool, name=name, source=source)
     m.felt()  # refuse a goal the tip cannot reach
     path = save_map(m, args.out)
     print(summary(m))
