@@ -28,6 +28,8 @@ setup(
                            include=['touch_localizer', 'touch_localizer.*',
                                     'touch_sim_fr3', 'touch_sim_fr3.*']),
     package_dir={'': 'src'},
+    # the paper's Table 1 (touch_localizer.bench.table1)
+    package_data={'touch_localizer.bench': ['paper_table1.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
@@ -55,6 +57,7 @@ setup(
             'touch-localize = touch_localizer.ros.localize_cli:main',
             'touch-record = touch_localizer.ros.recorder:main',
             'touch-replay = touch_localizer.cli.replay:main',
+            'touch-table1 = touch_localizer.cli.table1:main',
         ],
     },
 )

@@ -1,0 +1,76 @@
+"""``touch-table1``: the paper's Table 1 on our maps, the paper's figures next to ours.
+
+    touch-table1 --trials 100 --seed 3 --json t1.json [--rows audio_alg1,taskboard_probe]
+
+Oracle rows run in the touch oracle (``touch_localizer.bench.table1``); their time is the
+touch count x the sim's measured mean time per touch (``--s-per-touch``). The connector rows
+run 20 trials, as the paper.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from touch_localizer.bench import table1
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(
+        prog="touch-table1",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=__doc__.split("\n\n", 1)[1],
+    )
+    p.add_argument("--trials", type=int, default=100, help="trials per row (default 100)")
+    p.add_argument("--seed", type=int, default=0, help="seed: same seed, same trials")
+    p.add_argument(
+        "--rows",
+        default=None,
+        help=f"comma-separated row ids (default: all): {', '.join(table1.ROW_IDS)}",
+    )
+    p.add_argument(
+        "--s-per-touch",
+        type=float,
+        default=table1.SIM_S_PER_TOUCH,
+        help=f"s of sim time per touch for the oracle rows' time (default "
+        f"{table1.SIM_S_PER_TOUCH}, measured with touch-sim-bench on audio_socket)",
+    )
+    p.add_argument("--json", type=Path, default=None, help="write the rows as JSON here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        return _run(args)
+    except (ValueError, OSError) as e:
+        print(f"touch-table1: error: {e}", file=sys.stderr)
+        return 2
+
+
+def _run(args) -> int:
+    from tqdm import tqdm
+
+    if args.trials < 1:
+        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    if not args.s_per_touch > 0:
+        raise ValueError(f"--s-per-touch must be > 0 s, got {args.s_per_touch}")
+    ids = [i for i in (args.rows or "").split(",") if i]
+    rows = table1.select_rows(ids)
+    total = sum(r.trials or args.trials for r in rows)
+    with tqdm(total=total, desc="trials", disable=args.no_progress, file=sys.stderr) as bar:
+        doc = table1.run_table(rows, args.trials, args.seed, args.s_per_touch, progress=bar)
+    print(table1.format_markdown(doc))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(doc, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

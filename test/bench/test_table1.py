@@ -1,0 +1,86 @@
+"""touch-table1: schema of its JSON, the paper's data file, success counted by the hole."""
+
+import json
+
+import pytest
+
+import touch_localizer.bench.table1 as table1
+import touch_localizer.cli.table1 as table1_cli
+from touch_localizer.bench.runner import TrialResult, run_trial
+
+PAPER_IDS = [
+    "audio_random",
+    "audio_alg1",
+    "audio_alg2",
+    "audio_noisy_det",
+    "audio_noisy_prob",
+    "taskboard_probe",
+    "taskboard_connector",
+]
+FIGURES = {"trials", "success", "mean", "std", "time_s"}
+
+
+def test_paper_data_file_holds_every_paper_row():
+    doc = table1.load_paper()
+    assert "Sensors 25(15):4567" in doc["citation"]
+    assert sorted(doc["rows"]) == sorted(PAPER_IDS)
+    for row in doc["rows"].values():
+        assert set(row["paper"]) == FIGURES and row["experiment"]
+    assert set(PAPER_IDS) < set(table1.ROW_IDS)
+
+
+def test_cli_json_schema(tmp_path, capsys):
+    out = tmp_path / "t1.json"
+    rows = "audio_alg1,taskboard_probe,audio_infogain"
+    rc = table1_cli.main(
+        ["--trials", "3", "--seed", "2", "--rows", rows, "--json", str(out), "--no-progress"]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "| audio_alg1 |" in text and "touches x the sim's measured mean time" in text
+    doc = json.loads(out.read_text())
+    assert [r["id"] for r in doc["rows"]] == rows.split(",")
+    for r in doc["rows"]:
+        assert set(r) >= {"id", "experiment", "where", "paper", "ours"}
+        assert r["where"] == "oracle"
+        assert FIGURES <= set(r["ours"]) and r["ours"]["trials"] == 3
+        assert r["ours"]["time_s"] == pytest.approx(r["ours"]["mean"] * doc["s_per_touch"], 0.01)
+    assert doc["rows"][0]["paper"]["mean"] == 5.83
+    assert doc["rows"][2]["paper"] is None  # our extra row
+    # the figures are the runner's: trial k of the seed, as touch-bench
+    row = table1.select_rows(["audio_alg1"])[0]
+    m = table1.load_map(row.map_name)
+    touches = [run_trial("alg1", m, 2, k).touches for k in range(3)]
+    assert doc["rows"][0]["ours"]["mean"] == pytest.approx(sum(touches) / 3, abs=1e-3)
+
+
+def test_success_is_the_reported_hole_not_the_label(monkeypatch):
+    row = table1.select_rows(["audio_alg1"])[0]
+    radius = table1.goal_radius(table1.load_map(row.map_name))
+    errors = iter([0.5 * radius, 2.0 * radius, None, 0.9 * radius])
+
+    def fake_trial(name, region_map, seed, index, **kw):
+        # every trial claims success (the label); only the hole error tells them apart
+        err = next(errors)
+        status = "found" if err is not None else "max_touches"
+        return TrialResult(
+            touches=4,
+            success=True,
+            status=status,
+            path_length=0.0,
+            hole_error=err,
+            update_s=[1e-4],
+            propose_s=[1e-4],
+        )
+
+    monkeypatch.setattr(table1, "run_trial", fake_trial)
+    ours = table1.run_row(row, 4, 0, 1.0)
+    assert ours["success"] == pytest.approx(0.5)
+    assert ours["entered_goal"] == 1.0
+
+
+def test_cli_errors(capsys):
+    assert table1_cli.main(["--rows", "audio_alg9", "--no-progress"]) == 2
+    assert "unknown row(s) audio_alg9" in capsys.readouterr().err
+    assert table1_cli.main(["--trials", "0", "--no-progress"]) == 2
+    assert "--trials must be >= 1" in capsys.readouterr().err
