@@ -84,3 +84,38 @@ def test_cli_errors(capsys):
     assert "unknown row(s) audio_alg9" in capsys.readouterr().err
     assert table1_cli.main(["--trials", "0", "--no-progress"]) == 2
     assert "--trials must be >= 1" in capsys.readouterr().err
+
+
+def test_sim_rows_count_the_hole_and_read_the_sim_time(tmp_path):
+    from touch_localizer.cli import table1_sim
+
+    row = table1.select_rows(["audio_alg1"])[0]
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    (logs / "sim_alg1_0.log").write_text(
+        "[sim_node]: target 7: CONTACT point [0.5, 0.0, 0.058] travel 5 mm in 1.25 s sim\n"
+        "[sim_node]: target 8: CONTACT point [0.5, 0.0, 0.052] travel 11 mm in 1.5 s sim\n"
+    )
+    (logs / "sim_alg1_1.log").write_text("[sim_node]: sim ready\n")
+    bench = {
+        "methods": {
+            "alg1": {
+                "runs": [
+                    {"k": 0, "success": True, "touches": 2, "error_mm": 0.5, "wall_s": 1.0},
+                    # reported success, but the hole is 3 mm off: not a success
+                    {"k": 1, "success": True, "touches": 4, "error_mm": 3.0, "wall_s": 2.0},
+                ]
+            }
+        }
+    }
+    ours = table1_sim.sim_row(row, bench, logs, radius=0.0018)
+    assert ours["success"] == 0.5 and ours["reported_success"] == 1.0
+    assert ours["mean"] == 3.0 and ours["time_s"] == pytest.approx(2.75)
+    bench["methods"]["alg1"]["runs"] = [
+        {"k": 0, "success": False, "touches": 0, "message": "invalid goal: max_touches"}
+    ]
+    with pytest.raises(RuntimeError, match="no run touched: invalid goal"):
+        table1_sim.sim_row(row, bench, logs, radius=0.0018)
+    noisy = table1.select_rows(["audio_noisy_det"])[0]
+    assert "displacement" in table1_sim.sim_skip_reason(noisy)
+    assert table1_sim.sim_skip_reason(row) is None

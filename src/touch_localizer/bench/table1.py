@@ -209,8 +209,20 @@ def format_markdown(doc: dict) -> str:
         "| std paper / ours | time s paper / ours |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
+    if any(r["where"] == "sim" for r in doc["rows"]):
+        lines[2:2] = [
+            "time in the sim rows: the sim's time over all targets from the first touch to "
+            "the hole (end to end through sim_node and localizer_node).",
+            "",
+        ]
     for r in doc["rows"]:
         p, o = r["paper"] or {}, r["ours"]
+        if o is None:
+            lines.append(
+                f"| {r['id']} | {r['experiment']} | {r['where']} | - | - | "
+                f"not run: {r.get('skipped', '')} | | | |"
+            )
+            continue
         lines.append(
             f"| {r['id']} | {r['experiment']} | {r['where']} | {o['map']} | "
             f"{p.get('trials', '-')} / {o['trials']} | "

@@ -1,10 +1,12 @@
 """``touch-table1``: the paper's Table 1 on our maps, the paper's figures next to ours.
 
     touch-table1 --trials 100 --seed 3 --json t1.json [--rows audio_alg1,taskboard_probe]
+    touch-table1 --sim --sim-trials 10        (also end to end through the sim, slow)
 
 Oracle rows run in the touch oracle (``touch_localizer.bench.table1``); their time is the
 touch count x the sim's measured mean time per touch (``--s-per-touch``). The connector rows
-run 20 trials, as the paper.
+run 20 trials, as the paper. ``--sim`` adds each row run end to end through sim_node and
+localizer_node (``touch_localizer.cli.table1_sim``); there the time is the sim's.
 """
 
 from __future__ import annotations
@@ -38,6 +40,16 @@ def parse_args(argv=None):
         help=f"s of sim time per touch for the oracle rows' time (default "
         f"{table1.SIM_S_PER_TOUCH}, measured with touch-sim-bench on audio_socket)",
     )
+    p.add_argument("--sim", action="store_true", help="also run the rows end to end in the sim")
+    p.add_argument(
+        "--sim-trials", type=int, default=10, help="trials per row in the sim (default 10)"
+    )
+    p.add_argument(
+        "--sim-max-touches",
+        type=int,
+        default=1000,
+        help="touch limit of a sim localization (default 1000, the node's max_touches_limit)",
+    )
     p.add_argument("--json", type=Path, default=None, help="write the rows as JSON here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p.parse_args(argv)
@@ -59,11 +71,25 @@ def _run(args) -> int:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     if not args.s_per_touch > 0:
         raise ValueError(f"--s-per-touch must be > 0 s, got {args.s_per_touch}")
+    if args.sim and args.sim_trials < 1:
+        raise ValueError(f"--sim-trials must be >= 1, got {args.sim_trials}")
     ids = [i for i in (args.rows or "").split(",") if i]
     rows = table1.select_rows(ids)
     total = sum(r.trials or args.trials for r in rows)
     with tqdm(total=total, desc="trials", disable=args.no_progress, file=sys.stderr) as bar:
         doc = table1.run_table(rows, args.trials, args.seed, args.s_per_touch, progress=bar)
+    if args.sim:
+        from touch_localizer.cli.table1_sim import sim_rows
+
+        with tqdm(total=len(rows), desc="sim rows", disable=args.no_progress) as bar:
+            doc["rows"] += sim_rows(
+                rows,
+                args.sim_trials,
+                args.seed,
+                table1.load_paper(),
+                args.sim_max_touches,
+                progress=bar,
+            )
     print(table1.format_markdown(doc))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,127 @@
+"""``touch-table1 --sim``: the Table 1 rows end to end through sim_node and localizer_node.
+
+Each row runs ``python -m touch_localizer.ros.sim_bench`` (the existing end-to-end tool: one
+sim per trial, trial k of seed S is the oracle's trial k) in a subprocess and reads its JSON.
+``time_s`` is the sim's time from the first touch to the hole: the sum of the per-target
+sim times the sim logs ("... in X s sim"). Rows that need method parameters or the oracle's
+displacement error are not run: sim_bench passes neither.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from touch_localizer.bench.table1 import Row, goal_radius
+from touch_localizer.core.region_map import load_map
+
+#: A sim log line ends with the target's duration: "... in 1.09 s sim".
+_SIM_TIME = re.compile(r"in ([0-9.]+) s sim")
+
+
+def sim_skip_reason(row: Row) -> str | None:
+    """Why ``row`` cannot run end to end, or None."""
+    if row.displacement_scale != 1.0:
+        return "the sim has no displacement-error knob in sim_bench"
+    if row.params:
+        return "sim_bench passes no method parameters"
+    return None
+
+
+def sim_time(log: Path) -> float | None:
+    """s: the sim time of every target in one trial's sim log (None: no such lines)."""
+    if not log.is_file():
+        return None
+    times = [float(t) for t in _SIM_TIME.findall(log.read_text(errors="replace"))]
+    return float(sum(times)) if times else None
+
+
+def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
+    """The ``ours`` entry of a sim row from sim_bench's JSON and logs."""
+    runs = bench["methods"][row.method]["runs"]
+    if runs and all(r.get("touches", 0) == 0 for r in runs):
+        # nothing was touched: the sim or the goal failed, not the search
+        raise RuntimeError(f"row {row.id}: no run touched: {runs[0].get('message', '')}")
+    # success means the hole: the reported hole within the goal's radius of the true one
+    ok = [bool(r.get("success")) and r.get("error_mm", np.inf) <= radius * 1e3 for r in runs]
+    touches = np.array([r["touches"] for r in runs], dtype=float)
+    times = [sim_time(logs / f"sim_{row.method}_{r['k']}.log") for r in runs if "k" in r]
+    times = [t for t in times if t is not None]
+    return {
+        "trials": len(runs),
+        "success": float(np.mean(ok)),
+        "mean": round(float(touches.mean()), 3),
+        "std": round(float(touches.std()), 3),
+        "max": int(touches.max()),
+        "time_s": round(float(np.mean(times)), 2) if times else None,
+        "map": row.map_name,
+        "method": row.method,
+        "goal_radius_mm": round(radius * 1e3, 3),
+        "reported_success": float(np.mean([bool(r.get("success")) for r in runs])),
+        "wall_s": round(float(np.mean([r.get("wall_s", np.nan) for r in runs])), 2),
+    }
+
+
+def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Path) -> dict:
+    """Run sim_bench for ``row``; returns the ``ours`` entry (raises RuntimeError on failure)."""
+    logs = workdir / row.id
+    out = workdir / f"{row.id}.json"
+    cmd = [
+        sys.executable,
+        "-m",
+        "touch_localizer.ros.sim_bench",
+        "--map",
+        row.map_name,
+        "--method",
+        row.method,
+        "--trials",
+        str(trials),
+        "--seed",
+        str(seed),
+        "--max-touches",
+        str(max_touches),
+        "--logs",
+        str(logs),
+        "--json",
+        str(out),
+    ]
+    proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if proc.returncode != 0 or not out.is_file():
+        tail = proc.stderr.strip().splitlines()[-3:]
+        raise RuntimeError(f"sim_bench failed for row {row.id}: {' / '.join(tail)}")
+    bench = json.loads(out.read_text())
+    return sim_row(row, bench, logs, goal_radius(load_map(row.map_name)))
+
+
+def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progress=None):
+    """The ``where: "sim"`` rows of the ``--json`` document (skipped rows say why)."""
+    out = []
+    with tempfile.TemporaryDirectory(prefix="touch_table1_sim_") as tmp:
+        for row in rows:
+            ref = paper["rows"].get(row.id, {})
+            entry = {
+                "id": row.id,
+                "experiment": ref.get("experiment", row.experiment),
+                "where": "sim",
+                "paper": ref.get("paper"),
+            }
+            reason = sim_skip_reason(row)
+            if reason:
+                entry["ours"] = None
+                entry["skipped"] = reason
+            else:
+                try:
+                    entry["ours"] = run_sim_row(row, trials, seed, max_touches, Path(tmp))
+                except RuntimeError as e:
+                    entry["ours"] = None
+                    entry["skipped"] = str(e)
+            out.append(entry)
+            if progress is not None:
+                progress.update(1)
+    return out
