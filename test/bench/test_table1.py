@@ -56,7 +56,7 @@ def test_cli_json_schema(tmp_path, capsys):
 
 def test_success_is_the_reported_hole_not_the_label(monkeypatch):
     row = table1.select_rows(["audio_alg1"])[0]
-    radius = table1.goal_radius(table1.load_map(row.map_name))
+    radius = table1.hole_radius(table1.load_map(row.map_name))
     errors = iter([0.5 * radius, 2.0 * radius, None, 0.9 * radius])
 
     def fake_trial(name, region_map, seed, index, **kw):
@@ -102,8 +102,16 @@ def test_sim_rows_count_the_hole_and_read_the_sim_time(tmp_path):
             "alg1": {
                 "runs": [
                     {"k": 0, "success": True, "touches": 2, "error_mm": 0.5, "wall_s": 1.0},
-                    # reported success, but the hole is 3 mm off: not a success
-                    {"k": 1, "success": True, "touches": 4, "error_mm": 3.0, "wall_s": 2.0},
+                    # the localizer's success, but the hole is 3 mm off: sim_bench's success
+                    # (the hole) is False and so is ours
+                    {
+                        "k": 1,
+                        "success": False,
+                        "reported_success": True,
+                        "touches": 4,
+                        "error_mm": 3.0,
+                        "wall_s": 2.0,
+                    },
                 ]
             }
         }

@@ -12,7 +12,6 @@ reported position is within the goal's radius of the true one (``hole_success``)
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,6 +19,7 @@ import numpy as np
 import yaml
 
 from touch_localizer.bench.runner import OracleKnobs, run_trial, summarise
+from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
 
 PAPER_FILE = Path(__file__).with_name("paper_table1.yaml")
@@ -109,16 +109,9 @@ def load_paper(path: Path = PAPER_FILE) -> dict:
     return doc
 
 
-def goal_radius(region_map) -> float:
-    """m: the tolerance of a reported hole: the radius of the disk with the felt goal's area,
-    plus half a cell's diagonal (a point inside a goal cell at the disk's rim lies that much
-    beyond it; e.g. where a sweep drops in)."""
-    felt_r = math.sqrt(region_map.felt().goal_area() / math.pi)
-    return felt_r + region_map.resolution / math.sqrt(2)
-
-
 def hole_success(result, radius: float) -> bool:
-    """A trial succeeded when the reported hole is within ``radius`` of the true one."""
+    """A trial succeeded when the reported hole is within ``radius`` of the true one
+    (``radius``: ``core.goal.hole_radius``, the one definition of "the hole")."""
     err = result.hole_error
     return bool(result.status == "found" and err is not None and err <= radius)
 
@@ -144,7 +137,7 @@ def run_row(row: Row, trials: int, seed: int, s_per_touch: float, progress=None)
         if progress is not None:
             progress.update(1)
     s = summarise(results)
-    radius = goal_radius(m)
+    radius = hole_radius(m)
     ok = np.array([hole_success(r, radius) for r in results])
     mean = s["touches_mean"]
     return {

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from touch_localizer.bench.table1 import Row, goal_radius
+from touch_localizer.bench.table1 import Row
+from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
 
 #: A sim log line ends with the target's duration: "... in 1.09 s sim".
@@ -48,8 +49,10 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
     if runs and all(r.get("touches", 0) == 0 for r in runs):
         # nothing was touched: the sim or the goal failed, not the search
         raise RuntimeError(f"row {row.id}: no run touched: {runs[0].get('message', '')}")
-    # success means the hole: the reported hole within the goal's radius of the true one
-    ok = [bool(r.get("success")) and r.get("error_mm", np.inf) <= radius * 1e3 for r in runs]
+    # sim_bench's success means the hole (core.goal.hole_reached); reported_success is the
+    # localizer's own verdict
+    ok = [bool(r.get("success")) for r in runs]
+    reported = [bool(r.get("reported_success", r.get("success"))) for r in runs]
     touches = np.array([r["touches"] for r in runs], dtype=float)
     times = [sim_time(logs / f"sim_{row.method}_{r['k']}.log") for r in runs if "k" in r]
     times = [t for t in times if t is not None]
@@ -63,7 +66,7 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
         "map": row.map_name,
         "method": row.method,
         "goal_radius_mm": round(radius * 1e3, 3),
-        "reported_success": float(np.mean([bool(r.get("success")) for r in runs])),
+        "reported_success": float(np.mean(reported)),
         "wall_s": round(float(np.mean([r.get("wall_s", np.nan) for r in runs])), 2),
     }
 
@@ -96,7 +99,7 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
         tail = proc.stderr.strip().splitlines()[-3:]
         raise RuntimeError(f"sim_bench failed for row {row.id}: {' / '.join(tail)}")
     bench = json.loads(out.read_text())
-    return sim_row(row, bench, logs, goal_radius(load_map(row.map_name)))
+    return sim_row(row, bench, logs, hole_radius(load_map(row.map_name)))
 
 
 def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progress=None):
