@@ -23,10 +23,10 @@ def documented_console_scripts():
     return dict(rows)
 
 
-def test_architecture_lists_nine_console_scripts():
+def test_architecture_lists_ten_console_scripts():
     scripts = documented_console_scripts()
-    assert len(scripts) == 9, scripts
-    assert {"localizer_node", "sim_node", "touch_executor"} <= set(scripts)
+    assert len(scripts) == 10, scripts
+    assert {"localizer_node", "sim_node", "touch_executor", "touch-table1"} <= set(scripts)
 
 
 def test_console_scripts_match_the_architecture_and_are_on_the_venv_path():
