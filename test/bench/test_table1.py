@@ -69,6 +69,7 @@ def test_success_is_the_reported_hole_not_the_label(monkeypatch):
             status=status,
             path_length=0.0,
             hole_error=err,
+            goal_distance=0.0,
             update_s=[1e-4],
             propose_s=[1e-4],
         )
