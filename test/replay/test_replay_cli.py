@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -231,3 +232,39 @@ def test_recording_reads_back_with_rosbags_and_passes_doctor(recording):
         [str(BIN / "pymcap-cli"), "doctor", str(path)], capture_output=True, text=True, timeout=120
     )
     assert d.returncode == 0, d.stdout
+
+
+def _play_env(offset: int) -> dict:
+    domain = 1 + (DOMAIN + offset) % 101
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+def test_play_exits_cleanly_after_the_last_message(recording):
+    path, _ = recording
+    p = replay("play", path, "--rate", "20", "--wait-subscribers", "0", env=_play_env(60))
+    out = p.stdout + p.stderr
+    assert p.returncode == 0, out
+    assert "terminate called" not in out and "Traceback" not in out, out
+    assert f"played {sum(read_recording(path).counts().values())} messages" in p.stdout, out
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_play_stops_on_a_signal_without_tracebacks(recording, sig):
+    path, _ = recording
+    play = subprocess.Popen(
+        [str(BIN / "touch-replay"), "play", str(path), "--rate", "0.01"],
+        env=_play_env(70),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert play.stdout.readline().startswith("playing "), "play did not start"
+        play.send_signal(getattr(signal, sig))
+        out, _ = play.communicate(timeout=30)
+    finally:
+        if play.poll() is None:
+            play.kill()
+            play.communicate()
+    assert play.returncode == 0, out
+    assert "Traceback" not in out and "terminate called" not in out, out

@@ -21,7 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from touch_localizer.replay.summary import log_clock
+from touch_localizer.core.region_map import load_map
+from touch_localizer.replay.recording import RecordingError, read_recording, recover
+from touch_localizer.replay.summary import goal_summaries, log_clock, summary_dict, touch_rows
 
 
 class UserError(Exception):
@@ -29,8 +31,6 @@ class UserError(Exception):
 
 
 def _load(path: str, topics=None):
-    from touch_localizer.replay.recording import RecordingError, read_recording
-
     try:
         rec = read_recording(path, topics)
     except RecordingError as e:
@@ -47,8 +47,6 @@ def _load(path: str, topics=None):
 def _map_of(map_name: str | None):
     if not map_name:
         return None
-    from touch_localizer.core.region_map import load_map
-
     try:
         return load_map(map_name)
     except (ValueError, OSError) as e:
@@ -61,8 +59,6 @@ def _goal_regions(map_name: str | None) -> set[str] | None:
 
 
 def _analyse(args):
-    from touch_localizer.replay.summary import goal_summaries, summary_dict, touch_rows
-
     rec = _load(args.file)
     rows = touch_rows(rec)
     result = None
@@ -269,8 +265,6 @@ def cmd_plot(args) -> int:
 
 # ---------------------------------------------------------------- recover
 def cmd_recover(args) -> int:
-    from touch_localizer.replay.recording import RecordingError, recover
-
     if Path(args.output).exists() and not args.force:
         raise UserError(f"{args.output} exists (use --force)")
     try:

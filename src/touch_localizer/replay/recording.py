@@ -13,6 +13,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, IndexType, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
 _SCHEMA_SPLIT = re.compile(r"^={10,}\s*$", re.MULTILINE)
 _MSG_LINE = re.compile(r"^\s*MSG:\s*(\S+)\s*$", re.MULTILINE)
 
@@ -68,8 +73,6 @@ def _full_type(name: str) -> str:
 
 def typestore_from_schemas(schemas) -> object:
     """A rosbags typestore holding every type defined in these ros2msg schema records."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
     store = get_typestore(Stores.EMPTY)
     types: dict = {}
     for schema in schemas:
@@ -90,16 +93,12 @@ def typestore_from_schemas(schemas) -> object:
 
 def iter_records(path: Path) -> Iterator[object]:
     """MCAP records in file order; raises at the point where the file is cut or corrupt."""
-    from mcap.stream_reader import StreamReader
-
     with open(path, "rb") as f:
         yield from StreamReader(f, validate_crcs=True).records
 
 
 def read_recording(path: str | Path, topics: set[str] | None = None) -> Recording:
     """Every schema, channel and message of a recording, reading as far as the file is intact."""
-    from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
-
     path = Path(path)
     if not path.is_file():
         raise RecordingError(f"{path}: no such file")
@@ -147,8 +146,6 @@ def read_recording(path: str | Path, topics: set[str] | None = None) -> Recordin
 
 def recover(src: str | Path, dst: str | Path) -> Recording:
     """Write a finished copy of a (possibly cut) recording: everything up to its last flush."""
-    from mcap.writer import CompressionType, IndexType, Writer
-
     rec = read_recording(src)
     dst = Path(dst)
     if dst.resolve() == Path(src).resolve():

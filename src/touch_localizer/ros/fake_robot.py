@@ -9,16 +9,21 @@ Misbehaviours for fault tests: `mute` (never answer), `duplicate` (answer twice)
 
 from __future__ import annotations
 
+import argparse
 import threading
 import time
 from collections.abc import Callable
 
 import numpy as np
+from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from touch_localizer.core.frames import MapFrame
+from touch_localizer.core.region_map import load_map
+from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.ros.convert import fill_point, point_array
+from touch_localizer.ros.entrypoint import run_node
 from touch_msgs.msg import Contact, ProbeTarget
 
 
@@ -161,8 +166,6 @@ def surface_of_map(
 
 def main(argv=None) -> int:
     """A fake robot process for one hidden object pose (identity orientation)."""
-    import argparse
-
     p = argparse.ArgumentParser(
         prog="python -m touch_localizer.ros.fake_robot",
         description="Answer /touch/probe_target with /touch/contact from a map's felt surface "
@@ -188,14 +191,6 @@ def main(argv=None) -> int:
     p.add_argument("--touch-time", type=float, default=0.0, help="s each touch takes")
     args = p.parse_args(argv)
 
-    import rclpy
-    from geometry_msgs.msg import PointStamped
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.qos import DurabilityPolicy, QoSProfile
-
-    from touch_localizer.core.region_map import load_map
-    from touch_localizer.core.trials import draw_first_touch
-
     try:
         m = load_map(args.map)
     except (ValueError, OSError) as e:
@@ -209,33 +204,29 @@ def main(argv=None) -> int:
     R = np.eye(3)
     guess = np.asarray(args.guess, dtype=float)
     surface = surface_of_map(m, p0, guess, R, args.base_height, height_at=felt.heights_at_xy)
-    rclpy.init()
-    node = create_fake_robot_node(surface)
-    node.touch_time = max(0.0, args.touch_time)
-    gt = node.create_publisher(
-        PointStamped,
-        "/ground_truth/hole",
-        QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
-    )
-    hole = PointStamped()
-    hole.header.frame_id = "fr3_link0"
-    hole.header.stamp = node.get_clock().now().to_msg()
     xy = guess[:2] + (m.goal_centroid() - p0)
     top = float(np.max(m.region_heights))
-    fill_point(hole.point, [xy[0], xy[1], args.base_height + top])
-    gt.publish(hole)
-    node.get_logger().info(
-        f"fake robot: first touch at map {np.round(p0, 5).tolist()}, "
-        f"hole at {np.round(xy, 5).tolist()}"
-    )
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+
+    def make_node(_stop):
+        node = create_fake_robot_node(surface)
+        node.touch_time = max(0.0, args.touch_time)
+        gt = node.create_publisher(
+            PointStamped,
+            "/ground_truth/hole",
+            QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        )
+        hole = PointStamped()
+        hole.header.frame_id = "fr3_link0"
+        hole.header.stamp = node.get_clock().now().to_msg()
+        fill_point(hole.point, [xy[0], xy[1], args.base_height + top])
+        gt.publish(hole)
+        node.get_logger().info(
+            f"fake robot: first touch at map {np.round(p0, 5).tolist()}, "
+            f"hole at {np.round(xy, 5).tolist()}"
+        )
+        return node
+
+    return run_node(make_node, prog="fake_robot")
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -34,6 +35,7 @@ from touch_localizer.methods import session
 from touch_localizer.methods.session import LocalizationRun
 from touch_localizer.ros import convert
 from touch_localizer.ros.convert import fill_point, point_array
+from touch_localizer.ros.entrypoint import run_node
 from touch_localizer.ros.localizer_params import PARAMETERS, descriptor
 from touch_localizer.ros.map_estimate_tf import MapEstimatePublisher
 from touch_localizer.ros.search_visuals import SearchVisuals
@@ -302,49 +304,20 @@ def create_localizer_node(**kwargs) -> LocalizerNode:
 
 
 def main(argv=None) -> int:
-    import faulthandler
-    import signal
-    import sys
+    def finish_goal(node, spin):
+        node.begin_shutdown()
+        # let a running goal send its (aborted) result before the executor stops
+        spin(2.0, while_=lambda: node._active_goal)
+        if node.had_goal:  # the result goes out after execute returns
+            spin(0.5)
 
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1`: dump the threads
-    # SIGINT/SIGTERM only set a flag: a KeyboardInterrupt raised at a random point of a
-    # worker thread's lock or C call could hang the shutdown.
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
-    rclpy.init(
-        args=argv if argv is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO
+    return run_node(
+        lambda stop: create_localizer_node(),
+        prog="localizer_node",
+        argv=argv,
+        make_executor=lambda: MultiThreadedExecutor(num_threads=4),
+        on_stop=finish_goal,
     )
-    node = executor = None
-    try:
-        node = create_localizer_node()
-        executor = MultiThreadedExecutor(num_threads=4)
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.begin_shutdown()
-        if executor is not None:
-            # let a running goal send its (aborted) result before the executor stops
-            deadline = time.monotonic() + 2.0
-            while time.monotonic() < deadline and node is not None and node._active_goal:
-                executor.spin_once(timeout_sec=0.05)
-            if node is not None and node.had_goal:  # the result goes out after execute returns
-                end = time.monotonic() + 0.5
-                while time.monotonic() < end:
-                    executor.spin_once(timeout_sec=0.05)
-            executor.shutdown(timeout_sec=2.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
 
 
 if __name__ == "__main__":

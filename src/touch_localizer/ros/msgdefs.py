@@ -18,6 +18,7 @@ import re
 from functools import cache
 from pathlib import Path
 
+from ament_index_python.packages import get_package_share_directory
 from touch_localizer.replay.bag_metadata import type_description_hash
 
 # The topics of ARCHITECTURE.md ("ROS topics") and their types; the recorder records these.
@@ -71,8 +72,6 @@ def short_type(type_name: str) -> str:
 @cache
 def msg_file_text(type_name: str) -> str:
     """The text of the installed .msg file of a message type (share/<pkg>/msg/<Type>.msg)."""
-    from ament_index_python.packages import get_package_share_directory
-
     pkg, _, name = normalize_type(type_name).split("/")
     path = Path(get_package_share_directory(pkg)) / "msg" / f"{name}.msg"
     if not path.is_file():

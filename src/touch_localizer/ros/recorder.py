@@ -29,10 +29,23 @@ import time
 from pathlib import Path
 
 import yaml
+from mcap.writer import CompressionType, IndexType, Writer
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from touch_localizer.replay.bag_metadata import TopicStats, serialized_metadata
+from touch_localizer.ros.entrypoint import run_node
 from touch_localizer.ros.header_stamps import stamp_reader
-from touch_localizer.ros.msgdefs import TOPIC_TYPES, normalize_type, ros2msg_schema, type_hash
+from touch_localizer.ros.msgdefs import (
+    TOPIC_TYPES,
+    get_message,
+    normalize_type,
+    ros2msg_schema,
+    type_hash,
+)
 
 # Topics published by localizer_node (True: transient-local) and the fake robot / sim contact.
 OWN_TOPICS = {
@@ -77,8 +90,6 @@ class McapSink:
     """Thread-safe MCAP writer for raw CDR messages (one schema per type, one channel per topic)."""
 
     def __init__(self, path: Path, chunk_size: int = 256 * 1024, metadata: dict | None = None):
-        from mcap.writer import CompressionType, IndexType, Writer
-
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._file = open(self.path, "wb")
@@ -168,8 +179,6 @@ class McapSink:
 
 def _subscription_qos(publisher_profiles):
     """A subscription QoS compatible with every publisher offering these profiles."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
     all_reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in publisher_profiles)
     all_latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in publisher_profiles)
     return QoSProfile(
@@ -193,21 +202,12 @@ def make_recorder_node(
 
     Each message is logged at its header stamp, or at the node's clock (/clock with
     ``use_sim_time``) when it has none."""
-    from rclpy.clock import Clock, ClockType
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-
-    from touch_localizer.ros.msgdefs import get_message
-
     node = Node(
         node_name,
         context=context,
         parameter_overrides=[Parameter("use_sim_time", value=bool(use_sim_time))],
     )
     subscribed: dict[str, object] = {}
-
-    from rclpy.event_handler import SubscriptionEventCallbacks
 
     def on_matched(info, topic):
         # scripts wait for these lines before sending a goal: discovery of a new publisher can
@@ -340,40 +340,24 @@ def main(argv=None) -> int:
             return 2
         topics[name] = type_name
 
-    import signal
-
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     sink = McapSink(out, metadata={"argv": " ".join(sys.argv)})
-    stop = threading.Event()
 
-    def on_signal(signum, frame):
-        stop.set()
+    def drain(_node, spin):
+        # what already arrived is written: a goal's last messages come just before a script
+        # stops the recorder
+        spin(0.5)
 
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
-    node = make_recorder_node(sink, topics, args.flush_period, use_sim_time=args.use_sim_time)
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    print(f"touch-record: writing {out}", flush=True)
+    def make_node(_stop):
+        node = make_recorder_node(sink, topics, args.flush_period, use_sim_time=args.use_sim_time)
+        print(f"touch-record: writing {out}", flush=True)
+        return node
+
     try:
-        while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-        # drain what already arrived (a goal's last messages come just before a script stops
-        # the recorder)
-        deadline = time.monotonic() + 0.5
-        while time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-    except ExternalShutdownException:
-        pass
+        code = run_node(make_node, prog="touch-record", argv=[], on_stop=drain)
     finally:
         sink.finish()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    if code != 0:
+        return code
     total = sum(sink.counts.values())
     print(f"touch-record: {total} messages on {len(sink.counts)} topics -> {out}", flush=True)
     return 0

@@ -23,13 +23,10 @@ from __future__ import annotations
 
 import math
 import queue
-import signal
-import sys
 import threading
 import time
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, WrenchStamped
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -37,16 +34,14 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from touch_localizer.core.frames import quaternion_from_rotation
 from touch_localizer.executor.result import FAULT, TouchFault, TouchResult
+from touch_localizer.ros.entrypoint import run_node
 from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, stamp_of
 from touch_msgs.msg import Contact, ProbeTarget
 from touch_sim_fr3.config import (
@@ -394,35 +389,13 @@ class SimNode(Node):
 
 
 def main(args=None):
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
-    code = 0
-    try:
-        node = SimNode(stop)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_SLICE)
-    except ExternalShutdownException:
-        pass
-    except (ValueError, RuntimeError, ParameterException) as exc:
-        # bad settings (a parameter out of range or of the wrong type, an unknown map, an
-        # object out of reach): a clear message, no traceback
-        print(f"sim_node: error: {exc}", file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        stop.set()
-        if node is not None:
-            node.close()
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(
+        lambda stop: SimNode(stop.event),
+        prog="sim_node",
+        argv=args,
+        on_stop=lambda node, _spin: node.close(),
+        spin_slice=SPIN_SLICE,
+    )
 
 
 if __name__ == "__main__":
