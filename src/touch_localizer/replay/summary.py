@@ -1,6 +1,6 @@
 """Per-touch analysis of a recording: targets matched to contacts and search states.
 
-ROS-free: works on `replay_io.Recording` (decoded with rosbags from the file's own schemas).
+ROS-free: works on `replay.recording.Recording` (decoded with rosbags from the file's own schemas).
 """
 
 from __future__ import annotations
@@ -55,56 +55,111 @@ def _xyz(p) -> list:
     return [float(p.x), float(p.y), float(p.z)]
 
 
+def _stamp_ns(header) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def _latest_before(stamps: list[int], limit: int) -> int | None:
+    """Index of the largest stamp below ``limit`` in the sorted list ``stamps``, else None."""
+    k = int(np.searchsorted(stamps, limit, side="left")) - 1
+    return k if k >= 0 else None
+
+
+def _state_targets(states: list, target_stamps: list[int], answered: list[bool]) -> list:
+    """For one goal's search states: the index (into ``target_stamps``, sorted) of each one's
+    target, or None.
+
+    The localizer stamps targets and states with its own clock, and issues touch k+1's target
+    before it publishes touch k's state (localizer_node: the next target leaves before the
+    feedback). So touch k >= 2's target is the last one stamped before state k-1; touch 1's
+    is the one just before touch 2's, or, in a one-touch goal, the last answered one stamped
+    before state 1. None of this depends on the order in which the recorder logged them."""
+    by_touch = {int(st.touches): _stamp_ns(st.header) for st in states}
+    out: list = []
+    for st in states:
+        k = int(st.touches)
+        if k >= 2:
+            prev = by_touch.get(k - 1)
+            out.append(_latest_before(target_stamps, prev + 1) if prev is not None else None)
+            continue
+        last = _latest_before(target_stamps, by_touch[1] + 1)
+        if 2 in by_touch:  # that is touch 2's target, issued just after touch 1's
+            out.append(last - 1 if last else None)
+            continue
+        first = last
+        if first is not None and not answered[first]:  # the next target, never answered
+            first = first - 1 if first > 0 else None
+        out.append(first)
+    return out
+
+
 def touch_rows(rec) -> list[TouchRow]:
-    """Every answered target, in order, with the search state that followed its contact."""
+    """Every answered target, in the order the localizer issued them, with its contact (paired
+    by target id) and the search state of its goal that followed it (by goal id and touch
+    count, see ``_state_targets``). Arrival order in the file plays no part: a contact can be
+    logged before its target, a state before its contact."""
     t0 = rec.messages[0].log_time if rec.messages else 0
-    wanted = {"/touch/probe_target", "/touch/contact", "/touch/search_state"}
-    targets: dict[int, tuple[float, object]] = {}
-    rows: list[TouchRow] = []
-    waiting_state: list[TouchRow] = []
+    targets: dict[int, tuple[float, object]] = {}  # target id -> (log time, first copy)
+    contacts: dict[int, tuple[float, object]] = {}  # target id -> (log time, first answer)
+    goals: dict[str, list] = {}  # goal id -> its search states
     for m in rec.messages:
-        if m.topic not in wanted:
+        if m.topic not in ("/touch/probe_target", "/touch/contact", "/touch/search_state"):
             continue
         msg = rec.decode(m)
         t = (m.log_time - t0) * 1e-9
         if m.topic == "/touch/probe_target":
-            targets[msg.target_id] = (t, msg)
-            # latency: the previous row (same goal pending) gets this target as its successor
-            if rows and np.isnan(rows[-1].latency_ms) and rows[-1].t_contact <= t:
-                rows[-1].latency_ms = (t - rows[-1].t_contact) * 1e3
+            targets.setdefault(int(msg.target_id), (t, msg))  # a re-sent target keeps its id
         elif m.topic == "/touch/contact":
-            if msg.target_id not in targets or any(r.target_id == msg.target_id for r in rows[-5:]):
-                continue  # unknown or duplicate, as the localizer ignores them
-            tt, tgt = targets[msg.target_id]
-            row = TouchRow(
-                goal_id="",
-                touch=0,
-                target_id=int(msg.target_id),
-                mode="sweep" if tgt.mode == 1 else "touch",
-                t_target=tt,
-                t_contact=t,
-                duration_s=t - tt,
-                start=_xyz(tgt.start),
-                approach=_xyz(tgt.approach),
-                status=CONTACT_STATUS.get(int(msg.status), str(msg.status)),
-                contact=_xyz(msg.point),
-                force=float(msg.force),
-            )
-            rows.append(row)
-            waiting_state.append(row)
-        else:  # search state: belongs to the oldest answered touch still without one
-            if waiting_state:
-                row = waiting_state.pop(0)
-                row.goal_id = msg.goal_id
-                row.touch = int(msg.touches)
-                row.region = msg.last_region
-                row.candidate_area_mm2 = float(msg.candidate_area) * 1e6
-                row.estimate = _xyz(msg.estimate)
-    # a row whose next target came from another goal has no latency
+            contacts.setdefault(int(msg.target_id), (t, msg))  # duplicates ignored, as live
+        elif int(msg.touches) > 0:
+            goals.setdefault(msg.goal_id, []).append(msg)
+    order = sorted(targets, key=lambda tid: _stamp_ns(targets[tid][1].header))
+    rows = {tid: _row(tid, targets[tid], contacts[tid]) for tid in order if tid in contacts}
+    stamps = [_stamp_ns(targets[tid][1].header) for tid in order]
+    answered = [tid in rows for tid in order]
+    for states in goals.values():
+        states.sort(key=lambda st: int(st.touches))
+        for st, k in zip(states, _state_targets(states, stamps, answered), strict=True):
+            row = rows.get(order[k]) if k is not None else None
+            if row is not None and not row.goal_id:
+                _attach_state(row, st)
+    out = list(rows.values())
+    _fill_latency(out)
+    return out
+
+
+def _row(target_id: int, target, contact) -> TouchRow:
+    (tt, tgt), (tc, msg) = target, contact
+    return TouchRow(
+        goal_id="",
+        touch=0,
+        target_id=target_id,
+        mode="sweep" if tgt.mode == 1 else "touch",
+        t_target=tt,
+        t_contact=tc,
+        duration_s=tc - tt,
+        start=_xyz(tgt.start),
+        approach=_xyz(tgt.approach),
+        status=CONTACT_STATUS.get(int(msg.status), str(msg.status)),
+        contact=_xyz(msg.point),
+        force=float(msg.force),
+    )
+
+
+def _attach_state(row: TouchRow, st) -> None:
+    row.goal_id = st.goal_id
+    row.touch = int(st.touches)
+    row.region = st.last_region
+    row.candidate_area_mm2 = float(st.candidate_area) * 1e6
+    row.estimate = _xyz(st.estimate)
+
+
+def _fill_latency(rows: list[TouchRow]) -> None:
+    """Contact -> next target of the same goal (recorder clock); none across goals."""
     for a, b in zip(rows, rows[1:], strict=False):
-        if a.goal_id != b.goal_id or b.touch == 1:
-            a.latency_ms = float("nan")
-    return rows
+        if a.goal_id and a.goal_id == b.goal_id and b.touch == a.touch + 1:
+            if b.t_target >= a.t_contact:
+                a.latency_ms = (b.t_target - a.t_contact) * 1e3
 
 
 def _ground_truth(rec):
