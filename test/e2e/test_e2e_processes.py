@@ -347,3 +347,69 @@ def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
             c.kill()
     assert c.returncode == 1
     assert "shutting down" in out, out
+
+
+def start_localize(*extra, touch_timeout="5.0"):
+    """touch-localize in the background, its output on one pipe."""
+    return subprocess.Popen(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--touch-timeout",
+            touch_timeout,
+            *extra,
+        ],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_on_touch_localize_cancels_the_goal(tmp_path, procs, sig, code):
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    c = start_localize("--max-touches", "200")
+    try:
+        first = c.stdout.readline()
+        assert first.startswith("touch   1"), first
+        c.send_signal(sig)
+        out, _ = c.communicate(timeout=20)
+    finally:
+        if c.poll() is None:
+            c.kill()
+    assert c.returncode == code, out
+    assert "goal canceled" in out and "Traceback" not in out, out
+    # the server acknowledged it: the goal ended as canceled, and the next goal is accepted
+    wait_until(
+        lambda: "canceled" in (tmp_path / "localizer.log").read_text(),
+        timeout=10,
+        what="the localizer to end the goal as canceled",
+    )
+    p, r = localize(tmp_path)
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr
+
+
+def test_localizer_killed_mid_goal_is_noticed(tmp_path, procs):
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    c = start_localize("--max-touches", "200", "--timeout", "600", touch_timeout="2.0")
+    try:
+        first = c.stdout.readline()
+        assert first.startswith("touch   1"), first
+        procs.stop("localizer", signal.SIGKILL)
+        t_kill = time.monotonic()
+        out, _ = c.communicate(timeout=60)
+    finally:
+        if c.poll() is None:
+            c.kill()
+    waited = time.monotonic() - t_kill
+    assert c.returncode == 4, out
+    assert "disappeared" in out or "no feedback for 6 s" in out, out
+    assert waited < 3 * 2.0 + 5.0, f"noticed only after {waited:.1f} s (silence limit 6 s)"

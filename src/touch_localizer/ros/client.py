@@ -4,26 +4,38 @@
     from touch_localizer.ros.client import LocalizeClient, make_goal
 
     rclpy.init()
-    client = LocalizeClient()
-    client.wait_for_server(timeout=10.0)
-    goal = make_goal("audio_socket", "alg1", guess=(0.5, 0.0, 0.12), base_height=0.1)
-    if client.send_goal(goal):
-        while not client.is_done():
-            state = client.get_feedback(timeout=1.0)   # touch_msgs/SearchState or None
-        result = client.get_result()                    # touch_msgs/action/Localize.Result
-    client.destroy()
+    with LocalizeClient() as client:          # leaving the block cancels a running goal
+        client.wait_for_server(timeout=10.0)
+        goal = make_goal("audio_socket", "alg1", guess=(0.5, 0.0, 0.12), base_height=0.1)
+        if client.send_goal(goal):
+            while not client.is_done():
+                state = client.get_feedback(timeout=1.0)   # touch_msgs/SearchState or None
+            result = client.get_result()                    # touch_msgs/action/Localize.Result
 
 The client spins its own node on a background thread, so every call returns within its
-timeout whatever the caller's own executor does. `cancel()` works at any time.
+timeout whatever the caller's own executor does. `cancel()` works at any time. Leaving the
+`with` block (normally, on an exception or a KeyboardInterrupt) cancels a goal that is still
+running, waits briefly for the server to acknowledge, and destroys the client: the robot is
+never left searching for a client that has gone. `server_available()` and
+`seconds_since_news()` tell a caller that the server died in mid-goal.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import threading
+import time
 from collections.abc import Sequence
 
+from rclpy.action import ActionClient
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from touch_msgs.action import Localize
+
 DEFAULT_SERVER = "/localize"
+CANCEL_ACK_TIMEOUT = 3.0  # s to wait for the server to acknowledge a cancel on exit
 
 
 def make_goal(
@@ -43,10 +55,6 @@ def make_goal(
     """A Localize goal from plain values (metres, radians; orientation as x, y, z, w).
 
     base_height None means unknown (the localizer runs Algorithm 2 first)."""
-    import json
-
-    from touch_msgs.action import Localize
-
     g = Localize.Goal()
     g.map_name = map_name
     g.method = method
@@ -72,12 +80,6 @@ class LocalizeClient:
     def __init__(
         self, node_name: str = "touch_localize_client", server: str = DEFAULT_SERVER, context=None
     ):
-        from rclpy.action import ActionClient
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-
-        from touch_msgs.action import Localize
-
         self.node = Node(node_name, context=context)
         self._action = ActionClient(self.node, Localize, server)
         self._executor = SingleThreadedExecutor(context=context)
@@ -91,6 +93,17 @@ class LocalizeClient:
         self._status = None  # action_msgs/GoalStatus status code once done
         self.feedback: list = []  # every SearchState received for the current goal
         self._seen_feedback = 0
+        self._last_news = time.monotonic()  # goal accepted, or its latest feedback
+
+    def __enter__(self) -> LocalizeClient:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        try:
+            if not self.is_done():
+                self.cancel(timeout=CANCEL_ACK_TIMEOUT)
+        finally:
+            self.destroy()
 
     def _spin(self):
         while not self._stop.is_set():
@@ -127,12 +140,14 @@ class LocalizeClient:
             return False
         with self._cond:
             self._goal_handle = handle
+            self._last_news = time.monotonic()
         handle.get_result_async().add_done_callback(self._on_result)
         return True
 
     def _on_feedback(self, msg):
         with self._cond:
             self.feedback.append(msg.feedback.state)
+            self._last_news = time.monotonic()
             self._cond.notify_all()
 
     def _on_result(self, future):
@@ -141,6 +156,15 @@ class LocalizeClient:
             self._result = wrapped.result
             self._status = wrapped.status
             self._cond.notify_all()
+
+    def server_available(self) -> bool:
+        """True while the action server is discovered (it disappears when its process dies)."""
+        return self._action.server_is_ready()
+
+    def seconds_since_news(self) -> float:
+        """s since the goal was accepted or its latest feedback arrived (a touch is done)."""
+        with self._cond:
+            return time.monotonic() - self._last_news
 
     def is_done(self) -> bool:
         """True when the goal has a result (or there is no goal)."""
@@ -189,6 +213,8 @@ class LocalizeClient:
         return response is not None and len(response.goals_canceling) > 0
 
     def destroy(self):
+        if self._stop.is_set():
+            return
         self._stop.set()
         self._thread.join(timeout=2.0)
         self._action.destroy()

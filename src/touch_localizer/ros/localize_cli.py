@@ -1,7 +1,9 @@
 """`touch-localize`: send one Localize goal, print feedback per touch and the result.
 
 Exit codes: 0 hole found; 1 the localization failed (timeout, max touches, fault, ...);
-2 bad arguments; 3 no /localize server, or the goal was rejected (server busy).
+2 bad arguments; 3 no /localize server, or the goal was rejected (server busy); 4 the server
+went away in mid-goal (its action server vanished, or no feedback for --silence-factor touch
+timeouts); 130 / 143 interrupted by SIGINT / SIGTERM (the goal is canceled first).
 """
 
 from __future__ import annotations
@@ -12,7 +14,17 @@ import math
 import sys
 import time
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_UNAVAILABLE = 0, 1, 2, 3
+import rclpy
+
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.entrypoint import StopRequest, init_rclpy
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_UNAVAILABLE, EXIT_SERVER_LOST = 0, 1, 2, 3, 4
+CANCEL_ACK_S = 3.0  # s to wait for the server to acknowledge a cancel
+RESULT_AFTER_CANCEL_S = 5.0  # s to wait for the canceled goal's result
+# Discovery can miss a live server for a moment: it counts as gone after this long unseen.
+SERVER_GONE_S = 1.0
+POLL_S = 0.2
 
 ERROR_NAMES = {
     0: "none",
@@ -75,6 +87,13 @@ def parse_args(argv=None):
         "--server-timeout", type=float, default=20.0, help="s to wait for the /localize server"
     )
     p.add_argument("--timeout", type=float, default=600.0, help="s to wait for the result")
+    p.add_argument(
+        "--silence-factor",
+        type=float,
+        default=3.0,
+        help="give up when no feedback arrived for this many touch timeouts (the localizer "
+        "aborts a goal itself after one touch timeout without an answer; default 3)",
+    )
     p.add_argument("--json-out", default=None, help="write the result as JSON to this file")
     p.add_argument("--quiet", action="store_true", help="no per-touch lines")
     args = p.parse_args(argv)
@@ -87,6 +106,8 @@ def parse_args(argv=None):
         p.error("--max-touches must be >= 1")
     if args.touch_timeout <= 0:
         p.error("--touch-timeout must be > 0")
+    if not (math.isfinite(args.silence_factor) and args.silence_factor >= 1.0):
+        p.error("--silence-factor must be a number >= 1")
     if args.yaw is not None and (args.yaw[2] < 0 or args.yaw[2] != int(args.yaw[2])):
         p.error("--yaw BINS must be a non-negative integer")
     return args
@@ -118,16 +139,11 @@ def result_dict(result, status) -> dict:
     }
 
 
-def main(argv=None) -> int:
-    args = parse_args(argv)
-    import rclpy
-
-    from touch_localizer.ros.client import LocalizeClient, make_goal
-
+def goal_of(args):
     yaw_range, yaw_bins = (0.0, 0.0), 0
     if args.yaw is not None:
         yaw_range, yaw_bins = (args.yaw[0], args.yaw[1]), int(args.yaw[2])
-    goal = make_goal(
+    return make_goal(
         args.map,
         args.method,
         args.guess,
@@ -140,62 +156,104 @@ def main(argv=None) -> int:
         yaw_bins=yaw_bins,
         frame_id=args.frame,
     )
-    rclpy.init()
-    client = None
-    try:
-        client = LocalizeClient()
-        if not client.wait_for_server(timeout=args.server_timeout):
-            print(
-                f"touch-localize: no /localize server within {args.server_timeout:g} s "
-                "(is localizer_node running, same ROS_DOMAIN_ID?)",
-                file=sys.stderr,
-            )
-            return EXIT_UNAVAILABLE
-        t0 = time.monotonic()
-        if not client.send_goal(goal):
-            print(
-                "touch-localize: goal rejected (the localizer runs one goal at a time)",
-                file=sys.stderr,
-            )
-            return EXIT_UNAVAILABLE
-        deadline = t0 + args.timeout
-        try:
-            while not client.is_done():
-                if time.monotonic() > deadline:
-                    client.cancel()
-                    print(
-                        f"touch-localize: no result within {args.timeout:g} s; canceled",
-                        file=sys.stderr,
-                    )
-                    client.wait(timeout=10.0)
-                    return EXIT_FAILED
-                st = client.get_feedback(timeout=0.5)
-                if st is not None and not args.quiet:
-                    print_state(st)
-            while (st := client.get_feedback(timeout=0.0)) is not None:
-                if not args.quiet:
-                    print_state(st)
-        except KeyboardInterrupt:
-            print("touch-localize: interrupted, canceling the goal", file=sys.stderr)
-            client.cancel()
-            client.wait(timeout=10.0)
+
+
+def say(text: str) -> None:
+    print(f"touch-localize: {text}", file=sys.stderr, flush=True)
+
+
+def cancel_and_wait(client: LocalizeClient, why: str) -> None:
+    """Cancel the goal, wait briefly for the acknowledgement and for the final result."""
+    if client.cancel(timeout=CANCEL_ACK_S):
+        say(f"{why}: goal canceled")
+        client.wait(timeout=RESULT_AFTER_CANCEL_S)
+    else:
+        say(f"{why}: the server did not acknowledge the cancel within {CANCEL_ACK_S:g} s")
+
+
+def follow(client: LocalizeClient, args, stop: StopRequest) -> int | None:
+    """Print feedback until the result; an exit code when it ends otherwise, else None."""
+    deadline = time.monotonic() + args.timeout
+    silence = args.silence_factor * args.touch_timeout
+    unseen_since = None
+    while not client.is_done():
+        if stop.is_set():
+            cancel_and_wait(client, f"interrupted ({stop.signal_name})")
+            return stop.exit_code
+        if time.monotonic() > deadline:
+            cancel_and_wait(client, f"no result within {args.timeout:g} s")
             return EXIT_FAILED
-        result = client.get_result()
-        out = result_dict(result, client.status)
-        verdict = "FOUND" if out["success"] else f"FAILED ({out['error']})"
+        if client.server_available():
+            unseen_since = None
+        else:
+            unseen_since = unseen_since or time.monotonic()
+            if time.monotonic() - unseen_since > SERVER_GONE_S:
+                say(
+                    "the /localize server disappeared in mid-goal (localizer_node died?); no result"
+                )
+                return EXIT_SERVER_LOST
+        if client.seconds_since_news() > silence:
+            say(
+                f"no feedback for {silence:g} s ({args.silence_factor:g} x --touch-timeout): the "
+                "localizer is hung or gone; canceling"
+            )
+            client.cancel(timeout=1.0)
+            return EXIT_SERVER_LOST
+        st = client.get_feedback(timeout=POLL_S)
+        if st is not None and not args.quiet:
+            print_state(st)
+    while (st := client.get_feedback(timeout=0.0)) is not None:
+        if not args.quiet:
+            print_state(st)
+    return None
+
+
+def report(client: LocalizeClient, args) -> int:
+    result = client.get_result()
+    out = result_dict(result, client.status)
+    if out["success"]:
         h = out["hole_position"]
         print(
-            f"{verdict}: {result.message}; {out['touches']} touches in {out['elapsed_s']:.2f} s; "
+            f"FOUND: {result.message}; {out['touches']} touches in {out['elapsed_s']:.2f} s; "
             f"hole at [{h[0]:.4f}, {h[1]:.4f}, {h[2]:.4f}] m ({out['frame_id']})",
             flush=True,
         )
-        if args.json_out:
-            with open(args.json_out, "w") as f:
-                json.dump(out, f, indent=2)
-        return EXIT_OK if out["success"] else EXIT_FAILED
+    else:  # a failed goal has no hole: its position field is not printed
+        print(
+            f"FAILED ({out['error']}): {result.message}; {out['touches']} touches in "
+            f"{out['elapsed_s']:.2f} s",
+            flush=True,
+        )
+    if args.json_out:
+        with open(args.json_out, "w") as f:
+            json.dump(out, f, indent=2)
+    return EXIT_OK if out["success"] else EXIT_FAILED
+
+
+def run(client: LocalizeClient, args, stop: StopRequest) -> int:
+    if not client.wait_for_server(timeout=args.server_timeout):
+        say(
+            f"no /localize server within {args.server_timeout:g} s "
+            "(is localizer_node running, same ROS_DOMAIN_ID?)"
+        )
+        return EXIT_UNAVAILABLE
+    if stop.is_set():
+        return stop.exit_code
+    if not client.send_goal(goal_of(args)):
+        say("goal rejected (the localizer runs one goal at a time)")
+        return EXIT_UNAVAILABLE
+    code = follow(client, args, stop)
+    return code if code is not None else report(client, args)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    # SIGINT/SIGTERM set a flag that the feedback loop checks: it cancels the goal first
+    stop = init_rclpy([])
+    try:
+        with LocalizeClient() as client:
+            return run(client, args, stop)
     finally:
-        if client is not None:
-            client.destroy()
         rclpy.try_shutdown()
 
 
