@@ -1,7 +1,12 @@
 """Shared pytest setup for every test module (keep generic; tests of all issues live beside it).
 
 - Registers the ``slow`` marker (scripts/test.sh runs ``-m "not slow"``; run them with
-  ``scripts/test.sh -m slow`` or ``scripts/test.sh -m ""``).
+  ``scripts/test.sh -m slow`` or ``scripts/test.sh -m ""``) and the ``property`` marker
+  (every hypothesis test carries it: ``scripts/test.sh -m property``).
+- Hypothesis profiles: ``ci``, the default (scripts/test.sh, .ci/run, plain pytest), is
+  derandomized with no example database, so every run and every fresh clone checks the same
+  examples; ``explore`` draws new ones and is chosen by ``--hypothesis-seed=N`` (reproducible
+  for that N). ``--hypothesis-profile`` picks either explicitly.
 - Forces ROS discovery onto loopback for this process and every child it starts.
 - ``ros_domain_id`` fixture: a ROS_DOMAIN_ID no other test process on this machine holds.
 - ``ros_env`` fixture: an environment dict for child processes (LOCALHOST, that domain).
@@ -15,6 +20,12 @@ import tempfile
 import time
 
 import pytest
+from hypothesis import settings
+
+# Reproducible: the same examples on every run and machine (a test's own max_examples stays).
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+# Exploration: new examples for each --hypothesis-seed; nothing stored between runs either.
+settings.register_profile("explore", derandomize=False, database=None, print_blob=True)
 
 # Discovery stays on this machine for the test process and everything it starts.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -29,6 +40,13 @@ def pytest_configure(config):
     config.addinivalue_line(
         "markers", "slow: takes more than about a minute; excluded by scripts/test.sh by default"
     )
+    config.addinivalue_line(
+        "markers", "property: a property-based (hypothesis) test; scripts/test.sh -m property"
+    )
+    # Before collection, so the settings objects the test modules create inherit the profile.
+    if config.getoption("hypothesis_profile", None) is None:
+        explore = config.getoption("hypothesis_seed", None) is not None
+        settings.load_profile("explore" if explore else "ci")
 
 
 def claim_ros_domain_id():

@@ -155,6 +155,7 @@ def roundtrip(msg):
         "Localize.Feedback",
     ],
 )
+@pytest.mark.property
 @settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_roundtrip_through_cdr(strategy, data):

@@ -24,6 +24,7 @@ def _map(seed, tip):
     return m
 
 
+@pytest.mark.property
 @SETTINGS
 @given(
     seed=st.integers(0, 10_000),
@@ -54,6 +55,7 @@ def test_noise_free_truth_never_eliminated_and_set_never_grows(seed, trial, tip,
     assert method.found and oracle.in_goal, method.status
 
 
+@pytest.mark.property
 @SETTINGS
 @given(
     seed=st.integers(0, 10_000),
@@ -78,6 +80,7 @@ def test_probabilistic_belief_finite_nonnegative_normalised(seed, trial, scale, 
         assert 0 < method.candidate_area() <= m.shape[0] * m.shape[1] * m.resolution**2
 
 
+@pytest.mark.property
 @settings(max_examples=15, deadline=None)
 @given(
     seed=st.integers(0, 10_000),

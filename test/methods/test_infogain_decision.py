@@ -24,6 +24,7 @@ def _goal_labels(radius_cells):
     return lab
 
 
+@pytest.mark.property
 @settings(max_examples=150, deadline=None)
 @given(
     cells=st.lists(
