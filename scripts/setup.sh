@@ -6,7 +6,8 @@
 #   3. build src/touch_msgs (and src/tf2_msgs where no ROS 2 install has it) with CMake in
 #      a staging dir, install each into the venv prefix only when its whole build succeeded
 #   4. install the root package (touch_localization) editable, so its console
-#      scripts are in .venv/bin and source edits need no reinstall
+#      scripts are in .venv/bin and source edits need no reinstall; link each of them into
+#      .venv/lib/touch_localization/ as colcon lays them out (for `ros2 run`)
 #
 # Every step is skipped when its inputs are unchanged (stamps in
 # .venv/.touch-stamps/); a second run with nothing changed takes a few seconds.
@@ -215,6 +216,25 @@ mkdir -p "$SHARE" "$VENV/share/ament_index/resource_index/packages"
 : > "$VENV/share/ament_index/resource_index/packages/touch_localization"
 for item in package.xml config maps; do
   [[ "$(readlink "$SHARE/$item" 2>/dev/null)" == "$REPO/$item" ]] || ln -sfn "$REPO/$item" "$SHARE/$item"
+done
+
+# ros2 run / ros2 pkg executables look for a package's executables in <prefix>/lib/<package>/,
+# where colcon puts them (setup.cfg); pip puts console scripts in bin/. Lay out the colcon
+# form too: lib/touch_localization/<exe> -> ../../bin/<exe> for every console script of the
+# package (rebuilt each run, so a removed script leaves no stale link).
+LIBEXEC="$VENV/lib/touch_localization"
+mapfile -t EXES < <("$PY" -c '
+from importlib.metadata import distribution
+for ep in distribution("touch_localization").entry_points:
+    if ep.group == "console_scripts":
+        print(ep.name)
+')
+[[ ${#EXES[@]} -gt 0 ]] || die "touch_localization declares no console scripts (setup.py)"
+rm -rf "$LIBEXEC"
+mkdir -p "$LIBEXEC"
+for exe in "${EXES[@]}"; do
+  [[ -x "$VENV/bin/$exe" ]] || die "console script $exe is not in .venv/bin (pip install -e . failed?)"
+  ln -s "../../bin/$exe" "$LIBEXEC/$exe"
 done
 
 info "environment ready: source scripts/env.sh (or run scripts/test.sh, scripts/demo.sh)"

@@ -44,6 +44,37 @@ def test_console_scripts_match_the_architecture_and_are_on_the_venv_path():
         assert shutil.which(name) == exe, f"{name} resolves to {shutil.which(name)}, not the venv"
 
 
+def test_executables_are_laid_out_where_ros2_run_looks():
+    """ros2 run / ros2 pkg executables take <prefix of the package>/lib/<package>/ (colcon's
+    layout): every console script must be there, executable, and the same program as bin/."""
+    from ament_index_python.packages import get_package_prefix
+
+    scripts = {
+        ep.name
+        for ep in md.distribution("touch_localization").entry_points
+        if ep.group == "console_scripts"
+    }
+    libexec = os.path.join(get_package_prefix("touch_localization"), "lib", "touch_localization")
+    assert os.path.isdir(libexec), f"{libexec} missing: scripts/setup.sh lays it out"
+    # what ros2pkg's get_executable_paths lists: executable files in that folder
+    listed = {
+        name
+        for name in os.listdir(libexec)
+        if os.path.isfile(os.path.join(libexec, name))
+        and os.access(os.path.join(libexec, name), os.X_OK)
+    }
+    assert listed == scripts
+    for name in scripts:
+        assert os.path.samefile(os.path.join(libexec, name), os.path.join(BIN, name)), name
+    p = subprocess.run(
+        [os.path.join(libexec, "touch-localize"), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 0 and "usage: touch-localize" in p.stdout, p.stderr
+
+
 def test_root_package_is_editable_from_this_checkout():
     import touch_localizer
     import touch_sim_fr3
