@@ -25,6 +25,8 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from touch_localizer.core.goal import hole_radius
+from touch_localizer.core.region_map import load_map
 from touch_localizer.replay.recording import read_recording
 from touch_localizer.ros.e2e import E2E, GUESS
 from touch_localizer.ros.msgdefs import TOPIC_TYPES
@@ -121,6 +123,23 @@ def test_summary_matches_the_run(recording):
     )
     text = replay("summary", path, "--map", "audio_socket")
     assert text.returncode == 0 and "final region hole" in text.stdout
+
+
+def test_summary_counts_a_hole_outside_the_goal_radius_as_not_in_the_goal(recording, tmp_path):
+    """Success means the hole: the reported hole's distance from the ground truth decides."""
+    path, _ = recording
+    rec = read_recording(path)
+    truth = rec.decode(rec.on("/ground_truth/hole")[-1]).point
+    for offset_mm, inside in ((1.0, True), (30.0, False)):
+        result = tmp_path / f"result_{offset_mm}.json"
+        hole = [truth.x + offset_mm * 1e-3, truth.y, truth.z]
+        result.write_text(json.dumps({"success": True, "hole_position": hole}))
+        p = replay("summary", path, "--map", "audio_socket", "--result", result, "--json")
+        assert p.returncode == 0, p.stderr
+        g = json.loads(p.stdout)["goals"][-1]
+        assert g["error_mm"] == pytest.approx(offset_mm, abs=1e-6)
+        assert g["goal_radius_mm"] == pytest.approx(hole_radius(load_map("audio_socket")) * 1e3)
+        assert g["hole_in_goal"] is inside, g
 
 
 def test_export_writes_csv_per_topic(recording, tmp_path):

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
 from touch_localizer.replay.recording import RecordingError, read_recording, recover
 from touch_localizer.replay.summary import goal_summaries, log_clock, summary_dict, touch_rows
@@ -53,11 +54,6 @@ def _map_of(map_name: str | None):
         raise UserError(f"--map {map_name}: {e}") from None
 
 
-def _goal_regions(map_name: str | None) -> set[str] | None:
-    m = _map_of(map_name)
-    return None if m is None else {m.region_names[m.goal_label]}
-
-
 def _analyse(args):
     rec = _load(args.file)
     rows = touch_rows(rec)
@@ -67,7 +63,10 @@ def _analyse(args):
             result = json.loads(Path(args.result).read_text())
         except (OSError, ValueError) as e:
             raise UserError(f"--result {args.result}: {e}") from None
-    goals = goal_summaries(rec, rows, _goal_regions(getattr(args, "map", None)), result)
+    m = _map_of(getattr(args, "map", None))
+    regions = {m.region_names[m.goal_label]} if m is not None else None
+    radius = hole_radius(m) if m is not None else None
+    goals = goal_summaries(rec, rows, regions, result, goal_radius_m=radius)
     return rec, rows, goals, summary_dict(rec, rows, goals)
 
 
@@ -104,6 +103,9 @@ def cmd_summary(args) -> int:
             if g.error_mm is None
             else f"{g.error_mm:.2f} mm ({g.hole_used})"
         )
+        if g.hole_in_goal is not None:
+            inside = "within" if g.hole_in_goal else "OUTSIDE"
+            err += f", {inside} the goal radius {g.goal_radius_mm:.2f} mm"
         print(
             f"goal {g.goal_id[:8]} {g.method}: {g.touches} touches, {g.duration_s:.2f} s, "
             f"final region {g.final_region}, error {err}"

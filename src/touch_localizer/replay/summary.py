@@ -43,6 +43,9 @@ class GoalSummary:
     found: bool
     error_mm: float | None = None  # lateral, vs /ground_truth/hole
     hole_used: str = ""  # "result" (from --result) or "last touch" / "estimate"
+    goal_radius_mm: float | None = None  # core.goal.hole_radius of the map (given one)
+    # the hole used is within goal_radius of the ground truth: what success means end to end
+    hole_in_goal: bool | None = None
 
 
 def log_clock(rec) -> str:
@@ -176,9 +179,14 @@ def lateral_error_mm(hole, truth, approach) -> float:
 
 
 def goal_summaries(
-    rec, rows: list[TouchRow], goal_regions: set[str] | None = None, result: dict | None = None
+    rec,
+    rows: list[TouchRow],
+    goal_regions: set[str] | None = None,
+    result: dict | None = None,
+    goal_radius_m: float | None = None,
 ) -> list[GoalSummary]:
-    """One summary per goal; error against the last ground truth received before its end."""
+    """One summary per goal; error against the last ground truth received before its end,
+    and (given ``goal_radius_m``) whether the hole is within the goal's radius of it."""
     gts = _ground_truth(rec)
     t0 = rec.messages[0].log_time if rec.messages else 0
     states = {}
@@ -216,6 +224,9 @@ def goal_summaries(
             else:
                 hole, s.hole_used = last.estimate, "estimate"
             s.error_mm = lateral_error_mm(hole, _xyz(truth[-1].point), last.approach)
+            if goal_radius_m is not None:
+                s.goal_radius_mm = goal_radius_m * 1e3
+                s.hole_in_goal = bool(s.error_mm <= s.goal_radius_mm)
         out.append(s)
     return out
 

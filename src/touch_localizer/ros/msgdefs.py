@@ -19,6 +19,7 @@ from functools import cache
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
+
 from touch_localizer.replay.bag_metadata import type_description_hash
 
 # The topics of ARCHITECTURE.md ("ROS topics") and their types; the recorder records these.
