@@ -12,12 +12,16 @@
 # the same draw as touch-bench). Prints every touch and the result (touches, success,
 # localization error in mm against the sim's ground truth, wall time), stops everything it
 # started, and leaves the MCAP recording, the result and a summary in the output folder.
-# The last line printed is one JSON object: success, touches, error_mm, wall_s, mcap.
+# The last line printed is one JSON object: success, touches, error_mm, wall_s, mcap, ...
 # --robot franka_ros2 (or cartesian_controllers) runs the sim in that robot's low-level mode
 # (real time) and the touch executor with the preset config/robots/<robot>.yaml in between;
 # the recording then also holds the command, pose and wrench topics.
-# Exit status 0 when the hole was found. Works from any directory; runs scripts/setup.sh
-# first (a few seconds when nothing changed).
+# "success" is true only when the localizer reported the hole AND that hole is within the
+# goal's radius of the sim's ground truth (/ground_truth/hole in the recording); the line also
+# gives goal_radius_mm and the reason. Exit status 0 on success, 1 when the hole was not found
+# (or the reported one is wrong), 2 on bad options (checked before anything starts), 130/143
+# on SIGINT/SIGTERM: the goal is canceled, every process stopped, the JSON line still printed.
+# Works from any directory; runs scripts/setup.sh first (a few seconds when nothing changed).
 set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -33,7 +37,7 @@ BASE_HEIGHT=0.05          # m: the map datum along robot z (the sim's table + ob
 GUESS_X=0.5               # m, robot frame: where the caller believes the hole is
 GUESS_Y=0.0
 
-usage() { sed -n '2,18p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "demo.sh: error: $*" >&2; exit 2; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value (see --help)"; }
 
@@ -62,6 +66,8 @@ T_START=$(date +%s.%N)
 TOUCH_SETUP_QUIET=1 "$REPO/scripts/setup.sh"
 # shellcheck source=env.sh
 source "$REPO/scripts/env.sh"
+METHODS="$(python -c 'from touch_localizer.methods import METHOD_NAMES; print(" ".join(METHOD_NAMES))')"
+[[ " $METHODS " == *" $METHOD "* ]] || die "unknown method '$METHOD' (methods: $METHODS)"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $$ % 100 + 1 ))}"
 export PYTHONUNBUFFERED=1
@@ -93,7 +99,17 @@ stop_all() {  # SIGINT each process (newest first), SIGKILL what is still there 
   NAMES=()
 }
 trap stop_all EXIT
-trap 'exit 130' INT TERM
+# SIGINT/SIGTERM: remembered, forwarded to touch-localize (it cancels the goal), and every
+# wait below gives up; the run then ends like any other, with its JSON line.
+SIGNALED=""
+LOCALIZE_PID=""
+on_signal() {
+  SIGNALED="$1"
+  [[ -z "$LOCALIZE_PID" ]] || kill -"$1" "$LOCALIZE_PID" 2>/dev/null || true
+}
+trap 'on_signal INT' INT
+trap 'on_signal TERM' TERM
+FAILURE=""  # why the run ended without a result, for the JSON line
 
 start() {  # start NAME CMD...: in the background, output to $OUT/NAME.log
   local name="$1"; shift
@@ -102,17 +118,28 @@ start() {  # start NAME CMD...: in the background, output to $OUT/NAME.log
   NAMES+=("$name")
 }
 
-wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...: until COMMAND succeeds
+wait_for() {  # wait_for SECONDS DESCRIPTION COMMAND...: until COMMAND succeeds (else FAILURE)
   local secs="$1" what="$2"; shift 2
   local deadline=$(( $(date +%s) + secs ))
+  [[ -z "$FAILURE" ]] || return 1
   until "$@"; do
     local i
+    if [[ -n "$SIGNALED" ]]; then
+      FAILURE="interrupted by SIG$SIGNALED while waiting for $what"
+      return 1
+    fi
     for i in "${!PIDS[@]}"; do
-      kill -0 "${PIDS[$i]}" 2>/dev/null || { echo "demo.sh: ${NAMES[$i]} exited; see $OUT/${NAMES[$i]}.log" >&2; tail -5 "$OUT/${NAMES[$i]}.log" >&2; exit 1; }
+      if ! kill -0 "${PIDS[$i]}" 2>/dev/null; then
+        echo "demo.sh: ${NAMES[$i]} exited; see $OUT/${NAMES[$i]}.log" >&2
+        tail -5 "$OUT/${NAMES[$i]}.log" >&2
+        FAILURE="${NAMES[$i]} exited while waiting for $what"
+        return 1
+      fi
     done
     if (( $(date +%s) > deadline )); then
       echo "demo.sh: timed out after ${secs} s waiting for $what" >&2
-      exit 1
+      FAILURE="timed out after ${secs} s waiting for $what"
+      return 1
     fi
     sleep 0.1
   done
@@ -137,59 +164,104 @@ if [[ "$ROBOT" != sim ]]; then
   SIM_ARGS=(-p "interface:=$ROBOT" -p "real_time_factor:=1.0")
 fi
 start recorder touch-record -o "$MCAP" --flush-period 0.5 --use-sim-time "${RECORD_ARGS[@]}"
-wait_for 60 "the recorder" test -s "$MCAP"
-start sim sim_node --ros-args --params-file "$REPO/config/sim.yaml" -p "map_name:=$MAP" \
-  -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT" \
-  "${SIM_ARGS[@]}"
-if [[ "$ROBOT" != sim ]]; then
-  start executor touch_executor --ros-args --params-file "$PRESET"
+wait_for 60 "the recorder" test -s "$MCAP" || true
+if [[ -z "$FAILURE" ]]; then
+  start sim sim_node --ros-args --params-file "$REPO/config/sim.yaml" -p "map_name:=$MAP" \
+    -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT" \
+    "${SIM_ARGS[@]}"
+  if [[ "$ROBOT" != sim ]]; then
+    start executor touch_executor --ros-args --params-file "$PRESET"
+  fi
+  start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml" \
+    -p use_sim_time:=true
 fi
-start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml" \
-  -p use_sim_time:=true
-wait_for 180 "the sim (sim ready)" grep -q "sim ready" "$OUT/sim.log"
+wait_for 180 "the sim (sim ready)" grep -q "sim ready" "$OUT/sim.log" || true
 # What the sim and the localizer publish is recorded once the recorder has matched them.
 wait_for 60 "the recorder to see the sim and the localizer" \
-  bash -c "grep -q ']: matched a publisher of /touch/contact ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /touch/search_state ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /ground_truth/hole ' '$OUT/recorder.log'"
+  bash -c "grep -q ']: matched a publisher of /touch/contact ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /touch/search_state ' '$OUT/recorder.log' && grep -q ']: matched a publisher of /ground_truth/hole ' '$OUT/recorder.log'" \
+  || true
 
 T_GOAL=$(date +%s.%N)
-set +e
-touch-localize --map "$MAP" --method "$METHOD" --guess "$GUESS_X" "$GUESS_Y" "$GUESS_Z" \
-  --base-height "$BASE_HEIGHT" --max-touches "$MAX_TOUCHES" --touch-timeout "$TOUCH_TIMEOUT" \
-  --json-out "$OUT/result.json" 2>&1 | tee "$OUT/localize.log"
-RC=${PIPESTATUS[0]}
-set -e
+RC=1
+if [[ -z "$FAILURE" ]]; then
+  # In the background, so that a signal reaches the trap at once (bash runs traps only
+  # between foreground commands) and is forwarded to touch-localize, which cancels the goal.
+  touch-localize --map "$MAP" --method "$METHOD" --guess "$GUESS_X" "$GUESS_Y" "$GUESS_Z" \
+    --base-height "$BASE_HEIGHT" --max-touches "$MAX_TOUCHES" --touch-timeout "$TOUCH_TIMEOUT" \
+    --json-out "$OUT/result.json" > "$OUT/localize.log" 2>&1 &
+  LOCALIZE_PID=$!
+  tail -n +1 -f --pid="$LOCALIZE_PID" "$OUT/localize.log" &
+  TAIL_PID=$!
+  [[ -z "$SIGNALED" ]] || kill -"$SIGNALED" "$LOCALIZE_PID" 2>/dev/null || true
+  while :; do
+    set +e
+    wait "$LOCALIZE_PID"
+    RC=$?
+    set -e
+    kill -0 "$LOCALIZE_PID" 2>/dev/null || break  # else wait was cut short by a signal
+  done
+  LOCALIZE_PID=""
+  wait "$TAIL_PID" 2>/dev/null || true
+  [[ -z "$SIGNALED" ]] || FAILURE="interrupted by SIG$SIGNALED: goal canceled"
+fi
 T_DONE=$(date +%s.%N)
 stop_all
 
 touch-replay summary "$MCAP" --map "$MAP" --result "$OUT/result.json" > "$OUT/summary.txt" 2>&1 || true
 touch-replay summary "$MCAP" --map "$MAP" --result "$OUT/result.json" --json > "$OUT/summary.json" 2>/dev/null || true
-if [[ "$PLOT" == 1 ]]; then
+if [[ "$PLOT" == 1 && -z "$SIGNALED" ]]; then
   touch-replay plot "$MCAP" --out "$OUT/plots" > /dev/null 2>&1 || echo "demo.sh: plots failed (see touch-replay plot)" >&2
 fi
 
-python - "$OUT" "$MCAP" "$RC" "$T_START" "$T_GOAL" "$T_DONE" <<'PY'
+VERDICT=0
+python - "$OUT" "$MCAP" "$RC" "$T_START" "$T_GOAL" "$T_DONE" "$FAILURE" <<'PY' || VERDICT=$?
 import json, sys, time
-out, mcap, rc, t_start, t_goal, t_done = sys.argv[1], sys.argv[2], int(sys.argv[3]), *map(float, sys.argv[4:])
+out, mcap, rc = sys.argv[1], sys.argv[2], int(sys.argv[3])
+t_start, t_goal, t_done = map(float, sys.argv[4:7])
+failure = sys.argv[7]
 try:
     result = json.load(open(f"{out}/result.json"))
 except (OSError, ValueError):
     result = {"success": False, "touches": 0, "message": "no result (see localize.log)"}
-error_mm = None
+goal = {}
 try:
     goals = json.load(open(f"{out}/summary.json"))["goals"]
-    if goals and goals[-1]["error_mm"] is not None:
-        error_mm = round(goals[-1]["error_mm"], 3)
+    goal = goals[-1] if goals else {}
 except (OSError, ValueError, KeyError):
     pass
-line = {"success": bool(result.get("success")) and rc == 0, "touches": result.get("touches", 0),
-        "error_mm": error_mm, "wall_s": round(t_done - t_goal, 3),
-        "demo_wall_s": round(time.time() - t_start, 3), "mcap": mcap}
-print(f"demo: {'FOUND' if line['success'] else 'NOT FOUND'} in {line['touches']} touches, "
-      f"error {error_mm if error_mm is not None else 'n/a'} mm vs ground truth, "
+error_mm = round(goal["error_mm"], 3) if goal.get("error_mm") is not None else None
+radius_mm = round(goal["goal_radius_mm"], 3) if goal.get("goal_radius_mm") is not None else None
+reported = bool(result.get("success")) and rc == 0 and not failure
+# Success means the hole: the reported one must be within the goal's radius of the truth.
+success = reported and goal.get("hole_in_goal") is True
+if failure:
+    reason = failure
+elif not reported:
+    reason = result.get("message") or f"touch-localize exited {rc}"
+elif error_mm is None:
+    reason = "no ground truth recorded: the reported hole cannot be checked"
+elif not success:
+    reason = f"reported hole is {error_mm} mm from the true one (goal radius {radius_mm} mm)"
+else:
+    reason = result.get("message", "")
+line = {"success": success, "touches": result.get("touches", 0), "error_mm": error_mm,
+        "goal_radius_mm": radius_mm, "wall_s": round(t_done - t_goal, 3),
+        "demo_wall_s": round(time.time() - t_start, 3), "mcap": mcap, "reason": reason}
+verdict = "FOUND" if success else "NOT FOUND"
+print(f"demo: {verdict} in {line['touches']} touches, "
+      f"error {error_mm if error_mm is not None else 'n/a'} mm vs ground truth "
+      f"(goal radius {radius_mm if radius_mm is not None else 'n/a'} mm), "
       f"localization {line['wall_s']:.1f} s wall ({line['demo_wall_s']:.1f} s with start-up)")
+if not success:
+    print(f"demo: {reason}")
 print(f"demo: recording {mcap}; summary {out}/summary.txt")
 with open(f"{out}/demo.json", "w") as f:
     json.dump(line, f, indent=2)
 print(json.dumps(line))
+sys.exit(0 if success else 1)
 PY
-exit "$RC"
+if [[ -n "$SIGNALED" ]]; then
+  [[ "$SIGNALED" == INT ]] && exit 130
+  exit 143
+fi
+exit "$VERDICT"

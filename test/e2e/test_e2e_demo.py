@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 from collections import Counter
@@ -66,8 +67,11 @@ def test_demo_runs_and_cleans_up(tmp_path):
     lines = p.stdout.strip().splitlines()
     assert lines, p.stderr
     line = json.loads(lines[-1])
-    assert set(line) >= {"success", "touches", "error_mm", "wall_s", "mcap"}
+    assert set(line) >= {"success", "touches", "error_mm", "goal_radius_mm", "wall_s", "mcap"}
     assert (p.returncode == 0) == line["success"], p.stdout + p.stderr
+    # success means the hole: the reported one within the goal's radius of the sim's truth
+    if line["success"]:
+        assert line["error_mm"] is not None and line["error_mm"] <= line["goal_radius_mm"]
     assert line["touches"] >= 1 and line["wall_s"] > 0
     assert Path(line["mcap"]) == out / "run.mcap"
     assert not _procs_of(out), "demo.sh left processes running"
@@ -116,6 +120,7 @@ def test_demo_rejects_bad_options(tmp_path):
         ["--seed", "x"],
         ["--map", "../etc"],
         ["--map", "no_such_map"],
+        ["--method", "infogian"],
         ["--bogus"],
         ["--seed"],
     ):
@@ -128,3 +133,50 @@ def test_demo_rejects_bad_options(tmp_path):
         )
         assert p.returncode == 2, (argv, p.stdout, p.stderr)
         assert "demo.sh: error:" in p.stderr
+        assert "demo: output in" not in p.stdout, "nothing may start before the options are checked"
+    # the valid names are listed
+    assert "infogain" in p_method_names(tmp_path) and "alg1" in p_method_names(tmp_path)
+
+
+def p_method_names(tmp_path) -> str:
+    p = subprocess.run(
+        ["bash", str(REPO / "scripts" / "demo.sh"), "--method", "infogian"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    return p.stderr
+
+
+def test_sigterm_cancels_the_goal_stops_everything_and_reports(tmp_path):
+    out = tmp_path / "demo"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 29 + 11) % 101))
+    demo = subprocess.Popen(
+        ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "2", "--out", str(out), "--no-plot"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    lines = []
+    try:
+        for text in demo.stdout:  # until the search is under way
+            lines.append(text)
+            if text.startswith("touch   1"):
+                break
+        assert lines and lines[-1].startswith("touch   1"), "".join(lines)
+        demo.send_signal(signal.SIGTERM)
+        rest, _ = demo.communicate(timeout=60)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.communicate()
+    output = "".join(lines) + rest
+    assert demo.returncode == 143, output
+    line = json.loads(output.strip().splitlines()[-1])
+    assert line["success"] is False and "SIGTERM" in line["reason"], line
+    assert "goal canceled" in output, output
+    assert "canceled" in (out / "localizer.log").read_text()
+    assert not _procs_of(out), "demo.sh left processes running"
