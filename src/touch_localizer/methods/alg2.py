@@ -22,6 +22,10 @@ height with the resolved base alone (that base is a mean over survivors, off by 
 tolerance, so a tip on the goal's rounded rim could read as the goal). Noise-free the truth
 is never removed, and a touch that is not the goal removes p_e, so the set shrinks strictly
 in phase B.
+
+While the hypotheses disagree on the base height, a touch that they do not all place on one
+region has no region name: ``last_region()`` calls it "base height unresolved" (phase A at
+work, not an error; "inconsistent" keeps meaning a height no region explains).
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ import numpy as np
 from touch_localizer.core.felt_map import EDGE, rises_agree
 from touch_localizer.methods.base import CandidateSetMethod, TouchRequest
 from touch_localizer.methods.candidate_set import CandidateSet
+
+BASE_UNRESOLVED = "base height unresolved"  # region name of a touch in phase A, see above
 
 
 class Alg2(CandidateSetMethod):
@@ -53,6 +59,11 @@ class Alg2(CandidateSetMethod):
     @property
     def base_height_resolved(self) -> bool:
         return self.base is not None
+
+    def last_region(self) -> str:
+        if self.base is None and self.last_label == EDGE:
+            return BASE_UNRESOLVED
+        return super().last_region()
 
     # -------------------------------------------------------------- propose
     def _propose(self) -> TouchRequest:
