@@ -413,3 +413,37 @@ def test_localizer_killed_mid_goal_is_noticed(tmp_path, procs):
     assert c.returncode == 4, out
     assert "disappeared" in out or "no feedback for 6 s" in out, out
     assert waited < 3 * 2.0 + 5.0, f"noticed only after {waited:.1f} s (silence limit 6 s)"
+
+
+def test_client_context_manager_cancels_a_running_goal_on_exit(tmp_path, procs):
+    import rclpy
+
+    from touch_localizer.ros.client import LocalizeClient, make_goal
+
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    goal = make_goal(
+        "audio_socket",
+        "alg1",
+        [float(v) for v in GUESS],
+        base_height=float(BASE),
+        max_touches=200,
+        touch_timeout=5.0,
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    try:
+        with pytest.raises(KeyboardInterrupt), LocalizeClient(context=ctx) as client:
+            assert client.wait_for_server(timeout=20)
+            assert client.send_goal(goal)
+            assert client.get_feedback(timeout=20) is not None, "no touch within 20 s"
+            raise KeyboardInterrupt  # the caller's Ctrl-C in mid-goal
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    wait_until(
+        lambda: "canceled" in (tmp_path / "localizer.log").read_text(),
+        timeout=10,
+        what="the localizer to end the goal as canceled",
+    )
+    p, r = localize(tmp_path)  # the localizer is free again
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr
