@@ -399,6 +399,10 @@ def test_signal_on_touch_localize_cancels_the_goal(tmp_path, procs, sig, code):
 def test_localizer_killed_mid_goal_is_noticed(tmp_path, procs):
     localizer(procs)
     robot(procs, seed=3, touch_time=0.5)
+    # one whole goal first: the localizer and the robot have discovered each other, so the
+    # short touch timeout below cannot run out before the robot is seen
+    p, r = localize(tmp_path)
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr
     c = start_localize("--max-touches", "200", "--timeout", "600", touch_timeout="2.0")
     try:
         first = c.stdout.readline()
