@@ -212,6 +212,14 @@ class LocalizeClient:
         response = self._wait_future(handle.cancel_goal_async(), timeout)
         return response is not None and len(response.goals_canceling) > 0
 
+    def abandon(self) -> None:
+        """Stop following the current goal without a cancel (its server is gone: a cancel
+        would only wait for an answer that cannot come). Leaving the with-block then sends
+        nothing."""
+        with self._cond:
+            self._goal_handle = None
+            self._cond.notify_all()
+
     def destroy(self):
         if self._stop.is_set():
             return

@@ -188,16 +188,16 @@ def follow(client: LocalizeClient, args, stop: StopRequest) -> int | None:
         else:
             unseen_since = unseen_since or time.monotonic()
             if time.monotonic() - unseen_since > SERVER_GONE_S:
-                say(
-                    "the /localize server disappeared in mid-goal (localizer_node died?); no result"
-                )
+                say("the /localize server disappeared in mid-goal (did localizer_node die?)")
+                client.abandon()
                 return EXIT_SERVER_LOST
         if client.seconds_since_news() > silence:
             say(
                 f"no feedback for {silence:g} s ({args.silence_factor:g} x --touch-timeout): the "
                 "localizer is hung or gone; canceling"
             )
-            client.cancel(timeout=1.0)
+            client.cancel(timeout=1.0)  # in case it is only hung: it must not go on touching
+            client.abandon()
             return EXIT_SERVER_LOST
         st = client.get_feedback(timeout=POLL_S)
         if st is not None and not args.quiet:
