@@ -19,7 +19,8 @@ def documented_console_scripts():
     with open(os.path.join(REPO, "docs", "ARCHITECTURE.md"), encoding="utf-8") as f:
         text = f.read()
     section = text.split("## Console scripts", 1)[1].split("\n## ", 1)[0]
-    rows = re.findall(r"^\|\s*`([^`]+)`\s*\|\s*`([^`]+)`\s*\|", section, re.M)
+    # the second column may go on after the module:function (a note in parentheses)
+    rows = re.findall(r"^\|\s*`([^`]+)`\s*\|\s*`([^`]+)`[^|]*\|", section, re.M)
     return dict(rows)
 
 
