@@ -12,7 +12,7 @@ from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.mapping.synthetic import random_map
 from touch_localizer.methods import make_method
 
-SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _map(seed, tip):
