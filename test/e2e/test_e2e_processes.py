@@ -310,6 +310,7 @@ def test_invalid_goal_over_the_cli_gives_the_reason(tmp_path, procs):
     )
     assert bad.returncode == 1
     assert "invalid goal" in bad.stdout and "bare map name" in bad.stdout
+    assert "hole at" not in bad.stdout, "a failed result has no hole to print"
 
 
 def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
