@@ -75,7 +75,11 @@ def test_colcon_build_of_the_workspace(tmp_path, ros_env):
         src = os.path.join(REPO, folder)
         if os.path.isdir(src):
             files = sorted(n for n in os.listdir(src) if os.path.isfile(os.path.join(src, n)))
-            assert sorted(os.listdir(share / "touch_localization" / folder)) == files
+            dst = share / "touch_localization" / folder
+            installed = sorted(
+                n for n in os.listdir(dst) if (dst / n).is_file()
+            )  # subfolders aside
+            assert installed == files
 
     # With the workspace sourced, touch_msgs comes from the colcon install, and the node runs.
     env = sourced_env(install / "setup.bash", ros_env)
