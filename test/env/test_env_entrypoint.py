@@ -13,6 +13,9 @@ from touch_localizer.ros.entrypoint import StopRequest
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 ENTRYPOINT = SRC / "touch_localizer" / "ros" / "entrypoint.py"
+# Not a node's main(): a benchmark driver that starts the nodes as processes and steps its own
+# loop against a deadline (Ctrl-C must interrupt it at once).
+DRIVERS = {SRC / "touch_sim_fr3" / "ros" / "executor_bench.py"}
 
 
 def calls(path: Path):
@@ -31,7 +34,8 @@ def offending(path: Path) -> list[str]:
 
 
 def test_only_the_entrypoint_inits_rclpy_handles_signals_and_spins():
-    found = [f for p in sorted(SRC.rglob("*.py")) if p != ENTRYPOINT for f in offending(p)]
+    paths = [p for p in sorted(SRC.rglob("*.py")) if p != ENTRYPOINT and p not in DRIVERS]
+    found = [f for p in paths for f in offending(p)]
     assert not found, "use touch_localizer.ros.entrypoint (run_node / init_rclpy): " + str(found)
     assert offending(ENTRYPOINT), "the checker must see the entry point's own calls"
 

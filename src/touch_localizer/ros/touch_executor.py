@@ -15,19 +15,13 @@ the probe tip offset, the wrench's frame and sign and the limits come from a rob
 from __future__ import annotations
 
 import queue
-import signal
-import sys
 import threading
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 
 from touch_localizer.core.frames import quaternion_from_rotation, rotation_from_quaternion
 from touch_localizer.executor.guarded_touch import GuardedTouch
@@ -36,6 +30,7 @@ from touch_localizer.executor.result import FAULT, TouchResult
 from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
 from touch_localizer.executor.sweep import run_sweep
 from touch_localizer.ros.convert import point_array
+from touch_localizer.ros.entrypoint import run_node
 from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, seconds_of
 from touch_msgs.msg import Contact, ProbeTarget
 
@@ -338,32 +333,13 @@ class TouchExecutorNode(Node):
 
 
 def main(args=None) -> int:
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda signum, frame: stop.set())
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
-    code = 0
-    try:
-        node = TouchExecutorNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_SLICE)
-    except ExternalShutdownException:
-        pass
-    except (ValueError, ParameterException) as exc:
-        print(f"touch_executor: error: {exc}", file=sys.stderr, flush=True)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    return run_node(
+        lambda stop: TouchExecutorNode(),
+        prog="touch_executor",
+        argv=args,
+        on_stop=lambda node, _spin: node.close(),
+        spin_slice=SPIN_SLICE,
+    )
 
 
 if __name__ == "__main__":
