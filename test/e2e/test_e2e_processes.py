@@ -310,6 +310,7 @@ def test_invalid_goal_over_the_cli_gives_the_reason(tmp_path, procs):
     )
     assert bad.returncode == 1
     assert "invalid goal" in bad.stdout and "bare map name" in bad.stdout
+    assert "hole at" not in bad.stdout, "a failed result has no hole to print"
 
 
 def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
@@ -347,3 +348,107 @@ def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
             c.kill()
     assert c.returncode == 1
     assert "shutting down" in out, out
+
+
+def start_localize(*extra, touch_timeout="5.0"):
+    """touch-localize in the background, its output on one pipe."""
+    return subprocess.Popen(
+        [
+            tool("touch-localize"),
+            "--map",
+            "audio_socket",
+            "--guess",
+            *GUESS,
+            "--base-height",
+            BASE,
+            "--touch-timeout",
+            touch_timeout,
+            *extra,
+        ],
+        env=env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_on_touch_localize_cancels_the_goal(tmp_path, procs, sig, code):
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    c = start_localize("--max-touches", "200")
+    try:
+        first = c.stdout.readline()
+        assert first.startswith("touch   1"), first
+        c.send_signal(sig)
+        out, _ = c.communicate(timeout=20)
+    finally:
+        if c.poll() is None:
+            c.kill()
+    assert c.returncode == code, out
+    assert "goal canceled" in out and "Traceback" not in out, out
+    # the server acknowledged it: the goal ended as canceled, and the next goal is accepted
+    wait_until(
+        lambda: "canceled" in (tmp_path / "localizer.log").read_text(),
+        timeout=10,
+        what="the localizer to end the goal as canceled",
+    )
+    p, r = localize(tmp_path)
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr
+
+
+def test_localizer_killed_mid_goal_is_noticed(tmp_path, procs):
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    # one whole goal first: the localizer and the robot have discovered each other, so the
+    # short touch timeout below cannot run out before the robot is seen
+    p, r = localize(tmp_path)
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr
+    c = start_localize("--max-touches", "200", "--timeout", "600", touch_timeout="2.0")
+    try:
+        first = c.stdout.readline()
+        assert first.startswith("touch   1"), first
+        procs.stop("localizer", signal.SIGKILL)
+        t_kill = time.monotonic()
+        out, _ = c.communicate(timeout=60)
+    finally:
+        if c.poll() is None:
+            c.kill()
+    waited = time.monotonic() - t_kill
+    assert c.returncode == 4, out
+    assert "disappeared" in out or "no feedback for 6 s" in out, out
+    assert waited < 3 * 2.0 + 5.0, f"noticed only after {waited:.1f} s (silence limit 6 s)"
+
+
+def test_client_context_manager_cancels_a_running_goal_on_exit(tmp_path, procs):
+    import rclpy
+
+    from touch_localizer.ros.client import LocalizeClient, make_goal
+
+    localizer(procs)
+    robot(procs, seed=3, touch_time=0.5)
+    goal = make_goal(
+        "audio_socket",
+        "alg1",
+        [float(v) for v in GUESS],
+        base_height=float(BASE),
+        max_touches=200,
+        touch_timeout=5.0,
+    )
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=DOMAIN)
+    try:
+        with pytest.raises(KeyboardInterrupt), LocalizeClient(context=ctx) as client:
+            assert client.wait_for_server(timeout=20)
+            assert client.send_goal(goal)
+            assert client.get_feedback(timeout=20) is not None, "no touch within 20 s"
+            raise KeyboardInterrupt  # the caller's Ctrl-C in mid-goal
+    finally:
+        rclpy.try_shutdown(context=ctx)
+    wait_until(
+        lambda: "canceled" in (tmp_path / "localizer.log").read_text(),
+        timeout=10,
+        what="the localizer to end the goal as canceled",
+    )
+    p, r = localize(tmp_path)  # the localizer is free again
+    assert p.returncode == 0 and r["success"], p.stdout + p.stderr

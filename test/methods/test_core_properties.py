@@ -12,7 +12,7 @@ from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.mapping.synthetic import random_map
 from touch_localizer.methods import make_method
 
-SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 def _map(seed, tip):
@@ -24,6 +24,7 @@ def _map(seed, tip):
     return m
 
 
+@pytest.mark.property
 @SETTINGS
 @given(
     seed=st.integers(0, 10_000),
@@ -54,6 +55,7 @@ def test_noise_free_truth_never_eliminated_and_set_never_grows(seed, trial, tip,
     assert method.found and oracle.in_goal, method.status
 
 
+@pytest.mark.property
 @SETTINGS
 @given(
     seed=st.integers(0, 10_000),
@@ -78,6 +80,7 @@ def test_probabilistic_belief_finite_nonnegative_normalised(seed, trial, scale, 
         assert 0 < method.candidate_area() <= m.shape[0] * m.shape[1] * m.resolution**2
 
 
+@pytest.mark.property
 @settings(max_examples=15, deadline=None)
 @given(
     seed=st.integers(0, 10_000),

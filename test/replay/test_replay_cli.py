@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -24,6 +25,8 @@ from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
+from touch_localizer.core.goal import hole_radius
+from touch_localizer.core.region_map import load_map
 from touch_localizer.replay.recording import read_recording
 from touch_localizer.ros.e2e import E2E, GUESS
 from touch_localizer.ros.msgdefs import TOPIC_TYPES
@@ -120,6 +123,23 @@ def test_summary_matches_the_run(recording):
     )
     text = replay("summary", path, "--map", "audio_socket")
     assert text.returncode == 0 and "final region hole" in text.stdout
+
+
+def test_summary_counts_a_hole_outside_the_goal_radius_as_not_in_the_goal(recording, tmp_path):
+    """Success means the hole: the reported hole's distance from the ground truth decides."""
+    path, _ = recording
+    rec = read_recording(path)
+    truth = rec.decode(rec.on("/ground_truth/hole")[-1]).point
+    for offset_mm, inside in ((1.0, True), (30.0, False)):
+        result = tmp_path / f"result_{offset_mm}.json"
+        hole = [truth.x + offset_mm * 1e-3, truth.y, truth.z]
+        result.write_text(json.dumps({"success": True, "hole_position": hole}))
+        p = replay("summary", path, "--map", "audio_socket", "--result", result, "--json")
+        assert p.returncode == 0, p.stderr
+        g = json.loads(p.stdout)["goals"][-1]
+        assert g["error_mm"] == pytest.approx(offset_mm, abs=1e-6)
+        assert g["goal_radius_mm"] == pytest.approx(hole_radius(load_map("audio_socket")) * 1e3)
+        assert g["hole_in_goal"] is inside, g
 
 
 def test_export_writes_csv_per_topic(recording, tmp_path):
@@ -231,3 +251,39 @@ def test_recording_reads_back_with_rosbags_and_passes_doctor(recording):
         [str(BIN / "pymcap-cli"), "doctor", str(path)], capture_output=True, text=True, timeout=120
     )
     assert d.returncode == 0, d.stdout
+
+
+def _play_env(offset: int) -> dict:
+    domain = 1 + (DOMAIN + offset) % 101
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+def test_play_exits_cleanly_after_the_last_message(recording):
+    path, _ = recording
+    p = replay("play", path, "--rate", "20", "--wait-subscribers", "0", env=_play_env(60))
+    out = p.stdout + p.stderr
+    assert p.returncode == 0, out
+    assert "terminate called" not in out and "Traceback" not in out, out
+    assert f"played {sum(read_recording(path).counts().values())} messages" in p.stdout, out
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_play_stops_on_a_signal_without_tracebacks(recording, sig):
+    path, _ = recording
+    play = subprocess.Popen(
+        [str(BIN / "touch-replay"), "play", str(path), "--rate", "0.01"],
+        env=_play_env(70),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        assert play.stdout.readline().startswith("playing "), "play did not start"
+        play.send_signal(getattr(signal, sig))
+        out, _ = play.communicate(timeout=30)
+    finally:
+        if play.poll() is None:
+            play.kill()
+            play.communicate()
+    assert play.returncode == 0, out
+    assert "Traceback" not in out and "terminate called" not in out, out
