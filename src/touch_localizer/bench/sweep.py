@@ -119,7 +119,7 @@ def _numeric(values) -> bool:
 def plot_sweep(table: dict, sweeps: list, map_name: str, path: Path) -> Path:
     """One panel per swept PARAM: touches mean (solid) and p95 (dashed) against its values,
     one line per row and combination of the other sweeps."""
-    import matplotlib  # heavy optional dependency: only when a sweep is plotted
+    import matplotlib  # heavy optional dependency (about 0.5 s): only when a sweep is plotted
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

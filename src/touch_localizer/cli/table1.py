@@ -16,7 +16,10 @@ import json
 import sys
 from pathlib import Path
 
+from tqdm import tqdm
+
 from touch_localizer.bench import table1
+from touch_localizer.cli.table1_sim import sim_rows
 
 
 def parse_args(argv=None):
@@ -65,8 +68,6 @@ def main(argv=None) -> int:
 
 
 def _run(args) -> int:
-    from tqdm import tqdm
-
     if args.trials < 1:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     if not args.s_per_touch > 0:
@@ -79,8 +80,6 @@ def _run(args) -> int:
     with tqdm(total=total, desc="trials", disable=args.no_progress, file=sys.stderr) as bar:
         doc = table1.run_table(rows, args.trials, args.seed, args.s_per_touch, progress=bar)
     if args.sim:
-        from touch_localizer.cli.table1_sim import sim_rows
-
         with tqdm(total=len(rows), desc="sim rows", disable=args.no_progress) as bar:
             doc["rows"] += sim_rows(
                 rows,

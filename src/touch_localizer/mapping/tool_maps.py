@@ -13,6 +13,7 @@ import numpy as np
 
 from touch_localizer.core.frames import frame_for_insertion
 from touch_localizer.core.region_map import RegionMap
+from touch_localizer.mapping.mesh import build_map_from_mesh, cast_heights, load_mesh
 from touch_localizer.mapping.synthetic import audio_socket
 from touch_localizer.mapping.tool_model import PinTool, tool_space_map
 
@@ -88,8 +89,6 @@ TASKBOARD_BUILD = {
 def mesh_tool_map(mesh, bare: RegionMap, insertion: str, tool: PinTool, **kw) -> RegionMap:
     """Tool-space map of a mesh whose bare map ``bare`` was built by ``build_map_from_mesh``:
     the rays are cast again on the same grid to keep the chamfers the bare labels merge."""
-    from touch_localizer.mapping.mesh import cast_heights
-
     h, w = bare.shape
     xs = bare.origin[0] + bare.resolution * np.arange(w)
     ys = bare.origin[1] + bare.resolution * np.arange(h)
@@ -99,8 +98,6 @@ def mesh_tool_map(mesh, bare: RegionMap, insertion: str, tool: PinTool, **kw) ->
 
 def taskboard_probe_pin(mesh_path, tool: PinTool = TASKBOARD_PROBE) -> RegionMap:
     """The Task Board probe holder as the stowed probe feels it (CAD mesh ``mesh_path``)."""
-    from touch_localizer.mapping.mesh import build_map_from_mesh, load_mesh
-
     b = TASKBOARD_BUILD
     mesh = load_mesh(mesh_path, b["units"])
     bare = build_map_from_mesh(

@@ -18,7 +18,7 @@ import re
 from functools import cache
 from pathlib import Path
 
-from ament_index_python.packages import get_package_share_directory
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
 from touch_localizer.replay.bag_metadata import type_description_hash
 
@@ -83,8 +83,6 @@ def msg_file_text(type_name: str) -> str:
 @cache
 def type_hash(type_name: str) -> str:
     """The RIHS01 type description hash of an installed message type ("" when unknown)."""
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
     full = normalize_type(type_name)
     try:
         share = Path(get_package_share_directory(full.split("/")[0]))
