@@ -36,6 +36,14 @@ def _map(seed, tip):
 # tolerance of the (highest) goal face, while the tip was not in the felt goal
 @example(seed=4332, trial=580, tip=1.5, name="alg2")
 @example(seed=209, trial=3334, tip=1.5, name="alg2")
+# ... and from p_e surviving its own goal touch: survival is a height test within the
+# tolerance, which a hypothesis whose goal touch puts the truth on the rim also passes
+@example(seed=5851, trial=5851, tip=1.5, name="alg2")
+@example(seed=4172, trial=4172, tip=1.5, name="alg2")
+@example(seed=2721, trial=2721, tip=1.5, name="alg2")
+# two hypothesis clusters whose base offsets differ by a step height: the goal aimed from
+# either reads alike, so aiming only at the goal never resolved the base (max_touches)
+@example(seed=5392, trial=66, tip=1.5, name="alg2")
 def test_noise_free_truth_never_eliminated_and_set_never_grows(seed, trial, tip, name):
     m = _map(seed, tip)
     rng = np.random.default_rng(trial)

@@ -11,17 +11,22 @@ tolerance.
 Phase A: touches drawn at random within the search area until all remaining hypotheses
 agree on the base height (offsets within 2 x tolerance). The paper draws the point at random;
 by default (``explore="random_aim"``) we draw it as the goal seen from a random remaining
-hypothesis, which is also a random point of the search area but one that can land in the
-hole; ``explore="random"`` draws it uniformly over the grid (the paper's literal rule,
-about 1 touch more on the audio socket). (Algorithm 1's centroid rule is no use here: before
-the base is known, a touch that p_e's hypothesis explains need not shrink the set.) Phase B:
-Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid), still with the
-exact height-difference test. A touch is the goal when every hypothesis says so or when p_e
-(the hypothesis it was aimed from, which predicts the goal) survives it; never from its
-height with the resolved base alone (that base is a mean over survivors, off by up to the
-tolerance, so a tip on the goal's rounded rim could read as the goal). Noise-free the truth
-is never removed, and a touch that is not the goal removes p_e, so the set shrinks strictly
-in phase B.
+hypothesis not yet aimed from, which is also a random point of the search area but one that
+can land in the hole; ``explore="random"`` draws it uniformly over the grid (the paper's
+literal rule, about 1 touch more on the audio socket). (Algorithm 1's centroid rule is no use
+here: before the base is known, a touch that p_e's hypothesis explains need not shrink the
+set.) Phase B: Algorithm 1's rule (touch at p_g - p_e, p_e the member nearest the centroid),
+still with the exact height-difference test.
+
+A touch is the goal only when every surviving hypothesis puts it in the felt goal (noise-free
+the truth is a survivor, so the tip is there). Neither the height read with the resolved base
+(a mean over survivors, off by up to the tolerance) nor p_e surviving its own goal touch
+proves it: survival is a height test within the tolerance, which a hypothesis whose goal touch
+puts the tip on the goal's rounded rim also passes. So a hypothesis whose goal touch did not
+decide is not aimed from again; once every survivor was, the next touch is the one that splits
+them best by their predicted height rise (two hypotheses whose base offsets differ by a step
+height can read alike at the goal aimed from either, so aiming at the goal alone can cycle).
+Noise-free the truth is never removed and the set never grows.
 
 While the hypotheses disagree on the base height, a touch that they do not all place on one
 region has no region name: ``last_region()`` calls it "base height unresolved" (phase A at
@@ -73,12 +78,18 @@ class Alg2(CandidateSetMethod):
             self._aimed_from = p_e
             return TouchRequest.touch(self.displacement_of(self._goal_shift_from(p_e)))
         # a random point of the search area (the grid), seen from a random hypothesis
-        # ("random_aim": the goal seen from a random hypothesis)
+        # ("random_aim": the goal seen from a random hypothesis not yet aimed from)
         cells = self.candidates.cells()
-        hyp = cells[self.rng.integers(len(cells))]
         if self.explore == "random_aim":
+            if self._tried is not None:
+                cells = cells[~self._tried[cells[:, 0], cells[:, 1]]]
+            if len(cells) == 0:  # every aim was made: the touch that splits the set best
+                return TouchRequest.touch(self.displacement_of(self._splitting_shift()))
+            hyp = cells[self.rng.integers(len(cells))]
+            self._aimed_from = hyp
             d = self._goal_shift_from(hyp)
         else:
+            hyp = cells[self.rng.integers(len(cells))]
             d = self.rng.integers([0, 0], self.felt.shape) - hyp
         if not d.any():
             d = self._goal_shift_from(hyp)
@@ -102,44 +113,38 @@ class Alg2(CandidateSetMethod):
             self._finish("inconsistent")
             return EDGE
         offsets = self.z0 - self.candidates.own_heights()
-        resolved_before = self.base is not None
         if self.base is None and offsets.max() - offsets.min() <= 2 * self.map.height_tolerance:
             self.base = float(np.mean(offsets))
         goal = self.felt.goal_label
-        unique = self.felt.goal_unique
         here = self.candidates.predict(shift)
-        in_goal = here == goal if unique else self.candidates.in_goal(shift)
+        in_goal = self.candidates.in_goal(shift)
         lab = self.felt.classify(z - self.base) if self.base is not None else _common(here)
-        p_e = self._aimed_from
-        # p_e surviving its own goal touch proves the goal only once the base is known
-        # (with a shared goal height p_e's survival is no proof: others read that height too)
-        aimed_hit = (
-            unique
-            and resolved_before
-            and p_e is not None
-            and self.candidates.contains(p_e)
-            and self.felt.labels_at_cells(p_e + shift) == goal
-        )
-        # Found is decided by registration, never by the height alone: the base estimate
-        # (the survivors' mean offset) can be off by up to the tolerance, so a reading on a
-        # tip-rounded rim can classify as the goal while the tip is not in the felt goal
-        # (the oracle's and the robot's "in the hole"). Every survivor predicting the goal,
-        # or p_e surviving its own goal touch, is exact.
-        if np.all(in_goal) or aimed_hit:
+        # Found is decided by registration alone: the truth is a survivor (noise-free), so
+        # every survivor putting the touch in the felt goal puts the tip there (the oracle's
+        # and the robot's "in the hole"). Neither the height read with the resolved base (a
+        # mean over survivors, off by up to the tolerance: a tip on the goal's rounded rim
+        # reads as the goal) nor p_e surviving its own goal touch proves it: survival is a
+        # height test within the tolerance, which a rim cell next to the goal also passes.
+        if np.all(in_goal):
             if self.base is None:
                 self.base = float(np.mean(offsets))
-            cells = self.candidates.cells()
             self._finish(
                 "found",
-                found_at=self._hole_of_cells(
-                    cells[in_goal] if in_goal.any() else cells, fallback=request.point
-                ),
+                found_at=self._hole_of_cells(self.candidates.cells(), fallback=request.point),
             )
             return goal
-        if not unique and p_e is not None and self.candidates.contains(p_e):
+        p_e = self._aimed_from
+        if p_e is not None and self.candidates.contains(p_e):
             self._mark_tried(p_e)  # its goal touch did not decide: aim from another
         # a goal reading that the survivors do not all explain is not the goal
         return _common(here) if lab == goal else lab
+
+    def _predicted_outcomes(self, cells, pts) -> np.ndarray:
+        """Algorithm 2 tells hypotheses apart by the height rise, not the label: two that
+        predict different faces whose difference matches their base offsets read alike.
+        Rises binned by the tolerance window (2 x tolerance)."""
+        rise = self.felt.heights_at_cells(pts) - self.felt.heights_at_cells(cells)[None, :]
+        return np.rint(rise / (2 * self.map.height_tolerance)).astype(np.int64)
 
     # -------------------------------------------------------------- reporting
     def _estimate(self) -> np.ndarray:

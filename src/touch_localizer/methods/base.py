@@ -328,10 +328,16 @@ class CandidateSetMethod(Method):
         decide = np.flatnonzero(in_goal.all(axis=1))
         if decide.size:
             return shifts[decide[0]]
-        out = self.felt.labels_at_cells(pts)
+        out = self._predicted_outcomes(cells, pts)
         values = np.unique(out)
         largest = (out[:, :, None] == values[None, None, :]).sum(axis=1).max(axis=1)
         return shifts[int(np.argmin(largest))]
+
+    def _predicted_outcomes(self, cells, pts) -> np.ndarray:
+        """(K, N) int: the outcome class each hypothesis ``cells`` (N, 2) predicts for touches
+        at ``pts`` (K, N, 2): the felt label (a method whose test is not the label overrides
+        it, e.g. Algorithm 2's height rise)."""
+        return self.felt.labels_at_cells(pts)
 
     def _goal_proven(self, shift) -> bool:
         """The decision-region rule (as infogain's): every surviving hypothesis puts a touch
