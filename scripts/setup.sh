@@ -128,6 +128,16 @@ export PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_INPUT=1
 # one by setting PIP_CACHE_DIR.
 [[ -n "${PIP_CACHE_DIR:-}" ]] || export PIP_NO_CACHE_DIR=1
 
+# wait_for_exit PID S: true once process PID has exited, false after S seconds if it has not.
+wait_for_exit() {
+  local i
+  for ((i = 0; i < $2 * 10; i++)); do
+    kill -0 "$1" 2>/dev/null || return 0
+    sleep 0.1
+  done
+  ! kill -0 "$1" 2>/dev/null
+}
+
 # ----------------------------------------------------------- 2. dependencies
 DEPS_HASH="$(printf '%s\n%s\n' "$PYVER" "$(hash_files "$REQ")" | sha256sum | cut -d' ' -f1)"
 if stamp_ok deps "$DEPS_HASH"; then
@@ -135,7 +145,20 @@ if stamp_ok deps "$DEPS_HASH"; then
 else
   say "installing pinned dependencies from requirements.txt (first time: several minutes)"
   rm -f "$STAMPS/deps"
-  "$PY" -m pip install -r "$REQ" || die "pip install -r requirements.txt failed (see above)"
+  # pip's own output (hundreds of lines) goes to the log; the terminal gets a progress line
+  # every 15 s and the summary, and the log's errors on failure.
+  log="$VENV/setup.log"
+  total=$(grep -c -E '^[A-Za-z0-9]' "$REQ" || true)
+  "$PY" -m pip install -r "$REQ" >"$log" 2>&1 &
+  pip_pid=$!
+  while ! wait_for_exit "$pip_pid" 15; do
+    say "  pip: $(grep -c '^Collecting' "$log" || true) of $total requirements collected"
+  done
+  if ! wait "$pip_pid"; then
+    grep -i -E -B2 -A10 'error' "$log" | tail -n 60 >&2 || tail -n 60 "$log" >&2
+    die "pip install -r requirements.txt failed (full log: ${log#"$REPO"/})"
+  fi
+  say "  pip: $(sed -n 's/^Successfully installed //p' "$log" | wc -w) packages installed (log: ${log#"$REPO"/})"
   stamp_set deps "$DEPS_HASH"
 fi
 

@@ -60,7 +60,24 @@ def _write() -> None:
             ref["touches"][map_name][method] = touches_of(
                 map_name, method, ref["seed"], ref["trials"], ref["max_touches"]
             )
-    REFERENCE.write_text(json.dumps(ref, indent=1) + "\n")
+    REFERENCE.write_text(_compact(ref))
+
+
+def _compact(ref: dict) -> str:
+    """The fixture's layout: one line per map and method, so a diff shows the rows that moved."""
+    head = {k: v for k, v in ref.items() if k != "touches"}
+    lines = ["{"] + [f"  {json.dumps(k)}: {json.dumps(v)}," for k, v in head.items()]
+    lines.append('  "touches": {')
+    maps = list(ref["touches"])
+    for i, m in enumerate(maps):
+        rows = ref["touches"][m]
+        lines.append(f"    {json.dumps(m)}: {{")
+        lines += [
+            f"      {json.dumps(n)}: {json.dumps(v)}" + ("," if j < len(rows) - 1 else "")
+            for j, (n, v) in enumerate(rows.items())
+        ]
+        lines.append("    }" + ("," if i < len(maps) - 1 else ""))
+    return "\n".join(lines + ["  }", "}", ""])
 
 
 if __name__ == "__main__" and "--write" in sys.argv:
