@@ -15,14 +15,17 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 touch_msgs = pytest.importorskip("touch_msgs.msg")
-from geometry_msgs.msg import PoseStamped  # noqa: E402
+from geometry_msgs.msg import PoseStamped, WrenchStamped  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 
 Contact, ProbeTarget = touch_msgs.Contact, touch_msgs.ProbeTarget
 REPO = Path(__file__).resolve().parents[2]
 BIN = os.path.dirname(sys.executable)
 PRESET = REPO / "config" / "robots" / "franka_ros2.yaml"
 COMMAND = "/cartesian_impedance_example_controller/equilibrium_pose"
+POSE = "/franka_robot_state_broadcaster/current_pose"
+WRENCH = "/franka_robot_state_broadcaster/external_wrench_in_base_frame"
 START_TIMEOUT = 120.0  # s: MuJoCo + Pinocchio load on a shared machine
 ANSWER_TIMEOUT = 60.0
 HOUSING = 0.05 + 0.008  # m: audio_socket's housing top with the sim's default base height
@@ -72,6 +75,12 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100
     )
     pub = node.create_publisher(ProbeTarget, "/touch/probe_target", 10)
+    # the sim's feedback, best-effort as franka_robot_state_broadcaster offers it
+    feedback = Counter()
+    for topic, kind in ((POSE, PoseStamped), (WRENCH, WrenchStamped)):
+        node.create_subscription(
+            kind, topic, lambda m, t=topic: feedback.update([t]), qos_profile_sensor_data
+        )
 
     def ask(msg):
         pub.publish(msg)
@@ -79,13 +88,20 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         return contacts[msg.target_id][0]
 
     try:
-        # up when the executor listens and the sim's controller target has a subscriber
+        # up when the executor listens, the sim's controller target has a subscriber, and the
+        # sim's feedback streams reach this node and the executor (discovery under load can
+        # lag the sim's start by seconds; the executor's 2 s no-feedback rule is for a robot
+        # that never answers, not for one still being discovered)
         assert spin_until(
             executor,
             lambda: (
                 pub.get_subscription_count() > 0
                 and len(node.get_publishers_info_by_topic(COMMAND)) > 0
                 and node.count_subscribers(COMMAND) > 1
+                and node.count_subscribers(POSE) > 1
+                and node.count_subscribers(WRENCH) > 1
+                and feedback[POSE] > 0
+                and feedback[WRENCH] > 0
             ),
             START_TIMEOUT,
         ), "sim_node / touch_executor did not come up"
