@@ -45,6 +45,12 @@ from touch_msgs.msg import SearchState
 
 Result = Localize.Result
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# The search's states keep a history for late subscribers: a recorder (or viewer) whose
+# subscription the localizer's writer matches only after a goal started (discovery lags under
+# load, and after a localizer restart) still receives every state of the goal.
+STATE_HISTORY = QoSProfile(
+    depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
 LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
@@ -85,7 +91,7 @@ class LocalizerNode(Node):
         self.shutting_down = self.had_goal = False
 
         self.link = TargetLink(self, RELIABLE, self._group)
-        self._state_pub = self.create_publisher(SearchState, "/touch/search_state", RELIABLE)
+        self._state_pub = self.create_publisher(SearchState, "/touch/search_state", STATE_HISTORY)
         self.visuals = SearchVisuals(self, LATCHED, self._method_lock)
         self._map_tf = MapEstimatePublisher(self)  # fr3_link0 -> touch_map_estimate on /tf
         self._server = ActionServer(

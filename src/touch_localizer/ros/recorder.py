@@ -48,12 +48,12 @@ from touch_localizer.ros.msgdefs import (
 )
 
 # Topics published by localizer_node (True: transient-local) and the fake robot / sim contact.
-OWN_TOPICS = {
-    "/touch/probe_target": False,
-    "/touch/contact": False,
-    "/touch/search_state": False,
-    "/touch/belief": True,
-    "/touch/markers": True,
+OWN_TOPICS = {  # topic: (transient-local, publisher depth), as localizer_node offers them
+    "/touch/probe_target": (False, 10),
+    "/touch/contact": (False, 10),
+    "/touch/search_state": (True, 100),
+    "/touch/belief": (True, 1),
+    "/touch/markers": (True, 1),
 }
 
 _WELL_KNOWN_INFINITE = {"sec": 9223372036, "nsec": 854775807}
@@ -235,7 +235,7 @@ def make_recorder_node(
 
     # The localizer's own topics have known QoS (localizer_node): subscribe at once, so nothing
     # it publishes after the recorder started is missed, whatever discovery's timing.
-    for topic, latched in OWN_TOPICS.items():
+    for topic, (latched, depth) in OWN_TOPICS.items():
         if topic in topics:
             qos = QoSProfile(
                 depth=1000,
@@ -245,7 +245,7 @@ def make_recorder_node(
                 else DurabilityPolicy.VOLATILE,
             )
             offered = QoSProfile(
-                depth=1 if latched else 10,
+                depth=depth,
                 reliability=ReliabilityPolicy.RELIABLE,
                 durability=qos.durability,
             )
