@@ -15,6 +15,8 @@ Error knobs, all off by default:
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from scipy import ndimage
 
@@ -161,18 +163,7 @@ def perturbed_map(
             -0.5 * m.height_tolerance,
             0.5 * m.height_tolerance,
         )
-    return RegionMap(
-        name=f"{m.name}~perturbed",
-        labels=labels.astype(m.labels.dtype),
-        resolution=m.resolution,
-        origin=m.origin,
-        region_names=m.region_names,
-        region_heights=heights,
-        goal_label=m.goal_label,
-        outside_label=m.outside_label,
-        tip_radius=m.tip_radius,
-        height_tolerance=m.height_tolerance,
-        description=m.description,
-        source=m.source,
-        goal_grown_by=m.goal_grown_by,
+    # a copy with these fields changed (the felt-map cache starts empty, the checks run again)
+    return dataclasses.replace(
+        m, name=f"{m.name}~perturbed", labels=labels.astype(m.labels.dtype), region_heights=heights
     )

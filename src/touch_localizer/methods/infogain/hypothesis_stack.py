@@ -21,11 +21,9 @@ The yaw is reported when the surviving belief sits in one class of one yaw.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-
-from touch_localizer.core.region_map import RegionMap
 
 
 def _rot(theta: float) -> np.ndarray:
@@ -381,18 +379,10 @@ def yawed_map(region_map, yaw: float, pivot_xy: np.ndarray | None = None, pad: f
     row = np.rint((pre[..., 1] - m.origin[1]) / res).astype(np.int64)
     ok = (row >= 0) & (row < H) & (col >= 0) & (col < W)
     labels = np.where(ok, m.labels[np.clip(row, 0, H - 1), np.clip(col, 0, W - 1)], m.outside_label)
-    return RegionMap(
+    return replace(
+        m,
         name=f"{m.name}@yaw{np.degrees(yaw):+.1f}",
         labels=labels.astype(m.labels.dtype),
         resolution=res,
         origin=origin,
-        region_names=m.region_names,
-        region_heights=m.region_heights,
-        goal_label=m.goal_label,
-        outside_label=m.outside_label,
-        tip_radius=m.tip_radius,
-        height_tolerance=m.height_tolerance,
-        description=m.description,
-        source=m.source,
-        goal_grown_by=m.goal_grown_by,
     )
