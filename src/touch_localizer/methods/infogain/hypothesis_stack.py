@@ -21,9 +21,11 @@ The yaw is reported when the surviving belief sits in one class of one yaw.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from touch_localizer.methods.infogain.shifted_labels import PaddedLabels
 
 
 def _rot(theta: float) -> np.ndarray:
@@ -59,6 +61,9 @@ class HypothesisStack:
     bin_class: np.ndarray = None
     heights: np.ndarray = None  # (Y, H, W) float32 felt heights (unknown base height only)
     outside_height: float = 0.0
+    # built on first use, kept with the stack (shared by the trials of a benchmark)
+    _padded: PaddedLabels | None = field(default=None, init=False, repr=False, compare=False)
+    _first: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         Y = self.labels.shape[0]
@@ -66,6 +71,28 @@ class HypothesisStack:
             self.bin_scale = np.ones(Y)
         if self.bin_class is None:
             self.bin_class = np.arange(Y)
+
+    def padded_labels(self) -> PaddedLabels | None:
+        """The labels padded for gathers at shifted hypotheses (``shifted_labels``), built
+        once; None when the stack is too large for them."""
+        if self._padded is None and PaddedLabels.fits(self.labels.shape, self.n_labels):
+            self._padded = PaddedLabels(self.labels, self.outside_label)
+        return self._padded
+
+    def first_touch_prior(self, label: int | None) -> tuple:
+        """(support, mass, total): the prior's nonzero hypotheses given a first touch on
+        ``label`` (None: any face), their prior mass (an array, or one number when equal)
+        and the sum of the prior times the label's indicator over the whole stack (summed
+        as that array is, so a belief normalised by it has the same floats). Cached per
+        label: the first touch of every trial asks for one of a few."""
+        if label not in self._first:
+            b = self.prior if label is None else self.prior * (self.labels == label)
+            support = np.flatnonzero(b.reshape(-1) > 0)
+            mass = b.reshape(-1)[support]
+            if mass.size and np.all(mass == mass[0]):
+                mass = mass[0]
+            self._first[label] = (support, mass, b.sum())
+        return self._first[label]
 
     @property
     def shape(self) -> tuple:

@@ -25,6 +25,7 @@ from touch_localizer.methods.hypotheses import HypothesisModel
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.scoring import touched_labels
+from touch_localizer.methods.infogain.shifted_labels import summed_over_shifts, touched_flags
 from touch_localizer.methods.length_bins import length_bins
 
 
@@ -67,25 +68,25 @@ class StackBelief(HypothesisModel):
         self.prune = float(prune)
         self.belief = None  # set by start()
         self.first_class = None
+        self._pidx = self._pidx_of = None  # padded indices of the support (shifted_labels)
 
     # ------------------------------------------------------------------ updates
     def start(self, first_label: int | None) -> None:
         """Initialise from the first touch: its label (known base), or None (unknown base:
         every face is possible, Algorithm 2's one set per region)."""
-        prior = self.stack.prior
-        if first_label is None:
-            b = prior.copy()
-        else:
-            b = prior * (self.stack.labels == first_label)
-        total = b.sum()
+        support, mass, total = self.stack.first_touch_prior(first_label)
         if total <= 0:
             raise ValueError(
                 f"no hypothesis is consistent with a first touch on label {first_label}"
             )
-        b /= total  # in place: the stack can hold tens of millions of hypotheses
-        self.belief = b
-        self.support = np.flatnonzero(self.belief.reshape(-1) > 0)
-        self.mass = self.belief.reshape(-1)[self.support]
+        # the prior's nonzero cells per first label are cached with the stack: only they
+        # are written (the same floats as normalising the whole masked prior in place)
+        self.belief = np.zeros(self.stack.labels.shape)
+        self.support = support
+        self.mass = np.asarray(mass / total, float)
+        if self.mass.ndim == 0:
+            self.mass = np.full(support.size, self.mass)
+        self.belief.reshape(-1)[support] = self.mass
         self._marginal = None
         self.first_class = first_label
 
@@ -211,6 +212,51 @@ class StackBelief(HypothesisModel):
             out[lo:hi] = table[code.reshape(-1)[support[lo:hi] - y * (H * W)]]
         return out
 
+    def _gather_index(self) -> tuple | None:
+        """(padded planes, padded indices of the support, (Y + 1,) bin bounds in it), or
+        None when the stack has no padded planes."""
+        padded = self.stack.padded_labels()
+        if padded is None:
+            return None
+        if self._pidx_of is not self.support:
+            self._pidx, self._pidx_of = padded.index(self.support), self.support
+        Y, H, W = self.stack.labels.shape
+        return padded, self._pidx, np.searchsorted(self.support, np.arange(Y + 1) * (H * W))
+
+    def gathered_likelihood(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
+        """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, by one
+        gather per hypothesis and distinct shift (``shifted_labels.summed_over_shifts``);
+        None when the outcome depends on the first face or the stack has no padded planes."""
+        oc = self.table.outcome_of
+        at = self._gather_index() if np.all(oc == oc[:1]) else None
+        if at is None:
+            return None
+        lut = oc[0, : self.stack.n_labels] == outcome
+        off = float(lut[self.stack.outside_label])
+        step = 1.0 - off if off == 0.0 else -off  # (lut - off) where the label flips
+        return summed_over_shifts(
+            *at,
+            np.asarray(disp_cells, float),
+            self.scales,
+            self.scale_weights,
+            self.stack.bin_scale,
+            lut != bool(off),
+            off * self.scale_weights.sum(),
+            step,
+        )
+
+    def gathered_mixture(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
+        """(N,) the values of :meth:`likelihood` at the support (no goal faces), the touched
+        labels gathered from the padded planes; None where :meth:`gathered_likelihood` is."""
+        oc = self.table.outcome_of
+        at = self._gather_index() if np.all(oc == oc[:1]) else None
+        if at is None:
+            return None
+        d = np.asarray(disp_cells, float)
+        lut = oc[0] == outcome
+        ok = touched_flags(*at, d, self.scales, self.stack.bin_scale, lut, self.stack.outside_label)
+        return self.scale_weights @ ok
+
     def height_likelihood(
         self, flat: np.ndarray, disp_cells: np.ndarray, dz: float, tolerance: float
     ) -> np.ndarray:
@@ -241,16 +287,23 @@ class StackBelief(HypothesisModel):
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
         support = self.support
+        same_rows = goal_faces is None and np.all(
+            self.table.outcome_of == self.table.outcome_of[:1]
+        )
         if dz is not None and self.stack.heights is not None:
             lik = self.height_likelihood(support, disp_cells, dz, tolerance)
         elif (
             support.size * 40 > self.belief.size
-        ):  # a large support: whole-plane shifts (a gather costs ~20 x a slice op per cell)
-            lik = None if goal_faces is not None else self.support_likelihood(disp_cells, outcome)
+        ):  # a large support: the whole-plane values (a gather costs ~20 x a slice op per cell)
+            lik = self.gathered_likelihood(disp_cells, outcome) if same_rows else None
+            if lik is None and same_rows:
+                lik = self.support_likelihood(disp_cells, outcome)
             if lik is None:
                 lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
         else:
-            lik = self.likelihood(support, disp_cells, outcome, goal_faces)
+            lik = self.gathered_mixture(disp_cells, outcome) if same_rows else None
+            if lik is None:
+                lik = self.likelihood(support, disp_cells, outcome, goal_faces)
         # in place: with tens of millions of hypotheses each temporary costs a pass over RAM
         if self.probabilistic:
             np.maximum(lik, self.floor, out=lik)
@@ -267,6 +320,8 @@ class StackBelief(HypothesisModel):
             flat[support[~keep]] = 0.0
             self.support = support[keep]
             new = new[keep]
+            if self._pidx_of is support:  # the padded indices follow the support
+                self._pidx, self._pidx_of = self._pidx[keep], self.support
         new /= new.sum()
         self.mass = new
         flat[self.support] = self.mass
