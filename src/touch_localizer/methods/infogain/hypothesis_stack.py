@@ -94,6 +94,17 @@ class HypothesisStack:
             self._first[label] = (support, mass, b.sum())
         return self._first[label]
 
+    def first_touch_index(self, label: int | None) -> np.ndarray | None:
+        """The padded-plane indices (``padded_labels().index``) of
+        ``first_touch_prior(label)``'s support, cached likewise; None without padded planes."""
+        padded = self.padded_labels()
+        if padded is None:
+            return None
+        key = ("index", label)
+        if key not in self._first:
+            self._first[key] = padded.index(self.first_touch_prior(label)[0])
+        return self._first[key]
+
     @property
     def shape(self) -> tuple:
         return self.labels.shape

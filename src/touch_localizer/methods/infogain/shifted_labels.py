@@ -5,10 +5,12 @@ q + rint(s d) for every displacement scale s (paper, Sec. 3.3; ``StackBelief``).
 plane way to get that shifts each of the Y label planes once per distinct shift; with an
 unknown yaw (36 bins x 20 length scales) that streams about 170 M cells per touch although
 the support is a few hundred thousand to a few million hypotheses. Here the label planes
-are stored once per stack as uint8 with a border of the outside label as wide as the plane
-(a shift that stays on the padded plane needs no range test: off the canvas it reads the
-outside label, as the whole-plane shift's untouched border does), so one touch costs one
-gather per hypothesis and distinct shift.
+are stored once per stack with a border of the outside label as wide as the plane (a shift
+that stays on the padded plane needs no range test: off the canvas it reads the outside
+label, as the whole-plane shift's untouched border does), one bit per label in a uint8 (a
+touch's answer for every label is then one bit mask), so one touch costs one gather per
+hypothesis and distinct shift, from a view of the planes offset by the shift (no index
+arithmetic per hypothesis).
 """
 
 from __future__ import annotations
@@ -22,39 +24,49 @@ from touch_localizer.core.grid_index import unflatten
 #: a 360-bin stack (yaw x scale hypotheses) does not and keeps the other likelihood paths.
 MAX_PADDED_BYTES = 256 * 2**20
 
+#: Most distinct shifts of one touch that ``summed_over_shifts`` codes (a table of 2^K
+#: sums: 8 MB at 20, the paper's N_d).
+MAX_CODE_BITS = 20
+
 
 class PaddedLabels:
-    """(Y, 3H, 3W) uint8 label planes: bin y's labels in the middle, the outside label
-    around them. ``index`` maps stack flat indices to padded ones; the padded flat index of
-    q + (di, dj) is ``index(q) + offset(di, dj)`` for |di| < H and |dj| < W."""
+    """(Y, 3H, 3W) uint8 planes of label bits (1 << label): bin y's labels in the middle,
+    the outside label around them. ``index`` maps stack flat indices to indices into
+    ``shifted(di, dj)``, a view whose element i is the padded cell (di, dj) away from the
+    canvas cell that index i stands for (|di| < H, |dj| < W)."""
 
     def __init__(self, labels: np.ndarray, outside_label: int):
         Y, H, W = labels.shape
         self.shape = (Y, H, W)
         self.padded_shape = (Y, 3 * H, 3 * W)
-        planes = np.full(self.padded_shape, outside_label, dtype=np.uint8)
-        planes[:, H : 2 * H, W : 2 * W] = labels
+        planes = np.full(self.padded_shape, 1 << outside_label, dtype=np.uint8)
+        planes[:, H : 2 * H, W : 2 * W] = np.left_shift(1, labels).astype(np.uint8)
         self.flat = planes.reshape(-1)
+        self._origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:
         """Whether a stack of ``shape`` with ``n_labels`` labels gets padded planes."""
-        return n_labels <= 256 and 9 * int(np.prod(shape)) <= MAX_PADDED_BYTES
+        return n_labels <= 8 and 9 * int(np.prod(shape)) <= MAX_PADDED_BYTES
 
     def index(self, flat: np.ndarray) -> np.ndarray:
-        """(N,) stack flat indices -> (N,) int64 flat indices into the padded planes."""
-        Y, H, W = self.shape
+        """(N,) stack flat indices -> (N,) int64 indices into the shifted views."""
         y, r, c = unflatten(np.asarray(flat, np.int64), self.shape)
         _, Hp, Wp = self.padded_shape
-        return (y * Hp + (r + H)) * Wp + (c + W)
+        return (y * Hp + r) * Wp + c
 
-    def offset(self, di: int, dj: int) -> int | None:
-        """Padded flat offset of the shift (di, dj); None when it leaves every plane (then
-        every hypothesis reads the outside label)."""
+    def shifted(self, di: int, dj: int) -> np.ndarray | None:
+        """The planes seen from the shift (di, dj) (see the class); None when the shift
+        leaves every plane (then every hypothesis reads the outside label)."""
         _, H, W = self.shape
         if abs(di) >= H or abs(dj) >= W:
             return None
-        return int(di) * self.padded_shape[2] + int(dj)
+        return self.flat[self._origin + int(di) * self.padded_shape[2] + int(dj) :]
+
+    @staticmethod
+    def mask(labels: np.ndarray) -> np.uint8:
+        """The bit mask of the labels where ``labels`` (n_labels,) bool is true."""
+        return np.uint8(sum(1 << int(k) for k in np.flatnonzero(labels)))
 
 
 def scale_shifts(d: np.ndarray, scales: np.ndarray, bin_scale: float) -> np.ndarray:
@@ -86,29 +98,56 @@ def summed_over_shifts(
     """(N,) the whole-plane likelihood at the support, with its float operations in its order
     (so bit for bit): per bin, ``start`` plus, for each distinct shift in ``np.unique``
     order, its merged weight times ``step`` where the touched label flips (``flips``:
-    (labels,) bool, the label's answer differs from the off-canvas one); an unflipped label
-    adds 0.0 there, which leaves the (never -0.0) sum as it is.
+    (labels,) bool, the label's answer differs from the off-canvas one), else times 0
+    (adding 0.0 leaves the never -0.0 sum as it is).
+
+    The value is a function of which shifts flip: each hypothesis gets a code of one bit per
+    shift (built a byte at a time: small integer passes instead of float ones), and the
+    sums are made once per code that occurs (a few hundred), then looked up.
 
     pidx: (N,) padded indices of the support (sorted by stack index); bounds: (Y + 1,)
     where each bin's hypotheses start in it.
     """
     out = np.full(pidx.size, start)
+    bits = padded.mask(flips)
     for a, b in _runs(bin_scale):
         lo, hi = int(bounds[a]), int(bounds[b])
         if lo == hi:
             continue
         uniq, inv = np.unique(scale_shifts(d, scales, bin_scale[a]), axis=0, return_inverse=True)
         wts = np.bincount(inv.reshape(-1), weights=weights, minlength=len(uniq))
-        p, acc = pidx[lo:hi], out[lo:hi]
-        idx, lab = np.empty_like(p), np.empty(p.size, np.uint8)
-        for (di, dj), w in zip(uniq, wts, strict=True):  # distinct shifts (<= scales)
-            o = padded.offset(di, dj)
-            if o is None:
-                continue
-            np.add(p, o, out=idx)
-            np.take(padded.flat, idx, out=lab)
-            np.add(acc, w * step, out=acc, where=flips[lab])
+        out[lo:hi] = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start)
     return out
+
+
+def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
+    """(n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
+    shift k is in ``bits``; see :func:`summed_over_shifts`."""
+    K = len(shifts)
+    if K > MAX_CODE_BITS:
+        raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {K}")
+    n = p.size
+    lab, hit = np.empty(n, np.uint8), np.empty(n, bool)
+    code_bytes = np.zeros(((K + 7) // 8, n), np.uint8)
+    for k, (di, dj) in enumerate(shifts):  # distinct shifts (<= length scales)
+        view = padded.shifted(di, dj)
+        if view is None:  # off every plane: no hypothesis flips
+            continue
+        np.take(view, p, out=lab)
+        np.bitwise_and(lab, bits, out=lab)
+        np.not_equal(lab, 0, out=hit)
+        np.left_shift(hit.view(np.uint8), k % 8, out=lab)
+        np.bitwise_or(code_bytes[k // 8], lab, out=code_bytes[k // 8])
+    code = code_bytes[0].astype(np.int64)
+    for j in range(1, len(code_bytes)):
+        code |= code_bytes[j].astype(np.int64) << (8 * j)
+    present = np.flatnonzero(np.bincount(code, minlength=1 << K))
+    val = np.full(present.size, start)
+    for k in range(K):  # the whole-plane order of additions, once per code
+        val += ((present >> k) & 1) * adds[k]
+    table = np.zeros(1 << K)
+    table[present] = val
+    return table[code]
 
 
 def touched_flags(
@@ -129,12 +168,14 @@ def touched_flags(
         if lo == hi:
             continue
         p = pidx[lo:hi]
-        idx = np.empty_like(p)
+        lab = np.empty(p.size, np.uint8)
+        bits = padded.mask(lut)
         for s, (di, dj) in enumerate(scale_shifts(d, scales, bin_scale[a])):
-            o = padded.offset(di, dj)
-            if o is None:
+            view = padded.shifted(di, dj)
+            if view is None:
                 ok[s, lo:hi] = lut[outside_label]
                 continue
-            np.add(p, o, out=idx)
-            ok[s, lo:hi] = lut[padded.flat[idx]]
+            np.take(view, p, out=lab)
+            np.bitwise_and(lab, bits, out=lab)
+            np.not_equal(lab, 0, out=ok[s, lo:hi])
     return ok

@@ -25,7 +25,11 @@ from touch_localizer.methods.hypotheses import HypothesisModel
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.scoring import touched_labels
-from touch_localizer.methods.infogain.shifted_labels import summed_over_shifts, touched_flags
+from touch_localizer.methods.infogain.shifted_labels import (
+    MAX_CODE_BITS,
+    summed_over_shifts,
+    touched_flags,
+)
 from touch_localizer.methods.length_bins import length_bins
 
 
@@ -66,9 +70,21 @@ class StackBelief(HypothesisModel):
         )
         self.floor = float(floor)
         self.prune = float(prune)
-        self.belief = None  # set by start()
+        self.support = self.mass = None  # set by start()
+        self._belief = None  # the dense belief, built when asked for (see belief)
         self.first_class = None
         self._pidx = self._pidx_of = None  # padded indices of the support (shifted_labels)
+
+    @property
+    def belief(self) -> np.ndarray | None:
+        """(Y, H, W) float64 belief (None before :meth:`start`): ``mass`` at ``support``, 0
+        elsewhere. Built when asked for and kept until the next update: the updates and the
+        argmax move work on the support alone, and with millions of hypotheses rewriting the
+        dense array costs as much as a likelihood. Do not modify."""
+        if self._belief is None and self.support is not None:
+            self._belief = np.zeros(self.stack.labels.shape)
+            self._belief.reshape(-1)[self.support] = self.mass
+        return self._belief
 
     # ------------------------------------------------------------------ updates
     def start(self, first_label: int | None) -> None:
@@ -81,13 +97,14 @@ class StackBelief(HypothesisModel):
             )
         # the prior's nonzero cells per first label are cached with the stack: only they
         # are written (the same floats as normalising the whole masked prior in place)
-        self.belief = np.zeros(self.stack.labels.shape)
         self.support = support
         self.mass = np.asarray(mass / total, float)
         if self.mass.ndim == 0:
             self.mass = np.full(support.size, self.mass)
-        self.belief.reshape(-1)[support] = self.mass
+        self._belief = None
         self._marginal = None
+        self._pidx = self.stack.first_touch_index(first_label)
+        self._pidx_of = None if self._pidx is None else support
         self.first_class = first_label
 
     def likelihood(
@@ -226,9 +243,11 @@ class StackBelief(HypothesisModel):
     def gathered_likelihood(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
         """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, by one
         gather per hypothesis and distinct shift (``shifted_labels.summed_over_shifts``);
-        None when the outcome depends on the first face or the stack has no padded planes."""
+        None when the outcome depends on the first face, the stack has no padded planes or
+        there are more than MAX_CODE_BITS scales."""
         oc = self.table.outcome_of
-        at = self._gather_index() if np.all(oc == oc[:1]) else None
+        codes = np.all(oc == oc[:1]) and len(self.scales) <= MAX_CODE_BITS
+        at = self._gather_index() if codes else None
         if at is None:
             return None
         lut = oc[0, : self.stack.n_labels] == outcome
@@ -293,7 +312,7 @@ class StackBelief(HypothesisModel):
         if dz is not None and self.stack.heights is not None:
             lik = self.height_likelihood(support, disp_cells, dz, tolerance)
         elif (
-            support.size * 40 > self.belief.size
+            support.size * 40 > self.stack.labels.size
         ):  # a large support: the whole-plane values (a gather costs ~20 x a slice op per cell)
             lik = self.gathered_likelihood(disp_cells, outcome) if same_rows else None
             if lik is None and same_rows:
@@ -315,16 +334,14 @@ class StackBelief(HypothesisModel):
             )
         new /= total
         keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
-        flat = self.belief.reshape(-1)
         if not keep.all():
-            flat[support[~keep]] = 0.0
             self.support = support[keep]
             new = new[keep]
             if self._pidx_of is support:  # the padded indices follow the support
                 self._pidx, self._pidx_of = self._pidx[keep], self.support
         new /= new.sum()
         self.mass = new
-        flat[self.support] = self.mass
+        self._belief = None
         self._marginal = None
 
     # ------------------------------------------------------------------ summaries
@@ -397,7 +414,7 @@ class StackBelief(HypothesisModel):
         top = np.argpartition(-self.mass, n - 1)[:n] if n < self.support.size else np.arange(n)
         flat = self.support[top]
         m = self.mass[top]
-        shape = self.belief.shape
+        shape = self.stack.labels.shape
         rc = cells_of_flat(flat, shape).astype(float)
         moves = (g - rc) / self.stack.bin_scale[bins_of_flat(flat, shape)][:, None]
         ok = np.ones(n, bool)
