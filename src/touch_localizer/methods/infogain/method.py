@@ -158,6 +158,9 @@ class InfoGain(Method):
             sigma_rel=sigma_rel,
             floor=floor,
         )
+        if probabilistic:
+            # the gathered likelihood's planes: built with the (cached) stack, not in a touch
+            self.stack.padded_labels()
         skey = key + (self.base_height_known, tolerance, int(screen_cells), felt.labels.shape)
         statics = _cached(
             ("statics",) + skey, felt, lambda: planner_statics(self.hyp, tolerance, screen_cells)

@@ -16,10 +16,12 @@ arithmetic per hypothesis).
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from touch_localizer.core.grid_index import unflatten
 
-#: Largest padded stack kept (bytes): 9 x the stack's cells, one byte each. The unknown-yaw
+#: Largest padded stack kept (bytes): 9 x the stack's cells, one byte each (twice: labels
+#: and distances). The unknown-yaw
 #: stacks of the paper's methods (36 bins of 488 x 482 cells on stepped_block: 76 MB) fit;
 #: a 360-bin stack (yaw x scale hypotheses) does not and keeps the other likelihood paths.
 MAX_PADDED_BYTES = 256 * 2**20
@@ -43,6 +45,21 @@ class PaddedLabels:
         planes[:, H : 2 * H, W : 2 * W] = np.left_shift(1, labels).astype(np.uint8)
         self.flat = planes.reshape(-1)
         self._origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
+        # chessboard distance (capped at 255) from each padded cell to the nearest cell with
+        # a 4-neighbour of another label: every cell within a smaller distance has its label
+        dist = np.full(self.padded_shape, 255, np.uint8)
+        for y, plane in enumerate(planes):  # one distance transform per bin
+            edge = np.zeros(plane.shape, bool)
+            rows, cols = plane[:-1] != plane[1:], plane[:, :-1] != plane[:, 1:]
+            edge[:-1] |= rows
+            edge[1:] |= rows
+            edge[:, :-1] |= cols
+            edge[:, 1:] |= cols
+            if edge.any():
+                d = ndimage.distance_transform_cdt(~edge, metric="chessboard")
+                np.minimum(d, 255, out=d)
+                dist[y] = d
+        self.distance = dist.reshape(-1)
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:
@@ -62,6 +79,10 @@ class PaddedLabels:
         if abs(di) >= H or abs(dj) >= W:
             return None
         return self.flat[self._origin + int(di) * self.padded_shape[2] + int(dj) :]
+
+    def shifted_distance(self, di: int, dj: int) -> np.ndarray:
+        """``distance`` seen from the shift (di, dj), like :meth:`shifted` (a valid shift)."""
+        return self.distance[self._origin + int(di) * self.padded_shape[2] + int(dj) :]
 
     @staticmethod
     def mask(labels: np.ndarray) -> np.uint8:
@@ -126,21 +147,7 @@ def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
     K = len(shifts)
     if K > MAX_CODE_BITS:
         raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {K}")
-    n = p.size
-    lab, hit = np.empty(n, np.uint8), np.empty(n, bool)
-    code_bytes = np.zeros(((K + 7) // 8, n), np.uint8)
-    for k, (di, dj) in enumerate(shifts):  # distinct shifts (<= length scales)
-        view = padded.shifted(di, dj)
-        if view is None:  # off every plane: no hypothesis flips
-            continue
-        np.take(view, p, out=lab)
-        np.bitwise_and(lab, bits, out=lab)
-        np.not_equal(lab, 0, out=hit)
-        np.left_shift(hit.view(np.uint8), k % 8, out=lab)
-        np.bitwise_or(code_bytes[k // 8], lab, out=code_bytes[k // 8])
-    code = code_bytes[0].astype(np.int64)
-    for j in range(1, len(code_bytes)):
-        code |= code_bytes[j].astype(np.int64) << (8 * j)
+    code = _interior_codes(padded, p, shifts, bits)
     present = np.flatnonzero(np.bincount(code, minlength=1 << K))
     val = np.full(present.size, start)
     for k in range(K):  # the whole-plane order of additions, once per code
@@ -148,6 +155,45 @@ def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
     table = np.zeros(1 << K)
     table[present] = val
     return table[code]
+
+
+def _interior_codes(padded, p, shifts, bits) -> np.ndarray:
+    """(n,) int64 codes of :func:`_codes`, shift by shift only near label edges: the shifts
+    of one touch lie within a square of chessboard radius r about their middle one, so a
+    hypothesis whose middle point is farther than r from every edge reads one label at all
+    of them (about 60 % of a large support on stepped_block) and its code is all or none."""
+    mid = shifts[len(shifts) // 2]
+    radius = int(np.abs(shifts - mid).max())
+    view = padded.shifted(*mid)
+    if view is None or radius >= 255:
+        return _codes(padded, p, shifts, bits)
+    inside = np.take(padded.shifted_distance(*mid), p, mode="clip") > radius
+    every = sum(1 << k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None)
+    code = np.where(np.take(view, p, mode="clip") & bits, np.int64(every), np.int64(0))
+    near = np.flatnonzero(~inside)
+    code[near] = _codes(padded, p[near], shifts, bits)
+    return code
+
+
+def _codes(padded, p, shifts, bits) -> np.ndarray:
+    """(n,) int64: bit k set where hypothesis p's label at shift k is in ``bits`` (built a
+    byte at a time)."""
+    K, n = len(shifts), p.size
+    lab, hit = np.empty(n, np.uint8), np.empty(n, bool)
+    code_bytes = np.zeros(((K + 7) // 8, n), np.uint8)
+    for k, (di, dj) in enumerate(shifts):  # distinct shifts (<= length scales)
+        view = padded.shifted(di, dj)
+        if view is None:  # off every plane: no hypothesis flips
+            continue
+        np.take(view, p, out=lab, mode="clip")  # valid indices: skip the check
+        np.bitwise_and(lab, bits, out=lab)
+        np.not_equal(lab, 0, out=hit)
+        np.left_shift(hit.view(np.uint8), k % 8, out=lab)
+        np.bitwise_or(code_bytes[k // 8], lab, out=code_bytes[k // 8])
+    code = code_bytes[0].astype(np.int64)
+    for j in range(1, len(code_bytes)):
+        code |= code_bytes[j].astype(np.int64) << (8 * j)
+    return code
 
 
 def touched_flags(
@@ -175,7 +221,7 @@ def touched_flags(
             if view is None:
                 ok[s, lo:hi] = lut[outside_label]
                 continue
-            np.take(view, p, out=lab)
+            np.take(view, p, out=lab, mode="clip")  # valid indices: skip the check
             np.bitwise_and(lab, bits, out=lab)
             np.not_equal(lab, 0, out=ok[s, lo:hi])
     return ok
