@@ -56,3 +56,55 @@ def test_update_takes_the_support_path_with_a_large_support(belief, monkeypatch)
     b.update(np.array([6.0, -3.0]), _outcomes(b)[1])
     assert np.isclose(b.mass.sum(), 1.0)
     assert np.array_equal(b.belief.reshape(-1)[b.support], b.mass)
+
+
+@pytest.fixture(scope="module", params=[1, 3], ids=["yaw_bins", "yaw_and_scale_bins"])
+def wide_belief(request):
+    """20 length scales (the unknown-yaw probabilistic method's N_d: more than the bit table
+    takes), with and without scale hypotheses (bins of different displacement scale)."""
+    m = stepped_block(resolution=4e-4)
+    method = make_method(
+        "infogain",
+        m,
+        belief="probabilistic",
+        n_d=20,
+        sigma_rel=0.1,
+        scale_bins=request.param,
+        yaw_min=-0.35,
+        yaw_max=0.35,
+        yaw_bins=4,
+    )
+    return method.hyp
+
+
+def test_gathered_likelihoods_equal_the_plane_and_per_scale_ones(wide_belief):
+    b = wide_belief
+    rng = np.random.default_rng(3)
+    Y, H, W = b.stack.labels.shape
+    b.start(int(b.stack.labels.reshape(-1)[np.argmax(b.stack.prior.reshape(-1))]))
+    full = b.support
+    assert b.support_likelihood(np.array([9.0, 4.0]), 1) is None  # beyond the bit table
+    for support in (full, np.sort(rng.choice(full, full.size // 7, replace=False))):
+        b.support = support
+        # near and far from label edges (the all-or-none codes), partly and wholly off canvas
+        for disp in (
+            rng.normal(0, 6, 2),
+            rng.normal(0, 60, 2),
+            np.array([H - 3.0, 2.0]),
+            np.array([H + 5.0, -W - 5.0]),
+        ):
+            for outcome in _outcomes(b):
+                dense = b.dense_likelihood(disp, outcome).reshape(-1)[support]
+                assert np.array_equal(b.gathered_likelihood(disp, outcome), dense), disp
+                per_scale = b.likelihood(support, disp, outcome)
+                assert np.array_equal(b.gathered_mixture(disp, outcome), per_scale), disp
+
+
+def test_dense_belief_is_built_from_the_support_on_demand(wide_belief):
+    b = wide_belief
+    b.start(int(b.stack.labels.reshape(-1)[np.argmax(b.stack.prior.reshape(-1))]))
+    b.update(np.array([7.0, -12.0]), _outcomes(b)[1])
+    dense = b.belief
+    assert dense.shape == b.stack.labels.shape
+    assert np.array_equal(np.flatnonzero(dense.reshape(-1)), b.support)
+    assert np.array_equal(dense.reshape(-1)[b.support], b.mass)

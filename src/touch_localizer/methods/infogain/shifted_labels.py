@@ -129,16 +129,20 @@ def summed_over_shifts(
     pidx: (N,) padded indices of the support (sorted by stack index); bounds: (Y + 1,)
     where each bin's hypotheses start in it.
     """
-    out = np.full(pidx.size, start)
     bits = padded.mask(flips)
-    for a, b in _runs(bin_scale):
+    runs = _runs(bin_scale)
+    out = np.full(pidx.size, start) if len(runs) > 1 else None  # one run: its values
+    for a, b in runs:
         lo, hi = int(bounds[a]), int(bounds[b])
         if lo == hi:
             continue
         uniq, inv = np.unique(scale_shifts(d, scales, bin_scale[a]), axis=0, return_inverse=True)
         wts = np.bincount(inv.reshape(-1), weights=weights, minlength=len(uniq))
-        out[lo:hi] = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start)
-    return out
+        vals = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start)
+        if out is None:
+            return vals
+        out[lo:hi] = vals
+    return np.full(pidx.size, start) if out is None else out
 
 
 def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
