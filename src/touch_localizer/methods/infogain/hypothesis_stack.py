@@ -84,15 +84,18 @@ class HypothesisStack:
         ``label`` (None: any face), their prior mass (an array, or one number when equal)
         and the sum of the prior times the label's indicator over the whole stack (summed
         as that array is, so a belief normalised by it has the same floats). Cached per
-        label: the first touch of every trial asks for one of a few."""
-        if label not in self._first:
-            b = self.prior if label is None else self.prior * (self.labels == label)
-            support = np.flatnonzero(b.reshape(-1) > 0)
-            mass = b.reshape(-1)[support]
-            if mass.size and np.all(mass == mass[0]):
-                mass = mass[0]
+        label: the first touch of every trial asks for one of a few. Only stacks that get
+        padded planes keep them (a 360-bin stack's supports would take GBs)."""
+        if label in self._first:
+            return self._first[label]
+        b = self.prior if label is None else self.prior * (self.labels == label)
+        support = np.flatnonzero(b.reshape(-1) > 0)
+        mass = b.reshape(-1)[support]
+        if mass.size and np.all(mass == mass[0]):
+            mass = mass[0]
+        if PaddedLabels.fits(self.labels.shape, self.n_labels):
             self._first[label] = (support, mass, b.sum())
-        return self._first[label]
+        return support, mass, b.sum()
 
     def first_touch_index(self, label: int | None) -> np.ndarray | None:
         """The padded-plane indices (``padded_labels().index``) of
