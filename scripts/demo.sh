@@ -4,6 +4,7 @@
 #
 #   scripts/demo.sh [--seed N] [--method NAME] [--map NAME] [--out DIR] [--max-touches N]
 #                   [--touch-timeout S] [--no-plot] [--robot sim|franka_ros2|cartesian_controllers]
+#                   [--insert]
 #
 # Starts the recorder (touch-record), the sim (sim_node) and the localizer (localizer_node) in
 # the background as console scripts -- what `ros2 run touch_localization <exe>` runs -- then
@@ -16,6 +17,9 @@
 # --robot franka_ros2 (or cartesian_controllers) runs the sim in that robot's low-level mode
 # (real time) and the touch executor with the preset config/robots/<robot>.yaml in between;
 # the recording then also holds the command, pose and wrench topics.
+# --insert: after a successful Localize the sim inserts the tool at the reported hole (its
+# /insert action, touch_msgs/action/Insert); the JSON line gains "inserted" (the depth was
+# reached in time under the force limit), "insert_depth_mm" and "insert_reason".
 # "success" is true only when the localizer reported the hole AND that hole is within the
 # goal's radius of the sim's ground truth (/ground_truth/hole in the recording); the line also
 # gives goal_radius_mm and the reason. Exit status 0 on success, 1 when the hole was not found
@@ -33,11 +37,12 @@ MAX_TOUCHES=60
 TOUCH_TIMEOUT=60
 PLOT=1
 ROBOT=sim
+INSERT=0
 BASE_HEIGHT=0.05          # m: the map datum along robot z (the sim's table + object)
 GUESS_X=0.5               # m, robot frame: where the caller believes the hole is
 GUESS_Y=0.0
 
-usage() { sed -n '2,23p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,28p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "demo.sh: error: $*" >&2; exit 2; }
 need_value() { [[ $# -ge 2 && -n "$2" ]] || die "$1 needs a value (see --help)"; }
 
@@ -50,6 +55,7 @@ while [[ $# -gt 0 ]]; do
     --max-touches) need_value "$@"; MAX_TOUCHES="$2"; shift 2 ;;
     --touch-timeout) need_value "$@"; TOUCH_TIMEOUT="$2"; shift 2 ;;
     --no-plot) PLOT=0; shift ;;
+    --insert) INSERT=1; shift ;;
     --robot) need_value "$@"; ROBOT="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -60,6 +66,7 @@ done
 [[ "$MAP" =~ ^[A-Za-z0-9][A-Za-z0-9_-]*$ ]] || die "--map must be a bare map name, got '$MAP'"
 [[ -f "$REPO/maps/$MAP.yaml" ]] || die "unknown map '$MAP' (maps: $(cd "$REPO/maps" && ls *.yaml | sed 's/\.yaml$//' | tr '\n' ' '))"
 
+[[ "$INSERT" == 0 || "$ROBOT" == sim ]] || die "--insert needs --robot sim (the sim serves /insert)"
 [[ "$ROBOT" == sim || -f "$REPO/config/robots/$ROBOT.yaml" ]] || die "unknown --robot '$ROBOT' (sim, $(cd "$REPO/config/robots" && ls *.yaml | sed 's/\.yaml$//' | tr '\n' ' '))"
 
 T_START=$(date +%s.%N)
@@ -183,12 +190,14 @@ wait_for 60 "the recorder to see the sim and the localizer" \
 
 T_GOAL=$(date +%s.%N)
 RC=1
+INSERT_ARGS=()
+[[ "$INSERT" == 0 ]] || INSERT_ARGS=(--insert)
 if [[ -z "$FAILURE" ]]; then
   # In the background, so that a signal reaches the trap at once (bash runs traps only
   # between foreground commands) and is forwarded to touch-localize, which cancels the goal.
   touch-localize --map "$MAP" --method "$METHOD" --guess "$GUESS_X" "$GUESS_Y" "$GUESS_Z" \
     --base-height "$BASE_HEIGHT" --max-touches "$MAX_TOUCHES" --touch-timeout "$TOUCH_TIMEOUT" \
-    --json-out "$OUT/result.json" > "$OUT/localize.log" 2>&1 &
+    --json-out "$OUT/result.json" "${INSERT_ARGS[@]}" > "$OUT/localize.log" 2>&1 &
   LOCALIZE_PID=$!
   tail -n +1 -f --pid="$LOCALIZE_PID" "$OUT/localize.log" &
   TAIL_PID=$!
@@ -214,11 +223,12 @@ if [[ "$PLOT" == 1 && -z "$SIGNALED" ]]; then
 fi
 
 VERDICT=0
-python - "$OUT" "$MCAP" "$RC" "$T_START" "$T_GOAL" "$T_DONE" "$FAILURE" <<'PY' || VERDICT=$?
+python - "$OUT" "$MCAP" "$RC" "$T_START" "$T_GOAL" "$T_DONE" "$FAILURE" "$INSERT" <<'PY' || VERDICT=$?
 import json, sys, time
 out, mcap, rc = sys.argv[1], sys.argv[2], int(sys.argv[3])
 t_start, t_goal, t_done = map(float, sys.argv[4:7])
 failure = sys.argv[7]
+insert = sys.argv[8] == "1"
 try:
     result = json.load(open(f"{out}/result.json"))
 except (OSError, ValueError):
@@ -247,6 +257,10 @@ else:
 line = {"success": success, "touches": result.get("touches", 0), "error_mm": error_mm,
         "goal_radius_mm": radius_mm, "wall_s": round(t_done - t_goal, 3),
         "demo_wall_s": round(time.time() - t_start, 3), "mcap": mcap, "reason": reason}
+if insert:  # touch-localize --insert wrote them; a run that was not localized is not inserted
+    line["inserted"] = bool(result.get("inserted", False)) and success
+    line["insert_depth_mm"] = result.get("insert_depth_mm", 0.0)
+    line["insert_reason"] = result.get("insert_reason", "not localized")
 verdict = "FOUND" if success else "NOT FOUND"
 print(f"demo: {verdict} in {line['touches']} touches, "
       f"error {error_mm if error_mm is not None else 'n/a'} mm vs ground truth "
@@ -254,6 +268,9 @@ print(f"demo: {verdict} in {line['touches']} touches, "
       f"localization {line['wall_s']:.1f} s wall ({line['demo_wall_s']:.1f} s with start-up)")
 if not success:
     print(f"demo: {reason}")
+if insert:
+    print(f"demo: {'INSERTED' if line['inserted'] else 'NOT INSERTED'} "
+          f"(depth {line['insert_depth_mm']} mm): {line['insert_reason']}")
 print(f"demo: recording {mcap}; summary {out}/summary.txt")
 with open(f"{out}/demo.json", "w") as f:
     json.dump(line, f, indent=2)

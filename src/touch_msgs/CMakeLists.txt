@@ -23,6 +23,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SearchState.msg"
   "msg/ForceTrace.msg"
   "action/Localize.action"
+  "action/Insert.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs action_msgs
 )
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from touch_localizer.core.insertion import hole_opening_height
 from touch_localizer.core.trials import draw_first_touch
 from touch_sim_fr3.scene import Placement
 
@@ -49,19 +50,6 @@ def placement_from_p0(
 
 def hole_opening_map(region_map) -> np.ndarray:
     """(3,) map frame: goal centroid at the height of the goal's top edge (the highest bare
-    height among the cells bordering the goal region)."""
-    goal = region_map.labels == region_map.goal_label
-    border = np.zeros_like(goal)
-    border[1:, :] |= goal[:-1, :]
-    border[:-1, :] |= goal[1:, :]
-    border[:, 1:] |= goal[:, :-1]
-    border[:, :-1] |= goal[:, 1:]
-    border &= ~goal
-    heights = region_map.surface_heights()
-    top = (
-        float(heights[border].max())
-        if border.any()
-        else float(region_map.region_heights[region_map.goal_label])
-    )
+    height among the cells bordering the goal region, ``core.insertion.hole_opening_height``)."""
     c = region_map.goal_centroid()
-    return np.array([c[0], c[1], top])
+    return np.array([c[0], c[1], hole_opening_height(region_map)])

@@ -9,9 +9,11 @@ import dataclasses
 
 import numpy as np
 
+from touch_localizer.core.insertion import check_insert
 from touch_localizer.core.region_map import load_map
 from touch_sim_fr3.config import SimConfig
 from touch_sim_fr3.error_knobs import DisplacementModel, perturbed_grid
+from touch_sim_fr3.insertion import InsertResult, insert
 from touch_sim_fr3.placement import hole_opening_map, place_for_trial, placement_from_p0
 from touch_sim_fr3.robot_model import ProbeGeometry
 from touch_sim_fr3.scene import NORMAL_AXES, build_scene, quat_wxyz
@@ -19,6 +21,7 @@ from touch_sim_fr3.surface import grid_from_map
 from touch_sim_fr3.touch_robot import FAULT, TouchResult, TouchRobot
 
 POINT_TIP_RADIUS = 0.0005  # m: the sim's tip for maps that assume a point contact
+MAX_AXIS_OFF_DEG = 2.0  # an insertion axis further off the approach axis is refused
 
 
 class Simulation:
@@ -146,3 +149,24 @@ class Simulation:
             if len(res.samples):
                 res.samples = np.array([self.displacement.report(p, a_unit) for p in res.samples])
         return res
+
+    def insert(self, entry, axis, depth, max_force, time_limit, feedback=None) -> InsertResult:
+        """Insert the tool at ``entry`` along ``axis`` (touch_sim_fr3.insertion). A goal that
+        fails ``core.insertion.check_insert``, or whose axis is not the object's approach
+        axis (the sim's tool is mounted along it), is refused before anything moves."""
+        try:
+            req = check_insert(entry, axis, depth, max_force, time_limit)
+        except ValueError as exc:
+            return InsertResult(reason=f"refused: {exc}")
+        off = float(np.degrees(np.arccos(np.clip(req.axis @ -self.placement.normal, -1, 1))))
+        if off > MAX_AXIS_OFF_DEG:
+            return InsertResult(
+                reason=f"refused: the axis is {off:.1f} deg off the object's approach axis "
+                f"(limit {MAX_AXIS_OFF_DEG:g} deg)"
+            )
+        grid = self.grid
+        top = float(max(np.nanmax(grid.heights), grid.outside_height))
+        top_robot = float(
+            self.placement.to_robot(np.array([0.0, 0.0, top])) @ self.placement.normal
+        )
+        return insert(self.robot, req, top_robot, feedback)

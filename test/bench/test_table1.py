@@ -87,7 +87,7 @@ def test_cli_errors(capsys):
     assert "--trials must be >= 1" in capsys.readouterr().err
 
 
-def test_sim_rows_count_the_hole_and_read_the_sim_time(tmp_path):
+def test_sim_rows_count_the_insertion_and_read_the_sim_time(tmp_path):
     from touch_localizer.cli import table1_sim
 
     row = table1.select_rows(["audio_alg1"])[0]
@@ -96,21 +96,41 @@ def test_sim_rows_count_the_hole_and_read_the_sim_time(tmp_path):
     (logs / "sim_alg1_0.log").write_text(
         "[sim_node]: target 7: CONTACT point [0.5, 0.0, 0.058] travel 5 mm in 1.25 s sim\n"
         "[sim_node]: target 8: CONTACT point [0.5, 0.0, 0.052] travel 11 mm in 1.5 s sim\n"
+        "[sim_node]: insert: inserted, depth 5.00 mm, peak force 3.1 N, 2.10 s sim: ok\n"
     )
     (logs / "sim_alg1_1.log").write_text("[sim_node]: sim ready\n")
+    (logs / "sim_alg1_2.log").write_text("[sim_node]: sim ready\n")
     bench = {
         "methods": {
             "alg1": {
                 "runs": [
-                    {"k": 0, "success": True, "touches": 2, "error_mm": 0.5, "wall_s": 1.0},
+                    {
+                        "k": 0,
+                        "success": True,
+                        "inserted": True,
+                        "touches": 2,
+                        "error_mm": 0.5,
+                        "wall_s": 1.0,
+                    },
                     # the localizer's success, but the hole is 3 mm off: sim_bench's success
-                    # (the hole) is False and so is ours
+                    # (the hole) is False and so is ours, whatever the insertion did
                     {
                         "k": 1,
                         "success": False,
                         "reported_success": True,
+                        "inserted": True,
                         "touches": 4,
                         "error_mm": 3.0,
+                        "wall_s": 2.0,
+                    },
+                    # the hole found, the tool did not go in: not a success (the paper counts
+                    # insertions)
+                    {
+                        "k": 2,
+                        "success": True,
+                        "inserted": False,
+                        "touches": 3,
+                        "error_mm": 0.2,
                         "wall_s": 2.0,
                     },
                 ]
@@ -118,7 +138,8 @@ def test_sim_rows_count_the_hole_and_read_the_sim_time(tmp_path):
         }
     }
     ours = table1_sim.sim_row(row, bench, logs, radius=0.0018)
-    assert ours["success"] == 0.5 and ours["reported_success"] == 1.0
+    assert ours["success"] == pytest.approx(1 / 3) and ours["localized"] == pytest.approx(2 / 3)
+    assert ours["reported_success"] == 1.0
     assert ours["mean"] == 3.0 and ours["time_s"] == pytest.approx(2.75)
     bench["methods"]["alg1"]["runs"] = [
         {"k": 0, "success": False, "touches": 0, "message": "invalid goal: max_touches"}

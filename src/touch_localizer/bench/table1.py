@@ -205,7 +205,8 @@ def format_markdown(doc: dict) -> str:
     if any(r["where"] == "sim" for r in doc["rows"]):
         lines[2:2] = [
             "time in the sim rows: the sim's time over all targets from the first touch to "
-            "the hole (end to end through sim_node and localizer_node).",
+            "the hole (end to end through sim_node and localizer_node); their success is "
+            "the tool inserted at the reported hole (the paper's count).",
             "",
         ]
     for r in doc["rows"]:

@@ -6,7 +6,8 @@
 Oracle rows run in the touch oracle (``touch_localizer.bench.table1``); their time is the
 touch count x the sim's measured mean time per touch (``--s-per-touch``). The connector rows
 run 20 trials, as the paper. ``--sim`` adds each row run end to end through sim_node and
-localizer_node (``touch_localizer.cli.table1_sim``); there the time is the sim's.
+localizer_node (``touch_localizer.cli.table1_sim``); there the time is the sim's and success
+is the insertion at the reported hole, as the paper counts.
 """
 
 from __future__ import annotations

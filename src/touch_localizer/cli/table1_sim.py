@@ -3,8 +3,11 @@
 Each row runs ``python -m touch_localizer.ros.sim_bench`` (the existing end-to-end tool: one
 sim per trial, trial k of seed S is the oracle's trial k) in a subprocess and reads its JSON.
 ``time_s`` is the sim's time from the first touch to the hole: the sum of the per-target
-sim times the sim logs ("... in X s sim"). Rows that need method parameters or the oracle's
-displacement error are not run: sim_bench passes neither.
+sim times the sim logs ("... in X s sim"). Each successful localization is followed by an
+insertion at the reported hole (``sim_bench --insert``); a row's ``success`` is the fraction
+inserted, as the paper counts (Table 1: the pin went in), ``localized`` the fraction whose
+reported hole was within the goal's radius of the truth. Rows that need method parameters or
+the oracle's displacement error are not run: sim_bench passes neither.
 """
 
 from __future__ import annotations
@@ -49,9 +52,10 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
     if runs and all(r.get("touches", 0) == 0 for r in runs):
         # nothing was touched: the sim or the goal failed, not the search
         raise RuntimeError(f"row {row.id}: no run touched: {runs[0].get('message', '')}")
-    # sim_bench's success means the hole (core.goal.hole_reached); reported_success is the
-    # localizer's own verdict
-    ok = [bool(r.get("success")) for r in runs]
+    # success is the insertion after a localization whose hole was right (sim_bench's
+    # success: core.goal.hole_reached); reported_success is the localizer's own verdict
+    localized = [bool(r.get("success")) for r in runs]
+    ok = [bool(r.get("inserted")) and hit for r, hit in zip(runs, localized, strict=True)]
     reported = [bool(r.get("reported_success", r.get("success"))) for r in runs]
     touches = np.array([r["touches"] for r in runs], dtype=float)
     times = [sim_time(logs / f"sim_{row.method}_{r['k']}.log") for r in runs if "k" in r]
@@ -59,6 +63,7 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
     return {
         "trials": len(runs),
         "success": float(np.mean(ok)),
+        "localized": float(np.mean(localized)),
         "mean": round(float(touches.mean()), 3),
         "std": round(float(touches.std()), 3),
         "max": int(touches.max()),
@@ -93,6 +98,7 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
         str(logs),
         "--json",
         str(out),
+        "--insert",
     ]
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if proc.returncode != 0 or not out.is_file():

@@ -16,8 +16,12 @@ import time
 
 import rclpy
 
+from touch_localizer.core.frames import rotation_from_quaternion
+from touch_localizer.core.insertion import insertion_for
+from touch_localizer.core.region_map import load_map
 from touch_localizer.ros.client import LocalizeClient, make_goal
 from touch_localizer.ros.entrypoint import StopRequest, init_rclpy
+from touch_localizer.ros.insert_client import InsertClient, insert_summary
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_UNAVAILABLE, EXIT_SERVER_LOST = 0, 1, 2, 3, 4
 CANCEL_ACK_S = 3.0  # s to wait for the server to acknowledge a cancel
@@ -95,6 +99,12 @@ def parse_args(argv=None):
         "aborts a goal itself after one touch timeout without an answer; default 3)",
     )
     p.add_argument("--json-out", default=None, help="write the result as JSON to this file")
+    p.add_argument(
+        "--insert",
+        action="store_true",
+        help="after a success, insert the tool at the reported hole (the robot's /insert "
+        "action; needs --base-height); the result gains inserted, insert_depth_mm, ...",
+    )
     p.add_argument("--quiet", action="store_true", help="no per-touch lines")
     args = p.parse_args(argv)
     nums = list(args.guess) + list(args.orientation) + [args.touch_timeout, args.timeout]
@@ -108,6 +118,8 @@ def parse_args(argv=None):
         p.error("--touch-timeout must be > 0")
     if not (math.isfinite(args.silence_factor) and args.silence_factor >= 1.0):
         p.error("--silence-factor must be a number >= 1")
+    if args.insert and args.base_height is None:
+        p.error("--insert needs --base-height (the hole opening's height comes from it)")
     if args.yaw is not None and (args.yaw[2] < 0 or args.yaw[2] != int(args.yaw[2])):
         p.error("--yaw BINS must be a non-negative integer")
     return args
@@ -156,6 +168,31 @@ def goal_of(args):
         yaw_bins=yaw_bins,
         frame_id=args.frame,
     )
+
+
+NOT_INSERTED = {"inserted": False, "insert_depth_mm": 0.0, "insert_reason": "not localized"}
+
+
+def insert_at_hole(args, hole) -> dict:
+    """Insert the tool at the reported hole (core.insertion.insertion_for); the JSON fields."""
+    req = insertion_for(
+        load_map(args.map),
+        hole,
+        rotation_from_quaternion(args.orientation),
+        args.base_height,
+    )
+    client = InsertClient()
+    try:
+        result = client.insert(req, frame_id=args.frame)
+    finally:
+        client.destroy()
+    if result is None:
+        say("no /insert server answered (is the sim running?)")
+        return dict(NOT_INSERTED, insert_reason="no /insert server answered")
+    fields = insert_summary(result)
+    verdict = "INSERTED" if result.inserted else "NOT INSERTED"
+    print(f"{verdict}: {result.reason}", flush=True)
+    return fields
 
 
 def say(text: str) -> None:
@@ -224,6 +261,8 @@ def report(client: LocalizeClient, args) -> int:
             f"{out['elapsed_s']:.2f} s",
             flush=True,
         )
+    if args.insert:
+        out.update(insert_at_hole(args, out["hole_position"]) if out["success"] else NOT_INSERTED)
     if args.json_out:
         with open(args.json_out, "w") as f:
             json.dump(out, f, indent=2)

@@ -28,9 +28,11 @@ from rclpy.executors import MultiThreadedExecutor
 from tqdm import tqdm
 
 from touch_localizer.core.goal import hole_reached
+from touch_localizer.core.insertion import insertion_for
 from touch_localizer.core.region_map import config_dir, load_map
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.insert_client import InsertClient, insert_summary
 from touch_localizer.ros.localizer_node import create_localizer_node
 
 BASE = 0.05
@@ -75,6 +77,18 @@ def judge_run(result, region_map, p0, k: int, wall: float) -> dict:
     }
 
 
+def insert_after(inserter, region_map, result, run: dict) -> dict:
+    """Insertion at the reported hole of a successful run (a failed run is not inserted)."""
+    if not run["success"]:
+        return {"inserted": False, "insert_depth_mm": 0.0, "insert_reason": "not localized"}
+    hole = result.hole_position.point
+    req = insertion_for(region_map, [hole.x, hole.y, hole.z], np.eye(3), BASE)
+    answer = inserter.insert(req)
+    if answer is None:
+        return {"inserted": False, "insert_depth_mm": 0.0, "insert_reason": "no /insert answer"}
+    return insert_summary(answer)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(
         prog="python -m touch_localizer.ros.sim_bench", description=__doc__.split("\n\n")[0]
@@ -88,6 +102,12 @@ def main(argv=None) -> int:
     p.add_argument("--domain-id", type=int, default=1 + os.getpid() % 101)
     p.add_argument("--logs", default=None, help="folder for the sim logs (default: a temp dir)")
     p.add_argument("--json", default=None)
+    p.add_argument(
+        "--insert",
+        action="store_true",
+        help="after each successful run, insert the tool at the reported hole (the sim's "
+        "/insert); runs gain inserted, insert_depth_mm, ... and the row inserted_rate",
+    )
     args = p.parse_args(argv)
     if args.trials < 1:
         p.error("--trials must be >= 1")
@@ -109,6 +129,7 @@ def main(argv=None) -> int:
     th = threading.Thread(target=ex.spin, daemon=True)
     th.start()
     client = LocalizeClient(context=ctx)
+    inserter = InsertClient(context=ctx) if args.insert else None
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
     try:
         for method in methods:
@@ -162,6 +183,8 @@ def main(argv=None) -> int:
                     r = client.wait(timeout=args.max_touches * args.touch_timeout)
                     wall = time.monotonic() - t0
                     runs.append(judge_run(r, region_map, p0, k, wall))
+                    if args.insert:
+                        runs[-1].update(insert_after(inserter, region_map, r, runs[-1]))
                 finally:
                     sim.send_signal(signal.SIGINT)
                     try:
@@ -185,6 +208,10 @@ def main(argv=None) -> int:
                 "latency_n": int(lat.size),
                 "failures": [r["message"] for r in runs if not r["success"]],
             }
+            if args.insert:
+                out["methods"][method]["inserted_rate"] = float(
+                    np.mean([bool(r.get("inserted")) for r in runs])
+                )
             m = out["methods"][method]
             print(
                 f"{method}: success {m['success_rate']:.0%}, touches {m['mean_touches']:.2f}, "
@@ -193,6 +220,8 @@ def main(argv=None) -> int:
             )
     finally:
         client.destroy()
+        if inserter is not None:
+            inserter.destroy()
         ex.shutdown(timeout_sec=2.0)
         node.destroy_node()
         rclpy.shutdown(context=ctx)

@@ -1,6 +1,7 @@
 """sim_node: the simulated FR3 the localizer talks to (a thin ROS adapter around sim.Simulation).
 
 Subscribes  /touch/probe_target  touch_msgs/ProbeTarget
+Serves      /insert              touch_msgs/action/Insert (insertion after localization)
 Publishes   /touch/contact       touch_msgs/Contact (one per target, same target_id)
             /joint_states        sensor_msgs/JointState
             /probe/wrench        geometry_msgs/WrenchStamped (tared F/T at the probe, robot frame)
@@ -34,6 +35,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -54,6 +56,7 @@ from touch_sim_fr3.config import (
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
 from touch_sim_fr3.ros.force_trace_publisher import ForceTracePublisher
+from touch_sim_fr3.ros.insert_server import InsertJob, InsertServer
 from touch_sim_fr3.ros.low_level import LowLevelInterface
 from touch_sim_fr3.ros.tf_publisher import SimTfPublisher
 
@@ -160,6 +163,7 @@ class SimNode(Node):
             self.sim.robot.hook_every = 2  # pace every 2 ms: a smooth feedback stream
         else:
             self.create_subscription(ProbeTarget, "/touch/probe_target", self._on_target, 10)
+            self.insert_server = InsertServer(self, self._requests.put, FRAME, stop)
         self.create_timer(1.0, self._publish_ground_truth)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         q = self.sim.map_orientation_xyzw
@@ -309,7 +313,11 @@ class SimNode(Node):
                     self.get_logger().error(f"idle step failed: {exc}")
                 continue
             try:
-                self._serve(msg)
+                if isinstance(msg, InsertJob):
+                    msg.run(self.sim)
+                    self._publish_state(force=True)
+                else:
+                    self._serve(msg)
             except Exception as exc:  # noqa: BLE001 - the node must keep serving
                 self.get_logger().error(f"target {msg.target_id}: internal error: {exc!r}")
                 self._publish_contact(
@@ -393,6 +401,8 @@ def main(args=None):
         lambda stop: SimNode(stop.event),
         prog="sim_node",
         argv=args,
+        # two threads: /insert's execute callback waits for the worker while targets arrive
+        make_executor=lambda: MultiThreadedExecutor(num_threads=2),
         on_stop=lambda node, _spin: node.close(),
         spin_slice=SPIN_SLICE,
     )

@@ -1,0 +1,74 @@
+"""Insertion after localization in the ROS-free sim: at the true hole the tool goes in, one
+capture radius off it does not, and bad goals are refused before anything moves."""
+
+import math
+
+import numpy as np
+import pytest
+
+from touch_localizer.core.insertion import insertion_for
+from touch_localizer.mapping.tool_model import capture_radius
+from touch_sim_fr3.config import SimConfig
+from touch_sim_fr3.sim import Simulation
+
+BASE = 0.05
+
+
+@pytest.fixture(scope="module")
+def sim():
+    return Simulation(SimConfig(map_name="audio_pin", seed=3, base_height=BASE))
+
+
+def _request(sim, offset=(0.0, 0.0)):
+    hole = sim.hole_position() + np.array([offset[0], offset[1], 0.0])
+    return insertion_for(sim.region_map, hole, sim.placement.map_rotation, BASE)
+
+
+def _insert(sim, req, **change):
+    args = {"entry": req.entry, "axis": req.axis, "depth": req.depth}
+    args.update({"max_force": req.max_force, "time_limit": req.time_limit})
+    args.update(change)
+    return sim.insert(**args)
+
+
+def test_pin_at_the_true_hole_goes_in_to_depth_under_the_force_limit(sim):
+    req = _request(sim)
+    depths = []
+    res = sim.insert(
+        req.entry, req.axis, req.depth, req.max_force, req.time_limit, feedback=depths.append
+    )
+    assert res.inserted, res.reason
+    assert res.depth >= req.depth - 1e-4
+    assert res.peak_force < req.max_force
+    assert res.descent_time <= req.time_limit
+    assert len(depths) > 10 and max(depths) == pytest.approx(res.depth, abs=2e-4)
+
+
+def test_pin_offset_beyond_the_capture_radius_does_not_go_in(sim):
+    off = capture_radius(sim.region_map) + 0.0015  # on the housing's top face
+    res = _insert(sim, _request(sim, (off, 0.0)))
+    assert not res.inserted
+    assert res.depth < 0.001, res.reason  # stopped on the face, not in the bore
+    assert "force limit" in res.reason or "time limit" in res.reason
+    # the arm still serves: the true hole again
+    assert _insert(sim, _request(sim)).inserted
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"entry": [math.nan, 0.0, 0.058]}, "non-finite"),
+        ({"entry": [1.6, 0.0, 0.058]}, "refused"),  # out of the FR3's reach
+        ({"depth": 0.05}, "insertion depth"),
+        ({"axis": [0.0, 0.0, -1.5]}, "unit vector"),
+        ({"axis": [0.0, -math.sin(0.2), -math.cos(0.2)]}, "off the object's approach axis"),
+        ({"max_force": 0.0}, "max_force"),
+    ],
+)
+def test_bad_goals_are_refused_and_nothing_moves(sim, change, words):
+    t0, q0 = sim.robot.time, sim.robot.joint_state()[0]
+    res = _insert(sim, _request(sim), **change)
+    assert not res.inserted
+    assert res.reason.startswith("refused") and words in res.reason
+    assert sim.robot.time == t0  # no control cycle ran
+    assert np.array_equal(sim.robot.joint_state()[0], q0)
