@@ -38,7 +38,6 @@ def _procs_of(out: Path) -> list[str]:
     return found
 
 
-@pytest.mark.slow
 def _stamp_ns(msg) -> int | None:
     """The header stamp of a decoded message (Clock: its time; TFMessage, MarkerArray: the
     first element's), None when it has none."""
@@ -53,11 +52,13 @@ def _stamp_ns(msg) -> int | None:
     return None
 
 
+@pytest.mark.slow
 def test_demo_runs_and_cleans_up(tmp_path):
     out = tmp_path / "demo"
     env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 23 + 3) % 101))
+    demo = ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "1", "--out", str(out)]
     p = subprocess.run(
-        ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "1", "--out", str(out), "--no-plot"],
+        [*demo, "--no-plot", "--insert"],
         cwd=tmp_path,
         env=env,
         capture_output=True,
@@ -75,6 +76,12 @@ def test_demo_runs_and_cleans_up(tmp_path):
     assert line["touches"] >= 1 and line["wall_s"] > 0
     assert Path(line["mcap"]) == out / "run.mcap"
     assert not _procs_of(out), "demo.sh left processes running"
+    # --insert: the sim inserted the tool at the reported hole. On this probe-tip map the
+    # reported hole is where the tip entered the bore, so a found hole takes the tool in.
+    assert isinstance(line["inserted"], bool) and line["insert_reason"]
+    assert line["inserted"] == line["success"], line
+    if line["inserted"]:
+        assert line["insert_depth_mm"] >= 4.9  # core.insertion.NOMINAL_DEPTH, 0.1 mm tolerance
 
     from rosbags.highlevel import AnyReader
 
