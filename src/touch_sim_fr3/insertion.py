@@ -31,7 +31,10 @@ from touch_localizer.core.insertion import InsertRequest
 from touch_localizer.executor.result import TouchFault
 
 K_AXIAL = 1000.0  # N/m along the axis: 5 mm past a blocking face presses 5 N
-K_LATERAL = 500.0  # N/m across it (20000 while touching): 1 N moves the tool 2 mm sideways
+# N/m across it (20000 while touching): soft enough that 1 N of wall or chamfer force moves
+# the tool 0.5 mm, stiff enough that the arm's joint friction (~2 N at the tip, 90 % fed
+# forward) leaves it within 0.3 mm of the axis (500 N/m: 1.2 mm, measured at the true hole)
+K_LATERAL = 2000.0
 PUSH_PAST = 0.005  # m: the setpoint goes this far past the requested depth
 INSERT_SPEED = 0.01  # m/s of the setpoint along the axis
 CLEARANCE = 0.005  # m: the start is this far above the object's highest face
@@ -47,6 +50,7 @@ class InsertResult:
     reason: str = ""
     sim_time: float = 0.0  # s: the whole request (approach, insertion, retract)
     descent_time: float = 0.0  # s: from the start of the push to success or its end
+    lateral: float = 0.0  # m: largest distance of the tool's axis from the goal's axis
     depths: list = field(default_factory=list)  # (t, depth) every 10 ms, for feedback
 
 
@@ -90,7 +94,9 @@ def insert(robot, req: InsertRequest, top_along_normal: float, feedback=None) ->
         gt.do_tare()
         saved = _lateral_gains(robot, K_LATERAL)
         robot.begin_compliant(a, K_AXIAL)
-        robot.contact_onset()  # no integrator, no velocity friction: the push is compliant
+        # the integrator holds (it would fight the compliance); the velocity friction term
+        # stays on: without it the lateral lag grows to ~1 mm in free descent
+        robot.ctrl.hold_integrator()
         _push(robot, gt, req, c0, R_goal, res, feedback)
         robot.ctrl.gains = saved
         saved = None
@@ -122,7 +128,9 @@ def _push(robot, gt, req: InsertRequest, c0, R_goal, res: InsertResult, feedback
         gt.cycle(integrate=False)
         k += 1
         end = robot.tip_pose()[0] + r * a
-        depth = float((end - req.entry) @ a)
+        off = end - req.entry
+        depth = float(off @ a)
+        res.lateral = max(res.lateral, float(np.linalg.norm(off - a * depth)))
         res.depth = max(res.depth, depth)
         recent[k % n_window] = float(np.linalg.norm(gt.wrench()[:3]))
         if k >= n_window:

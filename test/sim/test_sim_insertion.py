@@ -41,6 +41,7 @@ def test_pin_at_the_true_hole_goes_in_to_depth_under_the_force_limit(sim):
     assert res.depth >= req.depth - 1e-4
     assert res.peak_force < req.max_force
     assert res.descent_time <= req.time_limit
+    assert res.lateral < 0.5e-3  # compliant across the axis, yet the arm's friction held
     assert len(depths) > 10 and max(depths) == pytest.approx(res.depth, abs=2e-4)
 
 

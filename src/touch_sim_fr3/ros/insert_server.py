@@ -101,7 +101,8 @@ class InsertServer:
             )
             self.node.get_logger().info(
                 f"insert: {'inserted' if r.inserted else 'not inserted'}, depth "
-                f"{r.depth * 1e3:.2f} mm, peak force {r.peak_force:.1f} N, "
+                f"{r.depth * 1e3:.2f} mm, peak force {r.peak_force:.1f} N, lateral "
+                f"{r.lateral * 1e3:.2f} mm, "
                 f"{r.sim_time:.2f} s sim: {r.reason}"
             )
             if r.inserted:
