@@ -2,12 +2,10 @@
 
 ``InsertClient.insert(request)`` sends a checked ``core.insertion.InsertRequest`` (from
 ``core.insertion.insertion_for``: the reported hole, the map, the base height) and waits for
-the result. The client spins its own node on a background thread, as ``LocalizeClient``.
+the result. The client spins its own node, in the calling thread, while it waits.
 """
 
 from __future__ import annotations
-
-import threading
 
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
@@ -40,30 +38,20 @@ def insert_summary(result) -> dict:
 
 
 class InsertClient:
+    """Sends Insert goals and spins its own node only inside ``insert`` (the calling thread):
+    a goal sent while another thread spins can have its response handled before rclpy's
+    ActionClient has registered the request ("Ignoring unexpected goal response")."""
+
     def __init__(self, server: str = DEFAULT_SERVER, context=None):
         self.node = Node("touch_insert_client", context=context)
         self._action = ActionClient(self.node, Insert, server)
         self._executor = SingleThreadedExecutor(context=context)
         self._executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name="insert-client", daemon=True)
-        self._thread.start()
         self.feedback: list[float] = []
 
-    def _spin(self):
-        while not self._stop.is_set():
-            try:
-                self._executor.spin_once(timeout_sec=0.05)
-            except Exception:  # context shut down under us: stop spinning
-                if self._stop.is_set() or not self.node.context.ok():
-                    return
-                raise
-
-    @staticmethod
-    def _wait(future, timeout: float):
-        done = threading.Event()
-        future.add_done_callback(lambda _f: done.set())
-        return future.result() if done.wait(timeout) else None
+    def _wait(self, future, timeout: float):
+        self._executor.spin_until_future_complete(future, timeout_sec=timeout)
+        return future.result() if future.done() else None
 
     def insert(self, req: InsertRequest, frame_id: str = "fr3_link0", timeout: float = 120.0):
         """Insert.Result, or None when no server answered or the goal was rejected in time."""
@@ -83,7 +71,5 @@ class InsertClient:
         return None if answer is None else answer.result
 
     def destroy(self) -> None:
-        self._stop.set()
-        self._thread.join(timeout=2.0)
         self._executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()
