@@ -260,6 +260,7 @@ def test_cli_user_errors_exit_nonzero_without_traceback(tmp_path):
         ["--map", "audio_socket", "--guess", "1", "2"],  # argparse
         ["--map", "audio_socket", "--guess", "nan", "0", "0"],
         ["--map", "audio_socket", "--guess", "0", "0", "0", "--max-touches", "0"],
+        ["--map", "audio_socket", "--guess", "0", "0", "0", "--insert"],  # needs --base-height
     ]
     for argv in cases:
         p = subprocess.run(
