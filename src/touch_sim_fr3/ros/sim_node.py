@@ -312,12 +312,11 @@ class SimNode(Node):
                 except Exception as exc:  # noqa: BLE001 - keep serving
                     self.get_logger().error(f"idle step failed: {exc}")
                 continue
+            if isinstance(msg, InsertJob):
+                msg.run(self.sim)  # never raises: its result says what went wrong
+                continue
             try:
-                if isinstance(msg, InsertJob):
-                    msg.run(self.sim)
-                    self._publish_state(force=True)
-                else:
-                    self._serve(msg)
+                self._serve(msg)
             except Exception as exc:  # noqa: BLE001 - the node must keep serving
                 self.get_logger().error(f"target {msg.target_id}: internal error: {exc!r}")
                 self._publish_contact(
