@@ -53,9 +53,9 @@ def _stamp_ns(msg) -> int | None:
 
 
 @pytest.mark.slow
-def test_demo_runs_and_cleans_up(tmp_path):
+def test_demo_runs_and_cleans_up(tmp_path, ros_env):
     out = tmp_path / "demo"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 23 + 3) % 101))
+    env = ros_env  # a ROS domain this test holds alone (test/conftest.py)
     demo = ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "1", "--out", str(out)]
     p = subprocess.run(
         [*demo, "--no-plot", "--insert"],
