@@ -1,5 +1,9 @@
 """The executor's streamed robot: the guarded touch at the feedback rate, with its command
-checks, feedback watchdog and hold, against a SpringArm fed from another thread."""
+checks, feedback watchdog and hold, against a SpringArm fed from another thread.
+
+The robot's clock is the feeder's own time: it advances only when the feeder runs, so a
+feeder thread that the OS does not schedule for a while (a loaded machine) is a pause of the
+robot, not a feedback gap. Only a deliberate stop of the feedback can trip the watchdog."""
 
 import threading
 import time
@@ -14,11 +18,16 @@ from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
 from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
 
 PERIOD = 0.004  # s: 250 Hz feedback keeps the threads light on a shared machine
+SILENCE = 0.3  # s of feeder time it runs on without feedback after a stop, then stands still
 OFFSET = np.array([0.0, 0.0, 0.1])  # tip 10 cm along the controlled frame's z
 
 
 class Feeder:
-    """Plays the robot: steps the arm toward the last command and streams pose + wrench."""
+    """Plays the robot: steps the arm toward the last command and streams pose + wrench.
+
+    ``t`` is the robot's time (the StreamedRobot's clock). After ``feeding`` is cleared the
+    feeder keeps the clock going for ``SILENCE`` s without sending anything, then stops it;
+    ``stopped_at`` is the clock when the feedback stopped."""
 
     def __init__(self, robot_ref, arm: SpringArm):
         self.arm, self.robot_ref = arm, robot_ref
@@ -27,21 +36,30 @@ class Feeder:
         self.done = threading.Event()
         self.last_sent = None
         self.stopped_at = None
+        self.t = 0.0
         self.thread = threading.Thread(target=self._run, daemon=True)
+
+    def clock(self) -> float:
+        return self.t
 
     def send(self, p_frame, R):
         self.last_sent = (np.array(p_frame), np.array(R))
         self.arm.cmd = np.asarray(p_frame) + R @ OFFSET  # the arm model works on the tip
 
     def _run(self):
-        t = 0.0
         while not self.done.is_set():
+            robot = self.robot_ref[0]
             if self.feeding.is_set():
+                self.stopped_at = None
                 self.arm.step()
-                t += PERIOD
-                robot = self.robot_ref[0]
+                self.t += PERIOD
                 robot.on_wrench(self.arm.force())
-                robot.on_pose(self.arm.p - R_DOWN @ OFFSET, R_DOWN, t)
+                robot.on_pose(self.arm.p - R_DOWN @ OFFSET, R_DOWN, self.t)
+            else:
+                if self.stopped_at is None:
+                    self.stopped_at = self.t
+                if self.t < self.stopped_at + SILENCE:
+                    self.t += PERIOD
             time.sleep(PERIOD)
 
 
@@ -51,7 +69,9 @@ def rig():
     ref = [None]
     feeder = Feeder(ref, arm)
     limits = SafetyLimits(np.array([0.3, -0.2, -0.05]), np.array([0.7, 0.2, 0.2]))
-    robot = StreamedRobot(feeder.send, PERIOD, OFFSET, limits, "/pose", "/wrench")
+    robot = StreamedRobot(
+        feeder.send, PERIOD, OFFSET, limits, "/pose", "/wrench", clock=feeder.clock
+    )
     ref[0] = robot
     feeder.thread.start()
     k = arm.K
@@ -83,15 +103,21 @@ def test_watchdog_holds_and_faults_within_0_3_s_then_the_next_touch_works(rig):
         while arm.force()[2] == 0.0:  # wait for the contact (mid-touch)
             time.sleep(0.001)
         feeder.feeding.clear()
-        feeder.stopped_at = time.monotonic()
+
+    def touch():  # never triggers (a 40 N threshold): only the watchdog ends it
+        out["res"] = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 40.0)
 
     killer = threading.Thread(target=stop_feedback_mid_touch, daemon=True)
     killer.start()
-    out["res"] = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 40.0)  # never triggers
-    faulted_at = time.monotonic()
+    toucher = threading.Thread(target=touch, daemon=True)
+    toucher.start()
+    toucher.join(timeout=60.0)
+    # The clock stands still SILENCE (0.3 s) after the stop: a touch that ends at all was
+    # ended by a watchdog that fired within 0.3 s of robot time.
+    assert "res" in out, "no FAULT within 0.3 s of the feedback stopping"
     res = out["res"]
     assert res.status == FAULT and "watchdog" in res.reason and "/pose" in res.reason
-    assert faulted_at - feeder.stopped_at < 0.3
+    assert feeder.stopped_at is not None  # it faulted after the stop, not before
     # held: the last command is the last measured pose (where the arm is)
     assert np.allclose(feeder.last_sent[0] + R_DOWN @ OFFSET, arm.p, atol=1e-6)
     feeder.feeding.set()
