@@ -8,19 +8,20 @@
   examples; ``explore`` draws new ones and is chosen by ``--hypothesis-seed=N`` (reproducible
   for that N). ``--hypothesis-profile`` picks either explicitly.
 - Forces ROS discovery onto loopback for this process and every child it starts.
-- ``ros_domain_id`` fixture: a ROS_DOMAIN_ID no other test process on this machine holds.
+- ``ros_domain_id`` fixture: a ROS_DOMAIN_ID no other process on this machine holds (reserved
+  by touch_localizer/ros/domain_ids.py, which ``ros.sim_bench --workers`` uses too).
 - ``ros_env`` fixture: an environment dict for child processes (LOCALHOST, that domain).
 - ``rclpy_context`` fixture: a fresh rclpy Context on that domain, shut down afterwards.
 - ``spin_until`` fixture: ``spin_until(executor, predicate, timeout)`` spins with a deadline.
 """
 
-import fcntl
 import os
-import tempfile
 import time
 
 import pytest
 from hypothesis import settings
+
+from touch_localizer.ros.domain_ids import claim_domain_id
 
 # Reproducible: the same examples on every run and machine (a test's own max_examples stays).
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
@@ -30,10 +31,6 @@ settings.register_profile("explore", derandomize=False, database=None, print_blo
 # Discovery stays on this machine for the test process and everything it starts.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-
-# With LOCALHOST discovery on Linux, ROS_DOMAIN_ID must be in 0..101; 0 is the default
-# every stray process uses, so tests take 1..101.
-_DOMAIN_MIN, _DOMAIN_MAX = 1, 101
 
 
 def pytest_configure(config):
@@ -49,40 +46,10 @@ def pytest_configure(config):
         settings.load_profile("explore" if explore else "ci")
 
 
-def claim_ros_domain_id():
-    """Reserve a ROS_DOMAIN_ID no other process on this machine holds; return (id, release).
-
-    Several test runs (other worktrees, CI) share this machine: an flock on a per-id file in
-    the temp dir keeps them from sharing a domain, so their topics never mix. The lock is
-    released by ``release()`` or when the process ends.
-    """
-    lock_dir = os.path.join(tempfile.gettempdir(), "touch-ros-domain-locks")
-    os.makedirs(lock_dir, exist_ok=True)
-    span = _DOMAIN_MAX - _DOMAIN_MIN + 1
-    start = os.getpid() % span
-    for k in range(span):
-        domain = _DOMAIN_MIN + (start + k) % span
-        fd = os.open(os.path.join(lock_dir, f"{domain}.lock"), os.O_CREAT | os.O_RDWR, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            os.close(fd)
-            continue
-
-        def release(fd=fd):
-            fcntl.flock(fd, fcntl.LOCK_UN)
-            os.close(fd)
-
-        return domain, release
-    raise RuntimeError(
-        f"all ROS domain ids {_DOMAIN_MIN}..{_DOMAIN_MAX} are held by other test processes"
-    )
-
-
 @pytest.fixture
 def ros_domain_id():
     """A ROS_DOMAIN_ID for this test alone (held until the test ends)."""
-    domain, release = claim_ros_domain_id()
+    domain, release = claim_domain_id()
     yield domain
     release()
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
-from touch_localizer.ros.sim_bench import GUESS, judge_run
+from touch_localizer.ros.sim_worker import GUESS, judge_run
 
 
 def _result(xy, success=True):

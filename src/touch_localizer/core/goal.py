@@ -246,3 +246,33 @@ def hole_reached(reported_xy, true_xy, region_map: RegionMap) -> bool:
     hole centre (lateral, same frame)."""
     err = np.linalg.norm(np.asarray(reported_xy, float) - np.asarray(true_xy, float))
     return bool(err <= hole_radius(region_map))
+
+
+def judge_hole(reported_success: bool, hole_xy, true_hole_xy, region_map: RegionMap, message=""):
+    """One end-to-end run's verdict on the hole it reported (lateral, robot frame, m).
+
+    Success means the hole: the localizer's own success AND the reported hole within
+    :func:`hole_radius` of the true one. ``in_goal`` says whether the reported hole lies in the
+    felt map's goal component, judged by position, not by the height class read there: on a
+    map whose goal shares its height with another face (docs/ARCHITECTURE.md, "Shared goal
+    heights") that face reads the goal's label but is not the hole. The true hole is the goal
+    centroid, so the reported hole's map point is the centroid displaced by the error.
+    Returns success, reported_success, in_goal, error_mm and the message (which says how far
+    off a reported success was).
+    """
+    hole = np.asarray(hole_xy, dtype=float).reshape(2)
+    true_hole = np.asarray(true_hole_xy, dtype=float).reshape(2)
+    reached = hole_reached(hole, true_hole, region_map)
+    error_mm = float(np.linalg.norm(hole - true_hole) * 1e3)
+    map_xy = region_map.goal_centroid() + hole - true_hole
+    cell = region_map.cells_of_xy(map_xy[None, :])
+    in_goal = bool(region_map.felt().goal_at_cells(cell)[0])
+    if reported_success and not reached:
+        message += f" (but the reported hole is {error_mm:.1f} mm from the true one)"
+    return {
+        "success": bool(reported_success) and reached,
+        "reported_success": bool(reported_success),
+        "in_goal": in_goal,
+        "error_mm": error_mm,
+        "message": message,
+    }

@@ -22,7 +22,7 @@ from rclpy.executors import MultiThreadedExecutor
 from tqdm import tqdm
 
 from touch_localizer.core.frames import MapFrame
-from touch_localizer.core.goal import hole_reached
+from touch_localizer.core.goal import judge_hole
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.ros.client import LocalizeClient, make_goal
@@ -95,23 +95,11 @@ class E2E:
             self.client.cancel()
             raise RuntimeError("no result within the deadline")
         hole = np.array([result.hole_position.point.x, result.hole_position.point.y])
-        in_goal = bool(
-            self.felt.labels_at_xy((self.p0 + hole - GUESS[:2])[None, :])[0] == self.felt.goal_label
-        )
-        # success means the hole: reported success AND the hole within the goal's radius
-        reached = hole_reached(hole, self.true_hole(), self.map)
-        error_mm = float(np.linalg.norm(hole - self.true_hole()) * 1e3)
-        message = result.message
-        if result.success and not reached:
-            message += f" (but the reported hole is {error_mm:.1f} mm from the true one)"
+        verdict = judge_hole(result.success, hole, self.true_hole(), self.map, result.message)
         return {
-            "success": bool(result.success) and reached,
-            "reported_success": bool(result.success),
-            "in_goal": in_goal,
+            **verdict,
             "touches": int(result.touches),
             "error_code": int(result.error_code),
-            "message": message,
-            "error_mm": error_mm,
             "elapsed_s": float(result.elapsed),
         }
 

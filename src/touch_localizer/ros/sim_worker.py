@@ -1,0 +1,210 @@
+"""One worker of `ros.sim_bench`: a localizer node and its client in this process, a sim_node
+per run, on the ROS domain the driver gave it (ros/worker_pool.py; the protocol is JSON
+lines on stdin/stdout: ``python -m touch_localizer.ros.sim_worker``).
+
+For run k of seed S the first touch lands on the map point
+``trials.draw_first_touch(map, default_rng([S, k]))`` -- exactly `touch-bench`'s trial k --
+and the sim is started with that point (``-p p0:=[x, y]``), so the touch counts compare trial
+by trial with the oracle benchmark; the method's own randomness is seeded by ``[S, k, 2]``.
+Nothing depends on which worker runs a task, so any number of workers gives the same runs.
+The sim is restarted for each run (its object placement is fixed at start).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+
+from touch_localizer.core.goal import judge_hole
+from touch_localizer.core.region_map import config_dir, load_map
+from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.localizer_node import create_localizer_node
+
+BASE = 0.05
+GUESS = (0.5, 0.0, 0.07)
+#: s allowed for a sim to print "sim ready" (MuJoCo model build; slow on a loaded machine).
+SIM_START_TIMEOUT_S = 180.0
+#: s between checks that the sim still runs while a goal is in flight.
+SIM_POLL_S = 0.5
+
+
+def true_hole(region_map, p0) -> np.ndarray:
+    """Robot-frame lateral position of the sim's hole: the object is placed so that the guess
+    lands on map point p0 (docs/ARCHITECTURE.md "Trials")."""
+    return np.array(GUESS[:2]) + region_map.goal_centroid() - np.asarray(p0, float)
+
+
+def judge_run(result, region_map, p0, k: int, wall: float) -> dict:
+    """One run's figures; success means the hole (core.goal.judge_hole)."""
+    hole = np.array([result.hole_position.point.x, result.hole_position.point.y])
+    verdict = judge_hole(
+        result.success, hole, true_hole(region_map, p0), region_map, result.message
+    )
+    return {
+        "k": k,
+        "p0": np.asarray(p0, float).tolist(),
+        "success": verdict["success"],
+        "reported_success": verdict["reported_success"],
+        "in_goal": verdict["in_goal"],
+        "touches": int(result.touches),
+        "error_mm": verdict["error_mm"],
+        "wall_s": wall,
+        "message": verdict["message"],
+    }
+
+
+def failed_run(task: dict, reason: str) -> dict:
+    """A run that produced no localization result (the sim or a worker failed)."""
+    return {"k": int(task["k"]), "success": False, "touches": 0, "message": reason}
+
+
+def sim_argv(map_name: str, p0) -> list[str]:
+    """sim_node's command line for a run whose first touch lands on map point p0."""
+    return [
+        str(Path(sys.executable).parent / "sim_node"),
+        "--ros-args",
+        "--params-file",
+        str(config_dir() / "sim.yaml"),
+        "-p",
+        f"map_name:={map_name}",
+        "-p",
+        f"guess:=[{GUESS[0]}, {GUESS[1]}, {GUESS[2]}]",
+        "-p",
+        f"base_height:={BASE}",
+        "-p",
+        f"p0:=[{float(p0[0])!r}, {float(p0[1])!r}]",
+    ]
+
+
+def _wait_line(path: Path, text: str, proc, timeout: float) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            return False
+        if path.exists() and text in path.read_text(errors="replace"):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _stop_sim(sim: subprocess.Popen) -> None:
+    sim.send_signal(signal.SIGINT)
+    try:
+        sim.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        sim.kill()
+        sim.wait()
+
+
+class SimRunner:
+    """The localizer node, its executor and a client on this process's ROS domain."""
+
+    def __init__(self, domain_id: int):
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = create_localizer_node(context=self.context)
+        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.thread.start()
+        self.client = LocalizeClient(context=self.context)
+        self._maps: dict = {}
+
+    def run(self, task: dict) -> dict:
+        """One run: ``task`` has map, method, seed, k, max_touches, touch_timeout, logs.
+
+        The result carries ``latencies_ms``: the node's Contact -> next ProbeTarget latencies
+        during this run (the driver pools them per method)."""
+        name, method, seed, k = task["map"], task["method"], int(task["seed"]), int(task["k"])
+        if name not in self._maps:
+            self._maps[name] = load_map(name)
+        region_map = self._maps[name]
+        p0 = draw_first_touch(region_map, np.random.default_rng([seed, k]))
+        log = Path(task["logs"]) / f"sim_{method}_{k}.log"
+        self.node.link.latencies.clear()
+        with open(log, "w") as out:
+            sim = subprocess.Popen(sim_argv(name, p0), stdout=out, stderr=subprocess.STDOUT)
+        try:
+            if not _wait_line(log, "sim ready", sim, SIM_START_TIMEOUT_S):
+                return failed_run(task, f"sim did not start (exit code {sim.poll()}; see {log})")
+            return self._localize(task, region_map, p0, sim)
+        finally:
+            _stop_sim(sim)
+
+    def _localize(self, task, region_map, p0, sim) -> dict:
+        if not self.client.wait_for_server(timeout=10.0):
+            return failed_run(task, "no localizer action server")
+        seed, k = int(task["seed"]), int(task["k"])
+        # the method's own randomness seeded as touch-bench's trial k, so each run is the
+        # oracle trial k played by the sim
+        mseed = int(np.random.default_rng([seed, k, 2]).integers(2**31))
+        goal = make_goal(
+            task["map"],
+            task["method"],
+            GUESS,
+            base_height=BASE,
+            max_touches=int(task["max_touches"]),
+            touch_timeout=float(task["touch_timeout"]),
+            method_params={"seed": mseed},
+        )
+        t0 = time.monotonic()
+        if not self.client.send_goal(goal):
+            return failed_run(task, "goal rejected")
+        deadline = t0 + int(task["max_touches"]) * float(task["touch_timeout"])
+        result = None
+        while result is None and time.monotonic() < deadline:
+            result = self.client.wait(timeout=SIM_POLL_S)
+            if result is None and sim.poll() is not None:
+                self._cancel()
+                return failed_run(task, f"sim exited with code {sim.returncode} mid-run")
+        if result is None:
+            self._cancel()
+            return failed_run(task, "no localization result before the deadline")
+        out = judge_run(result, region_map, p0, k, time.monotonic() - t0)
+        out["latencies_ms"] = [v * 1e3 for v in self.node.link.latencies]
+        return out
+
+    def _cancel(self) -> None:
+        # the node serves one goal at a time: let the cancelled one end before the next run
+        self.client.cancel()
+        self.client.wait(timeout=10.0)
+
+    def close(self) -> None:
+        self.client.destroy()
+        self.executor.shutdown(timeout_sec=2.0)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def main() -> int:
+    # stdout carries the protocol alone: keep it, and send stray prints to stderr (the log)
+    protocol = os.fdopen(os.dup(sys.stdout.fileno()), "w", buffering=1)
+    os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
+    runner = SimRunner(int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        for line in sys.stdin:
+            request = json.loads(line)
+            try:
+                result = runner.run(request["task"])
+            except Exception as e:  # noqa: BLE001 - one broken run must not take the others
+                result = failed_run(request["task"], f"{type(e).__name__}: {e}")
+            protocol.write(json.dumps({"index": request["index"], "result": result}) + "\n")
+    finally:
+        runner.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
