@@ -1,0 +1,45 @@
+"""`python -m touch_localizer.ros.sim_bench --workers 2` gives the same runs as `--workers 1`:
+every run is seeded by [seed, k] whichever worker plays it, and runs are listed by k.
+(sim_node, localizer nodes in worker processes: the cheapest map and method, 3 runs.)"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+RUNS = ["--map", "audio_socket", "--method", "alg1", "--trials", "3", "--seed", "0"]
+
+
+def _sim_bench(tmp_path, workers: int) -> dict:
+    out = tmp_path / f"workers{workers}.json"
+    proc = subprocess.run(
+        [sys.executable, "-m", "touch_localizer.ros.sim_bench", *RUNS]
+        + ["--workers", str(workers), "--logs", str(tmp_path / f"logs{workers}")]
+        + ["--json", str(out), "--touch-timeout", "30"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(out.read_text())
+
+
+@pytest.mark.slow
+def test_two_workers_give_the_same_runs_as_one(tmp_path):
+    one, two = _sim_bench(tmp_path, 1), _sim_bench(tmp_path, 2)
+    assert one["workers"] == 1 and two["workers"] == 2
+    runs1, runs2 = one["methods"]["alg1"]["runs"], two["methods"]["alg1"]["runs"]
+    assert [r["k"] for r in runs1] == [r["k"] for r in runs2] == [0, 1, 2]
+    assert all(r["success"] for r in runs1), [r["message"] for r in runs1]
+    for a, b in zip(runs1, runs2, strict=True):
+        assert (a["touches"], a["success"], a["in_goal"]) == (
+            b["touches"],
+            b["success"],
+            b["in_goal"],
+        )
+        assert a["p0"] == b["p0"]
+        assert b["error_mm"] == pytest.approx(a["error_mm"], abs=1e-3)  # a micron
+    # both workers played runs: their logs are there, each with a localizer that served goals
+    logs = tmp_path / "logs2"
+    assert all("accepted" in (logs / f"worker_{s}.log").read_text() for s in (0, 1))
