@@ -142,3 +142,14 @@ def test_sim_bench_refuses_bad_worker_counts(capsys):
         assert e.value.code == 2
         assert text in capsys.readouterr().err
     assert parse_args(["--workers", "2"]).workers == 2
+
+
+def test_a_sim_worker_sees_nodes_of_a_process_sharing_its_domain():
+    from touch_localizer.ros.sim_worker import foreign_nodes
+
+    own = ["localizer_node", "touch_localize_client", "sim_node"]
+    assert foreign_nodes(own) == [] and foreign_nodes(own[:2]) == []
+    assert foreign_nodes(own + ["localizer_node", "sim_node", "sim_node"]) == [
+        "localizer_node x1",
+        "sim_node x2",
+    ]

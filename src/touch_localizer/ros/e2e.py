@@ -26,6 +26,7 @@ from touch_localizer.core.goal import judge_hole
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.domain_ids import NoFreeDomainId, claim_domain_id
 from touch_localizer.ros.fake_robot import create_fake_robot_node
 from touch_localizer.ros.localizer_node import create_localizer_node
 
@@ -127,12 +128,31 @@ def main(argv=None) -> int:
     )
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--domain-id", type=int, default=1 + os.getpid() % 101)
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID (default: one reserved for this run, ros/domain_ids.py)",
+    )
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     args = p.parse_args(argv)
     if args.trials < 1:
         p.error("--trials must be >= 1")
     methods = args.method or ["alg1", "probabilistic"]
+    release = None
+    if args.domain_id is None:
+        try:
+            args.domain_id, release = claim_domain_id()
+        except NoFreeDomainId as e:
+            p.error(str(e))
+    try:
+        return _bench(args, methods)
+    finally:
+        if release is not None:
+            release()
+
+
+def _bench(args, methods) -> int:
     e2e = E2E(args.domain_id, args.map)
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
     try:

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,8 @@ GUESS = (0.5, 0.0, 0.07)
 SIM_START_TIMEOUT_S = 180.0
 #: s between checks that the sim still runs while a goal is in flight.
 SIM_POLL_S = 0.5
+#: The nodes of one run on a worker's domain: this worker's localizer and client, its sim.
+OWN_NODES = Counter(localizer_node=1, touch_localize_client=1, sim_node=1)
 
 
 def true_hole(region_map, p0) -> np.ndarray:
@@ -68,6 +71,13 @@ def judge_run(result, region_map, p0, k: int, wall: float) -> dict:
 def failed_run(task: dict, reason: str) -> dict:
     """A run that produced no localization result (the sim or a worker failed)."""
     return {"k": int(task["k"]), "success": False, "touches": 0, "message": reason}
+
+
+def foreign_nodes(names) -> list[str]:
+    """The node names in a domain's graph beyond :data:`OWN_NODES`, as "name xN" (best
+    effort: the discovery of a process that joined moments ago may lag)."""
+    extra = Counter(names) - OWN_NODES
+    return sorted(f"{name} x{n}" for name, n in extra.items())
 
 
 def sim_argv(map_name: str, p0) -> list[str]:
@@ -138,10 +148,21 @@ class SimRunner:
             sim = subprocess.Popen(sim_argv(name, p0), stdout=out, stderr=subprocess.STDOUT)
         try:
             if not _wait_line(log, "sim ready", sim, SIM_START_TIMEOUT_S):
-                return failed_run(task, f"sim did not start (exit code {sim.poll()}; see {log})")
-            return self._localize(task, region_map, p0, sim)
+                out = failed_run(task, f"sim did not start (exit code {sim.poll()}; see {log})")
+            else:
+                out = self._localize(task, region_map, p0, sim)
+            foreign = foreign_nodes(n for n, _ns in self.node.get_node_names_and_namespaces())
         finally:
             _stop_sim(sim)
+        if foreign:
+            # a process that did not reserve this domain (ros/domain_ids.py) answered or
+            # asked too: the run's figures cannot be trusted
+            out = failed_run(
+                task,
+                f"ROS domain {self.context.get_domain_id()} is shared with another process "
+                f"(nodes {', '.join(foreign)}): {out['message']}",
+            )
+        return out
 
     def _localize(self, task, region_map, p0, sim) -> dict:
         if not self.client.wait_for_server(timeout=10.0):
