@@ -144,8 +144,8 @@ class SimRunner:
         p0 = draw_first_touch(region_map, np.random.default_rng([seed, k]))
         log = Path(task["logs"]) / f"sim_{method}_{k}.log"
         self.node.link.latencies.clear()
-        with open(log, "w") as out:
-            sim = subprocess.Popen(sim_argv(name, p0), stdout=out, stderr=subprocess.STDOUT)
+        with open(log, "w") as sim_log:
+            sim = subprocess.Popen(sim_argv(name, p0), stdout=sim_log, stderr=subprocess.STDOUT)
         try:
             if not _wait_line(log, "sim ready", sim, SIM_START_TIMEOUT_S):
                 out = failed_run(task, f"sim did not start (exit code {sim.poll()}; see {log})")
