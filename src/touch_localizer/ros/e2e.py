@@ -22,10 +22,11 @@ from rclpy.executors import MultiThreadedExecutor
 from tqdm import tqdm
 
 from touch_localizer.core.frames import MapFrame
-from touch_localizer.core.goal import hole_reached
+from touch_localizer.core.goal import judge_hole
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.domain_ids import NoFreeDomainId, claim_domain_id
 from touch_localizer.ros.fake_robot import create_fake_robot_node
 from touch_localizer.ros.localizer_node import create_localizer_node
 
@@ -95,23 +96,11 @@ class E2E:
             self.client.cancel()
             raise RuntimeError("no result within the deadline")
         hole = np.array([result.hole_position.point.x, result.hole_position.point.y])
-        in_goal = bool(
-            self.felt.labels_at_xy((self.p0 + hole - GUESS[:2])[None, :])[0] == self.felt.goal_label
-        )
-        # success means the hole: reported success AND the hole within the goal's radius
-        reached = hole_reached(hole, self.true_hole(), self.map)
-        error_mm = float(np.linalg.norm(hole - self.true_hole()) * 1e3)
-        message = result.message
-        if result.success and not reached:
-            message += f" (but the reported hole is {error_mm:.1f} mm from the true one)"
+        verdict = judge_hole(result.success, hole, self.true_hole(), self.map, result.message)
         return {
-            "success": bool(result.success) and reached,
-            "reported_success": bool(result.success),
-            "in_goal": in_goal,
+            **verdict,
             "touches": int(result.touches),
             "error_code": int(result.error_code),
-            "message": message,
-            "error_mm": error_mm,
             "elapsed_s": float(result.elapsed),
         }
 
@@ -139,12 +128,31 @@ def main(argv=None) -> int:
     )
     p.add_argument("--trials", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--domain-id", type=int, default=1 + os.getpid() % 101)
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID (default: one reserved for this run, ros/domain_ids.py)",
+    )
     p.add_argument("--json", default=None, help="write the figures to this JSON file")
     args = p.parse_args(argv)
     if args.trials < 1:
         p.error("--trials must be >= 1")
     methods = args.method or ["alg1", "probabilistic"]
+    release = None
+    if args.domain_id is None:
+        try:
+            args.domain_id, release = claim_domain_id()
+        except NoFreeDomainId as e:
+            p.error(str(e))
+    try:
+        return _bench(args, methods)
+    finally:
+        if release is not None:
+            release()
+
+
+def _bench(args, methods) -> int:
     e2e = E2E(args.domain_id, args.map)
     out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
     try:
