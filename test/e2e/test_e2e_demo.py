@@ -156,9 +156,9 @@ def p_method_names(tmp_path) -> str:
     return p.stderr
 
 
-def test_sigterm_cancels_the_goal_stops_everything_and_reports(tmp_path):
+def test_sigterm_cancels_the_goal_stops_everything_and_reports(tmp_path, ros_domain_id):
     out = tmp_path / "demo"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 29 + 11) % 101))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id))
     demo = subprocess.Popen(
         ["bash", str(REPO / "scripts" / "demo.sh"), "--seed", "2", "--out", str(out), "--no-plot"],
         cwd=tmp_path,

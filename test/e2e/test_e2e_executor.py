@@ -159,9 +159,9 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
 
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["franka_ros2", "cartesian_controllers"])
-def test_demo_through_the_executor_finds_the_hole(tmp_path, robot):
+def test_demo_through_the_executor_finds_the_hole(tmp_path, robot, ros_domain_id):
     out = tmp_path / "demo"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(1 + (os.getpid() * 29 + 7) % 101))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain_id))
     p = subprocess.run(
         [
             "bash",

@@ -21,8 +21,11 @@ from pathlib import Path
 import pytest
 
 from touch_localizer.replay.recording import read_recording
+from touch_localizer.ros.domain_ids import claim_domain_id
 
-DOMAIN = 1 + (os.getpid() * 19 + 43) % 101
+# reserved for this test process (ros/domain_ids.py), so a concurrent test run or
+# sim_bench worker on this machine never shares it
+DOMAIN, _release_domain = claim_domain_id()
 BIN = Path(sys.executable).parent
 REPO = Path(__file__).resolve().parents[2]
 GUESS = ["0.45", "0.0", "0.15"]

@@ -11,9 +11,13 @@ from pathlib import Path
 
 import pytest
 
+from touch_localizer.ros.domain_ids import claim_domain_id
+
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
-DOMAIN = 1 + (os.getpid() * 37 + 17) % 101
+# reserved for this test process (ros/domain_ids.py), so a concurrent test run or
+# sim_bench worker on this machine never shares it
+DOMAIN, _release_domain = claim_domain_id()
 GUESS = ["0.5", "0.0", "0.07"]
 BASE = "0.05"
 

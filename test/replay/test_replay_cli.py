@@ -28,11 +28,14 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
 from touch_localizer.replay.recording import read_recording
+from touch_localizer.ros.domain_ids import claim_domain_id
 from touch_localizer.ros.e2e import E2E, GUESS
 from touch_localizer.ros.msgdefs import TOPIC_TYPES
 from touch_localizer.ros.recorder import McapSink, make_recorder_node
 
-DOMAIN = 1 + (os.getpid() * 31 + 7) % 101
+# reserved for this test process (ros/domain_ids.py), so a concurrent test run or
+# sim_bench worker on this machine never shares it
+DOMAIN, _release_domain = claim_domain_id()
 BIN = Path(sys.executable).parent
 P0 = np.array([0.011, -0.006])
 

@@ -9,7 +9,6 @@ real methods and maps run in test_e2e_*.py.
 from __future__ import annotations
 
 import math
-import os
 import threading
 import time
 
@@ -27,11 +26,14 @@ import touch_msgs.action
 from touch_localizer.core.region_map import RegionMap, save_map
 from touch_localizer.methods.base import Method, TouchRequest
 from touch_localizer.ros.client import LocalizeClient, make_goal
+from touch_localizer.ros.domain_ids import claim_domain_id
 from touch_localizer.ros.fake_robot import create_fake_robot_node
 from touch_localizer.ros.localizer_node import create_localizer_node
 from touch_msgs.msg import SearchState
 
-DOMAIN = 1 + (os.getpid() * 7 + 11) % 101
+# reserved for this test process (ros/domain_ids.py), so a concurrent test run or
+# sim_bench worker on this machine never shares it
+DOMAIN, _release_domain = claim_domain_id()
 STEP = 0.001
 HOLE_X = 0.0025  # m from the guess along robot x
 PANEL, HOLE = 0.0, -0.004

@@ -26,9 +26,12 @@ from sensor_msgs.msg import JointState
 
 from touch_localizer.replay.bag_metadata import as_metadata_yaml
 from touch_localizer.replay.recording import RecordingError, read_recording
+from touch_localizer.ros.domain_ids import claim_domain_id
 from touch_msgs.msg import Contact
 
-DOMAIN = 1 + (os.getpid() * 17 + 29) % 101
+# reserved for this test process (ros/domain_ids.py), so a concurrent test run or
+# sim_bench worker on this machine never shares it
+DOMAIN, _release_domain = claim_domain_id()
 BIN = Path(sys.executable).parent
 
 
