@@ -5,7 +5,6 @@ and their console scripts (see docs/ARCHITECTURE.md). Installed editable into
 .venv by scripts/setup.sh; built by colcon on a real ROS 2 Jazzy install, where
 setup.cfg sends the scripts to lib/touch_localization for ``ros2 run``.
 """
-from glob import glob
 import os
 
 from setuptools import find_packages, setup
@@ -14,10 +13,18 @@ PACKAGE = 'touch_localization'
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def files_in(folder):
-    """Plain files directly inside ``folder`` (relative to this file), sorted."""
-    paths = glob(os.path.join(HERE, folder, '*'))
-    return sorted(os.path.relpath(p, HERE) for p in paths if os.path.isfile(p))
+def share_tree(folder):
+    """data_files entries installing ``folder`` (relative to this file) and every folder below
+    it into share/<package>/<same path>: colcon and pip both lay data out that way, and
+    core.region_map.config_dir()/maps_dir() look there (config/robots/ holds the presets)."""
+    entries = []
+    for root, dirs, files in os.walk(os.path.join(HERE, folder)):
+        dirs[:] = sorted(d for d in dirs if not d.startswith(('.', '__')))
+        rel = os.path.relpath(root, HERE)
+        paths = sorted(os.path.join(rel, f) for f in files if not f.startswith('.'))
+        if paths:
+            entries.append(('share/' + PACKAGE + '/' + rel.replace(os.sep, '/'), paths))
+    return entries
 
 
 setup(
@@ -33,9 +40,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        ('share/' + PACKAGE + '/config', files_in('config')),
-        ('share/' + PACKAGE + '/config/foxglove', files_in('config/foxglove')),
-        ('share/' + PACKAGE + '/maps', files_in('maps')),
+        *share_tree('config'),
+        *share_tree('maps'),
     ],
     install_requires=['setuptools'],
     # colcon runs pytest only when the test deps are declared this way
@@ -51,6 +57,7 @@ setup(
             'localizer_node = touch_localizer.ros.localizer_node:main',
             'sim_node = touch_sim_fr3.ros.sim_node:main',
             'touch_executor = touch_localizer.ros.touch_executor:main',
+            'fake_robot = touch_localizer.ros.fake_robot:main',
             'touch-map = touch_localizer.cli.map:main',
             'touch-bench = touch_localizer.cli.bench:main',
             'touch-sim-bench = touch_sim_fr3.bench_cli:main',

@@ -17,10 +17,7 @@ if [[ $# -lt 1 || "$1" == -* ]]; then
 fi
 PARAMS="$1"
 shift
-if [[ ! -f "$PARAMS" ]]; then
-  PARAMS="$REPO/config/robots/$PARAMS.yaml"
-fi
-if [[ ! -f "$PARAMS" ]]; then
+if [[ ! -f "$PARAMS" && ! -f "$REPO/config/robots/$PARAMS.yaml" ]]; then
   echo "run_executor.sh: error: no preset or params file '$PARAMS'" >&2
   exit 2
 fi
@@ -31,4 +28,7 @@ fi
 # shellcheck source=/dev/null
 source "$REPO/scripts/env.sh"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-exec touch_executor --ros-args --params-file "$PARAMS" "$@"
+if [[ -f "$PARAMS" ]]; then
+  exec touch_executor --ros-args --params-file "$PARAMS" "$@"
+fi
+exec touch_executor --ros-args -p preset:="$PARAMS" "$@"  # found by name, as installed

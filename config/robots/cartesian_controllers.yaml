@@ -27,7 +27,11 @@ touch_executor:
     tool_orientation: [1.0, 0.0, 0.0, 0.0]
     feedback_rate: 500.0  # Hz: the controller_manager's update_rate
     command_rate: 500.0  # Hz: control cycles, one command each (<= feedback_rate)
-    approach_stiffness: 2000.0  # the controller's stiffness.trans_z
+    # The controller's gains as set on the robot (the sim's low-level mode plays them), in its
+    # compliance_ref_link (z along the probe); its damping comes from the solver's mass.
+    approach_stiffness: 2000.0  # N/m: stiffness.trans_z
+    lateral_stiffness: 2000.0  # N/m: stiffness.trans_x and trans_y
+    rotational_stiffness: 100.0  # Nm/rad: stiffness.rot_x, rot_y, rot_z
     workspace_min: [0.3, -0.3, 0.0]
     workspace_max: [0.7, 0.3, 0.4]
     max_command_speed: 0.3

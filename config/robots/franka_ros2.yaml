@@ -29,9 +29,13 @@ touch_executor:
     tool_orientation: [1.0, 0.0, 0.0, 0.0]  # x y z w: EE z pointing down
     feedback_rate: 1000.0  # Hz: the broadcaster's rate (the robot state at 1 kHz)
     command_rate: 500.0  # Hz: control cycles, one command each (<= feedback_rate)
-    # must equal the controller's translational_stiffness (raise it from 150 N/m: a soft
-    # spring leaves mm of static error against the joints' friction)
+    # The controller's gains as set on the robot (the sim's low-level mode plays them). Must
+    # equal its translational_stiffness (raise it from 150 N/m: a soft spring leaves mm of
+    # static error against the joints' friction); the example controller is isotropic and
+    # derives its damping from the stiffness (2 sqrt(K)): no damping parameter.
     approach_stiffness: 2000.0
+    lateral_stiffness: 2000.0  # N/m: translational_stiffness again (one value for x, y, z)
+    rotational_stiffness: 100.0  # Nm/rad: its rotational_stiffness (raise it from 10)
     workspace_min: [0.3, -0.3, 0.0]
     workspace_max: [0.7, 0.3, 0.4]
     max_command_speed: 0.3

@@ -118,17 +118,45 @@ def load_params_file(path) -> dict:
     return flat
 
 
-def robot_preset(name: str) -> dict:
-    """The touch_executor parameters of config/robots/<name>.yaml (topics, QoS, frames)."""
-    p = Path(config_dir()) / "robots" / f"{name}.yaml"
-    if not p.is_file():
-        known = sorted(q.stem for q in (Path(config_dir()) / "robots").glob("*.yaml"))
-        raise ValueError(f"unknown interface {name!r}: use touch or one of {known}")
-    doc = yaml.safe_load(p.read_text())
-    try:
-        return dict(doc["touch_executor"]["ros__parameters"])
-    except (KeyError, TypeError):
-        raise ValueError(f"{p}: expected 'touch_executor: {{ros__parameters: {{...}}}}'") from None
+# What the sim's 1 ms impedance loop plays stably (its own gains: 20000 N/m across the
+# approach, 300 Nm/rad, src/touch_sim_fr3/controller.py): a preset beyond that is refused.
+PRESET_GAIN_LIMITS = {  # preset key: (unit, upper limit)
+    "approach_stiffness": ("N/m", 20000.0),
+    "lateral_stiffness": ("N/m", 20000.0),
+    "rotational_stiffness": ("Nm/rad", 1000.0),
+}
+
+
+def _preset_gain(preset: dict, key: str, fallback: str | None = None) -> float:
+    unit, limit = PRESET_GAIN_LIMITS[key]
+    if key not in preset and fallback is not None:
+        return _preset_gain(preset, fallback)
+    if key not in preset:
+        raise ValueError(f"robot preset: {key} ({unit}) missing: the sim plays its controller")
+    v = preset[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= limit:
+        raise ValueError(
+            f"robot preset: {key} must be a number in (0, {limit:g}] {unit}, got {v!r}"
+        )
+    return float(v)
+
+
+def controller_gains(preset: dict, base: ImpedanceGains) -> ImpedanceGains:
+    """The sim's impedance gains for a robot preset's controller (the low-level mode).
+
+    The preset's stiffness replaces the sim's own: ``approach_stiffness`` along the approach
+    (franka's isotropic translational_stiffness, or cartesian_controllers' stiffness.trans_z),
+    ``lateral_stiffness`` across it (default: the same), ``rotational_stiffness``. Neither
+    controller takes a damping parameter (franka's example derives it from the stiffness,
+    FZI's from its solver's mass), so the sim keeps its critically damped design
+    (2 zeta sqrt(K Lambda), ``base.damping_ratio``); the integrator stays off (integrate=False).
+    """
+    k_a = _preset_gain(preset, "approach_stiffness")
+    k_l = _preset_gain(preset, "lateral_stiffness", fallback="approach_stiffness")
+    k_r = _preset_gain(preset, "rotational_stiffness")
+    return dataclasses.replace(
+        base, k_lateral=k_l, k_normal_stiff=k_a, k_normal_touch=k_a, k_rot=k_r
+    )
 
 
 def default_config_path() -> Path | None:

@@ -86,9 +86,7 @@ def robot(procs, seed, touch_time=0.0):
     return procs.start(
         "robot",
         [
-            sys.executable,
-            "-m",
-            "touch_localizer.ros.fake_robot",
+            tool("fake_robot"),  # the console script, as a user runs it
             "--guess",
             *GUESS,
             "--base-height",

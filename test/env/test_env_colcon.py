@@ -8,6 +8,7 @@ import select
 import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -59,6 +60,8 @@ def test_colcon_build_of_the_workspace(tmp_path, ros_env):
     for exe in (
         "localizer_node",
         "sim_node",
+        "touch_executor",
+        "fake_robot",
         "touch-map",
         "touch-bench",
         "touch-sim-bench",
@@ -71,15 +74,14 @@ def test_colcon_build_of_the_workspace(tmp_path, ros_env):
     share = install / "touch_localization" / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "touch_localization").is_file()
     assert (share / "touch_localization" / "package.xml").is_file()
+    # config/ and maps/ with every folder below them (config/robots/: the presets)
     for folder in ("config", "maps"):
-        src = os.path.join(REPO, folder)
-        if os.path.isdir(src):
-            files = sorted(n for n in os.listdir(src) if os.path.isfile(os.path.join(src, n)))
-            dst = share / "touch_localization" / folder
-            installed = sorted(
-                n for n in os.listdir(dst) if (dst / n).is_file()
-            )  # subfolders aside
-            assert installed == files
+        src = Path(REPO) / folder
+        files = sorted(str(p.relative_to(src)) for p in src.rglob("*") if p.is_file())
+        dst = share / "touch_localization" / folder
+        installed = sorted(str(p.relative_to(dst)) for p in dst.rglob("*") if p.is_file())
+        assert installed == files
+    assert (share / "touch_localization" / "config" / "robots" / "franka_ros2.yaml").is_file()
 
     # With the workspace sourced, touch_msgs comes from the colcon install, and the node runs.
     env = sourced_env(install / "setup.bash", ros_env)
@@ -109,3 +111,24 @@ def test_colcon_build_of_the_workspace(tmp_path, ros_env):
         node.send_signal(signal.SIGINT)
         rest, _ = node.communicate(timeout=20)
     assert node.returncode == 0, rest
+
+    # the executor finds its preset by name in the install's share/ (no source tree involved)
+    env.pop("TOUCH_CONFIG_DIR", None)
+    exe = subprocess.Popen(
+        [str(lib / "touch_executor"), "--ros-args", "-p", "preset:=franka_ros2"],
+        cwd=ws,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        readable, _, _ = select.select([exe.stdout], [], [], 60.0)
+        assert readable, "touch_executor printed nothing within 60 s"
+        first = exe.stdout.readline()
+        want = share / "touch_localization" / "config" / "robots" / "franka_ros2.yaml"
+        assert "touch_executor ready" in first and f"preset {want}" in first, first
+    finally:
+        exe.send_signal(signal.SIGINT)
+        rest, _ = exe.communicate(timeout=20)
+    assert exe.returncode == 0, rest

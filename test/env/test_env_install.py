@@ -24,10 +24,12 @@ def documented_console_scripts():
     return dict(rows)
 
 
-def test_architecture_lists_ten_console_scripts():
+def test_architecture_lists_eleven_console_scripts():
     scripts = documented_console_scripts()
-    assert len(scripts) == 10, scripts
-    assert {"localizer_node", "sim_node", "touch_executor", "touch-table1"} <= set(scripts)
+    assert len(scripts) == 11, scripts
+    assert {"localizer_node", "sim_node", "touch_executor", "fake_robot", "touch-table1"} <= set(
+        scripts
+    )
 
 
 def test_console_scripts_match_the_architecture_and_are_on_the_venv_path():
@@ -74,6 +76,35 @@ def test_executables_are_laid_out_where_ros2_run_looks():
         timeout=60,
     )
     assert p.returncode == 0 and "usage: touch-localize" in p.stdout, p.stderr
+
+
+def test_setup_installs_every_config_and_map_file_under_share(monkeypatch):
+    """setup.py's data_files (what colcon and a non-editable pip install lay out): every file
+    below config/ and maps/ at share/touch_localization/<the same path>, config/robots/ too,
+    where core.region_map.config_dir() / maps_dir() and the preset lookup find them."""
+    import runpy
+
+    import setuptools
+
+    # setup.py's arguments, without building anything (it names its files relative to its own
+    # folder, whatever the working directory)
+    args = {}
+    monkeypatch.setattr(setuptools, "setup", lambda **kw: args.update(kw))
+    runpy.run_path(os.path.join(REPO, "setup.py"))
+    installed = {
+        os.path.join(dest, os.path.basename(f)): f
+        for dest, files in args["data_files"]
+        for f in files
+    }
+    for folder in ("config", "maps"):
+        for root, _dirs, files in os.walk(os.path.join(REPO, folder)):
+            for name in files:
+                rel = os.path.relpath(os.path.join(root, name), REPO)
+                dest = os.path.join("share", "touch_localization", rel)
+                assert installed.get(dest) == rel, f"{rel} is not installed to {dest}"
+    for preset in ("franka_ros2", "cartesian_controllers"):
+        assert f"share/touch_localization/config/robots/{preset}.yaml" in installed
+    assert installed["share/ament_index/resource_index/packages/touch_localization"]
 
 
 def test_root_package_is_editable_from_this_checkout():

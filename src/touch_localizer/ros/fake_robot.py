@@ -167,7 +167,7 @@ def surface_of_map(
 def main(argv=None) -> int:
     """A fake robot process for one hidden object pose (identity orientation)."""
     p = argparse.ArgumentParser(
-        prog="python -m touch_localizer.ros.fake_robot",
+        prog="fake_robot",
         description="Answer /touch/probe_target with /touch/contact from a map's felt surface "
         "(no physics), and publish /ground_truth/hole. For tests and dry runs.",
     )

@@ -26,6 +26,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from touch_localizer.core.frames import quaternion_from_rotation, rotation_from_quaternion
 from touch_localizer.executor.guarded_touch import GuardedTouch
 from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
+from touch_localizer.executor.preset import load_preset, preset_defaults, preset_path
 from touch_localizer.executor.result import FAULT, TouchResult
 from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
 from touch_localizer.executor.sweep import run_sweep
@@ -35,6 +36,10 @@ from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, second
 from touch_msgs.msg import Contact, ProbeTarget
 
 SPIN_SLICE = 0.1  # s
+PRESET_TEXT = (
+    "robot preset: a name in config/robots/ (franka_ros2, cartesian_controllers) or a .yaml "
+    "path; its values are this node's defaults (empty: the defaults below)"
+)
 
 PARAMETERS = {  # name: (default, description)
     "command_topic": (
@@ -84,6 +89,16 @@ PARAMETERS = {  # name: (default, description)
         "N/m: the controller's translational stiffness (the "
         "setpoint runs 1.5 threshold / K beyond max_travel)",
     ),
+    "lateral_stiffness": (
+        2000.0,
+        "N/m: the controller's translational stiffness across the approach (not used by the "
+        "touch; the sim's low-level mode plays it)",
+    ),
+    "rotational_stiffness": (
+        100.0,
+        "Nm/rad: the controller's rotational stiffness (not used by the touch; the sim's "
+        "low-level mode plays it)",
+    ),
     "workspace_min": ([0.2, -0.4, 0.0], "m: tip workspace box, lower corner (base frame)"),
     "workspace_max": ([0.8, 0.4, 0.6], "m: tip workspace box, upper corner (base frame)"),
     "max_command_speed": (0.3, "m/s: limit of the commanded tip speed"),
@@ -122,11 +137,18 @@ def _rotation(xyzw, what: str) -> np.ndarray:
 class TouchExecutorNode(Node):
     def __init__(self):
         super().__init__("touch_executor")
+        preset = self.declare_parameter(
+            "preset", "", ParameterDescriptor(description=PRESET_TEXT, read_only=True)
+        ).value
+        # the preset's values are the defaults: --params-file and -p overrides still win
+        defaults = {n: d for n, (d, _text) in PARAMETERS.items()}
+        if preset:
+            defaults = preset_defaults(load_preset(preset), defaults)
         p = {
             name: self.declare_parameter(
-                name, default, ParameterDescriptor(description=text, read_only=True)
+                name, defaults[name], ParameterDescriptor(description=text, read_only=True)
             ).value
-            for name, (default, text) in PARAMETERS.items()
+            for name, (_default, text) in PARAMETERS.items()
         }
         self.p = p
         self.base_frame = p["base_frame"]
@@ -135,8 +157,12 @@ class TouchExecutorNode(Node):
         self.sign = {"on_robot": -1.0, "by_robot": 1.0}.get(p["wrench_sign"])
         if self.sign is None:
             raise ValueError(f"wrench_sign must be on_robot or by_robot, got {p['wrench_sign']!r}")
-        if min(p["feedback_rate"], p["command_rate"], p["approach_stiffness"]) <= 0:
-            raise ValueError("feedback_rate, command_rate and approach_stiffness must be > 0")
+        gains = ("approach_stiffness", "lateral_stiffness", "rotational_stiffness")
+        rates = [p[k] for k in ("feedback_rate", "command_rate", *gains)]
+        if not (np.all(np.isfinite(rates)) and min(rates) > 0):
+            raise ValueError(
+                f"feedback_rate, command_rate and {', '.join(gains)} must be finite and > 0"
+            )
         lo, hi = np.asarray(p["workspace_min"], float), np.asarray(p["workspace_max"], float)
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
             raise ValueError("workspace_min/max: 3 values each, min < max on every axis")
@@ -189,6 +215,7 @@ class TouchExecutorNode(Node):
         self.get_logger().info(
             f"touch_executor ready: command {p['command_topic']}, feedback {p['pose_topic']} + "
             f"{p['wrench_topic']} ({p['feedback_reliability']}), frame {self.base_frame}"
+            + (f", preset {preset_path(preset)}" if preset else "")
         )
 
     # ---- feedback -------------------------------------------------------------------------------

@@ -10,9 +10,11 @@ would against the robot:
   with the preset's QoS; the wrench is the F/T reading less its free-space value at start-up
   (the probe's weight, as a robot's load compensation removes it), in the preset's frame and
   sign (force ON the robot for franka_ros2's O_F_ext_hat_K).
-The controller's gains stay fixed (no compliance calls) and it does not integrate, as the
-example controllers do; its measured-velocity friction term is off (it chatters against a
-stiff contact, src/touch_sim_fr3/README.md).
+The controller's gains are the preset's (``touch_sim_fr3.config.controller_gains``: the
+stiffness the real controller is set to, replacing the sim's own), they stay fixed (no
+compliance calls) and it does not integrate, as the example controllers do; its
+measured-velocity friction term is off (it chatters against a stiff contact,
+src/touch_sim_fr3/README.md).
 """
 
 from __future__ import annotations
@@ -51,9 +53,12 @@ class LowLevelInterface:
         self._lock = threading.Lock()
         self._cmd = None
         self._warned = False
+        g = self.robot.ctrl.gains
         self.log.info(
             f"low-level mode: command {preset['command_topic']}, feedback "
-            f"{preset['pose_topic']} + {preset['wrench_topic']} every {self.every} ms of sim time"
+            f"{preset['pose_topic']} + {preset['wrench_topic']} every {self.every} ms of sim time; "
+            f"stiffness {g.k_normal_stiff:g} N/m along the approach, {g.k_lateral:g} N/m across, "
+            f"{g.k_rot:g} Nm/rad"
         )
 
     def _on_command(self, msg: PoseStamped) -> None:

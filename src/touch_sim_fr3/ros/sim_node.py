@@ -40,17 +40,18 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
 from touch_localizer.core.frames import quaternion_from_rotation
+from touch_localizer.executor.preset import load_preset
 from touch_localizer.executor.result import FAULT, TouchFault, TouchResult
 from touch_localizer.ros.entrypoint import run_node
 from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, stamp_of
 from touch_msgs.msg import Contact, ProbeTarget
 from touch_sim_fr3.config import (
     SimConfig,
+    controller_gains,
     default_config_path,
     flat_defaults,
     from_flat,
     load_params_file,
-    robot_preset,
 )
 from touch_sim_fr3.robot_model import JOINT_NAMES
 from touch_sim_fr3.ros.force_trace_publisher import ForceTracePublisher
@@ -79,8 +80,10 @@ DESCRIPTIONS = {
     "render": "write PNG snapshots (and a GIF) of every request, headless (MUJOCO_GL=egl/osmesa)",
     "render_dir": "folder for the pictures",
     "render_every": "snapshot every n-th request",
-    "interface": "touch: answer ProbeTargets; franka_ros2 | cartesian_controllers: expose that "
-    "robot preset's command, pose and wrench topics (config/robots/) for the touch_executor",
+    "interface": "touch: answer ProbeTargets; a robot preset (franka_ros2, cartesian_controllers, "
+    "or a preset .yaml path): expose its command, pose and wrench topics (config/robots/) for the "
+    "touch_executor, and play its controller (the preset's approach_stiffness, "
+    "lateral_stiffness, rotational_stiffness replace gains.*)",
     "feedback_rate": "Hz of sim time: pose + wrench publishing in the low-level mode; 0 = the "
     "preset's feedback_rate (the executor's control period must match it)",
 }
@@ -122,6 +125,13 @@ class SimNode(Node):
         super().__init__("sim_node")
         self.stop = stop
         self.cfg = self._declare_settings()
+        self.preset = None
+        if self.cfg.interface != "touch":
+            if self.cfg.real_time_factor <= 0:
+                raise ValueError("the low-level mode runs paced: set real_time_factor > 0")
+            # the robot's controller as the preset sets it up: its stiffness, not the sim's
+            self.preset = load_preset(self.cfg.interface)
+            self.cfg.gains = controller_gains(self.preset, self.cfg.gains)
         self._last_state_wall = 0.0
         self._requests: queue.Queue = queue.Queue()
         self.answered = AnsweredTargets()
@@ -151,10 +161,8 @@ class SimNode(Node):
         self._publish_ground_truth()
         self._publish_state(force=True)
         self.low_level = None
-        if self.cfg.interface != "touch":
-            if self.cfg.real_time_factor <= 0:
-                raise ValueError("the low-level mode runs paced: set real_time_factor > 0")
-            preset = robot_preset(self.cfg.interface)
+        if self.preset is not None:
+            preset = self.preset
             rate = self.cfg.feedback_rate or float(preset["feedback_rate"])
             self.low_level = LowLevelInterface(self, self.sim, preset, rate)
             self.sim.robot.hook_every = 2  # pace every 2 ms: a smooth feedback stream
