@@ -60,7 +60,19 @@ def test_sweep_through_the_executor_samples_the_true_surface(ros_env, rclpy_cont
                 "-p",
                 "real_time_factor:=1.0",
             ],
-            [os.path.join(BIN, "touch_executor"), "--ros-args", "-p", "preset:=franka_ros2"],
+            [
+                os.path.join(BIN, "touch_executor"),
+                "--ros-args",
+                "-p",
+                "preset:=franka_ros2",
+                # (a pause of a loaded test machine, or its discovery lagging the sim's start,
+                # is not what this test checks: the 100 ms watchdog and the 2 s no-feedback
+                # rule are test_e2e_executor.py's and test_touch_executor_node.py's)
+                "-p",
+                "watchdog:=0.5",
+                "-p",
+                "startup_timeout:=20.0",
+            ],
         )
     ]
     node = rclpy.create_node("executor_sweep_e2e", context=rclpy_context)
@@ -118,20 +130,34 @@ def test_sweep_through_the_executor_samples_the_true_surface(ros_env, rclpy_cont
         assert np.all(np.abs(lateral[:, 1]) < 0.3e-3), lateral
         steps = np.diff(lateral[:, 0])
         assert np.all(steps > 0), steps
-        assert np.allclose(steps, SPACING, atol=0.25 * SPACING), steps
-        # each sample before the drop at the height the true surface has under the tip (the
-        # felt map: the tip sphere's lowest point, map frame through the true object pose)
+        # (a sample is taken once the tip has slid sample_spacing; a stick-slip jump of the
+        # compliant arm can add a little more)
+        assert np.all(steps >= 0.99 * SPACING) and np.all(steps < 3 * SPACING), steps
+        # the samples on the housing top before the hole (the true surface the same all around
+        # the tip: the felt map, the map frame through the true object pose) read its height;
+        # none is inside the material; over the hole the tip may still be falling
         in_map = (s[:-1] - t) @ R
-        felt = m.felt().heights_at_xy(in_map[:, :2])
+        felt_map = m.felt()
+        felt = felt_map.heights_at_xy(in_map[:, :2])
+        ang = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        ring = 0.3e-3 * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+        around = felt_map.heights_at_xy(in_map[:, None, :2] + ring[None])
+        housing = float(m.region_heights.max())
+        on_face = np.all(np.abs(around - housing) < 1e-9, axis=1)
         err = in_map[:, 2] - felt
-        assert np.all(np.abs(err) < 0.1e-3), err
+        detail = np.column_stack([in_map, felt, on_face])
+        assert on_face.sum() >= 4, detail
+        assert np.all(np.abs(err[on_face]) < 0.1e-3), detail
+        assert np.all(err > -0.1e-3), detail
+        assert np.all(s[:-1, 2] > s[:-1, 2].max() - DROP), detail
         # the drop: the last sample fell by drop_depth, near the true hole
         assert s[-1, 2] < s[:-1, 2].max() - 0.9 * DROP
         assert np.linalg.norm(s[-1, :2] - hole[:2]) < 1.75e-3
         off = np.linalg.norm(s[-1, :2] - hole[:2])
         print(
             f"sweep through the executor: {len(s)} samples, height error max "
-            f"{np.abs(err).max() * 1e6:.1f} um, drop {off * 1e3:.2f} mm from the hole centre"
+            f"{np.abs(err[on_face]).max() * 1e6:.1f} um ({on_face.sum()} on a face), "
+            f"drop {off * 1e3:.2f} mm from the hole centre"
         )
     finally:
         node.destroy_node()

@@ -106,8 +106,12 @@ def _slide(
     # (joint stiction otherwise carries part of the press force). A virtual floor at
     # max_travel from the start caps the setpoint.
     k_press = gt.stiffness.touching
-    offset = press_force / k_press
     offset_max = 3.0 * press_force / k_press
+    # The press starts from the lead the descent left (setpoint ahead of the tip by about
+    # threshold / K) and the force loop trims it to press_force: a jump to press_force / K
+    # would be a setpoint step of mm in one cycle, which a real robot's command checks
+    # refuse (streamed_robot: max_step, max_command_speed).
+    offset = min(max(-float(gt.tracking_error @ a), 0.0), offset_max)
     k_force = m.sweep_force_gain / k_press  # m of offset per N of force error per second
     k_stiff = gt.stiffness.moving
     P = np.eye(3) - np.outer(a, a)
@@ -130,6 +134,8 @@ def _slide(
     climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
     lift = 0.0
     n_max = int(np.ceil((total / v + m.sweep_climb_time_max) / dt))
+    last_depth = float((p_tip - c0) @ a) + offset  # where the descent left the setpoint
+    depth_rate = m.max_speed * dt
     for k in range(1, n_max + 1):
         if not climbing:
             s = min(s + v * dt, total)
@@ -141,12 +147,15 @@ def _slide(
             # step stopped the tip; the lateral setpoint waits ahead of it.
             lift += m.sweep_climb_speed * dt
             depth = climb_from - lift
-            p_d = P @ lat + a * (a @ c0) + a * depth
-            gt.command(p_d, R_goal, -a * m.sweep_climb_speed)
         else:
             depth = min(float((p_tip - c0) @ a) + offset, max_travel)
-            p_d = P @ lat + a * (a @ c0) + a * depth
-            gt.command(p_d, R_goal, u * v)
+        # the setpoint moves along the approach at most at the approach speed limit: no step
+        # when the press starts or stops or the tip bounces (a real robot's command checks
+        # refuse steps, streamed_robot)
+        depth = min(max(depth, last_depth - depth_rate), last_depth + depth_rate)
+        last_depth = depth
+        p_d = P @ lat + a * (a @ c0) + a * depth
+        gt.command(p_d, R_goal, -a * m.sweep_climb_speed if climbing else u * v)
         gt.cycle(integrate=False)  # sliding against friction: no integral wind-up
         p_tip, _ = robot.tool_pose()
         low = p_tip + r * a
@@ -169,7 +178,8 @@ def _slide(
             if lag < m.sweep_climb_done_lag:  # over the edge: press and slide again
                 climbing = False
                 robot.set_axis_stiffness(a, k_press)
-                offset = press_force / k_press
+                # press again from where the setpoint is (no step), the force loop ramps it
+                offset = min(max(-float(gt.tracking_error @ a), 0.0), offset_max)
             elif float((p_tip - c0) @ a) < 0.0:  # a step higher than the start: give up
                 samples.append(low)
                 break

@@ -36,6 +36,9 @@ from touch_localizer.ros.probe_reply import AnsweredTargets, contact_for, second
 from touch_msgs.msg import Contact, ProbeTarget
 
 SPIN_SLICE = 0.1  # s
+# N/m across the approach that MotionConfig's sweep lags are tuned for (the sim's controller,
+# touch_sim_fr3.controller.ImpedanceGains.k_lateral)
+SWEEP_LAG_STIFFNESS = 20000.0
 PRESET_TEXT = (
     "robot preset: a name in config/robots/ (franka_ros2, cartesian_controllers) or a .yaml "
     "path; its values are this node's defaults (empty: the defaults below)"
@@ -91,8 +94,8 @@ PARAMETERS = {  # name: (default, description)
     ),
     "lateral_stiffness": (
         2000.0,
-        "N/m: the controller's translational stiffness across the approach (not used by the "
-        "touch; the sim's low-level mode plays it)",
+        "N/m: the controller's translational stiffness across the approach (the sweep's "
+        "climb detection scales with it; the sim's low-level mode plays it)",
     ),
     "rotational_stiffness": (
         100.0,
@@ -182,6 +185,7 @@ class TouchExecutorNode(Node):
             p["wrench_topic"],
             sample_period=1.0 / p["feedback_rate"],
         )
+        lag_scale = max(1.0, SWEEP_LAG_STIFFNESS / p["lateral_stiffness"])
         motion = MotionConfig(
             move_speed=p["move_speed"],
             retract_speed=p["retract_speed"],
@@ -191,6 +195,11 @@ class TouchExecutorNode(Node):
             max_move_force=p["force_limit"],
             retract_tolerance=p["retract_tolerance"],
             max_tracking_error=p["max_tracking_error"],
+            # the sweep's climb thresholds are tip lags meaning a lateral push k * lag, set for
+            # the sim's k_lateral: on a softer controller, sliding friction alone would read
+            # as a step up (0.4 mm is 8 N at 20000 N/m, 0.8 N at 2000 N/m)
+            sweep_climb_lag=MotionConfig.sweep_climb_lag * lag_scale,
+            sweep_climb_done_lag=MotionConfig.sweep_climb_done_lag * lag_scale,
         )
         k = p["approach_stiffness"]
         self.touching = GuardedTouch(
