@@ -185,3 +185,53 @@ def test_shutdown_mid_touch_holds_the_measured_pose_and_exits(rig):
     held_tip = np.array([last.x, last.y, last.z]) + R_DOWN @ OFFSET
     assert np.linalg.norm(held_tip - arm.arm.p) < 1e-3  # the arm stays where it was stopped
     assert 9 not in [c.target_id for c in contacts]  # no answer from a stopped executor
+
+
+def _parameters(node, executor, spin_until, names):
+    """The executor's parameter values, asked through its get_parameters service."""
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+
+    client = node.create_client(GetParameters, "/touch_executor/get_parameters")
+    assert spin_until(executor, client.service_is_ready, TIMEOUT), "no get_parameters service"
+    future = client.call_async(GetParameters.Request(names=names))
+    assert spin_until(executor, future.done, TIMEOUT)
+    values = [parameter_value_to_python(v) for v in future.result().values]
+    return dict(zip(names, values, strict=True))
+
+
+def test_preset_by_name_sets_the_defaults_and_overrides_still_win(
+    ros_env, rclpy_context, spin_until
+):
+    import yaml
+
+    path = PRESET.parent / "cartesian_controllers.yaml"
+    preset = yaml.safe_load(path.read_text())["touch_executor"]["ros__parameters"]
+    cmd = [os.path.join(BIN, "touch_executor"), "--ros-args", "-p", "preset:=cartesian_controllers"]
+    cmd += ["-p", "command_rate:=250.0"]
+    proc = subprocess.Popen(
+        cmd, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    node = rclpy.create_node("preset_tester", context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    try:
+        names = ["command_topic", "wrench_topic", "wrench_in_tool", "rotational_stiffness"]
+        got = _parameters(node, executor, spin_until, names + ["command_rate", "preset"])
+        for name in names:
+            assert got[name] == preset[name], name
+        assert got["command_rate"] == 250.0 != preset["command_rate"]  # the override
+        assert got["preset"] == "cartesian_controllers"
+    finally:
+        node.destroy_node()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 0, out
+    assert f"preset {path}" in out, out
+
+
+def test_unknown_preset_exits_2_naming_the_known_ones(ros_env):
+    cmd = [os.path.join(BIN, "touch_executor"), "--ros-args", "-p", "preset:=ur5e"]
+    p = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "unknown robot preset 'ur5e'" in p.stderr and "franka_ros2" in p.stderr, p.stderr
