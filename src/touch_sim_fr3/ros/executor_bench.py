@@ -76,8 +76,6 @@ def _target(tid, start, a, max_travel, args) -> ProbeTarget:
 
 def _through_executor(args, jobs, env) -> list[dict]:
     """(start, approach, max_travel) jobs -> one dict per touch: status, point, sim_s."""
-    preset = os.path.join(os.path.dirname(__file__), "..", "..", "..", "config", "robots")
-    preset = os.path.abspath(os.path.join(preset, f"{args.robot}.yaml"))
     sim = [
         os.path.join(BIN, "sim_node"),
         "--ros-args",
@@ -95,8 +93,8 @@ def _through_executor(args, jobs, env) -> list[dict]:
     ex = [
         os.path.join(BIN, "touch_executor"),
         "--ros-args",
-        "--params-file",
-        preset,
+        "-p",
+        f"preset:={args.robot}",  # found by name, in a checkout as in an install
         "-p",
         f"feedback_rate:={args.feedback_rate}",
         "-p",
