@@ -106,12 +106,8 @@ def _slide(
     # (joint stiction otherwise carries part of the press force). A virtual floor at
     # max_travel from the start caps the setpoint.
     k_press = gt.stiffness.touching
+    offset = press_force / k_press
     offset_max = 3.0 * press_force / k_press
-    # The press starts from the lead the descent left (setpoint ahead of the tip by about
-    # threshold / K) and the force loop trims it to press_force: a jump to press_force / K
-    # would be a setpoint step of mm in one cycle, which a real robot's command checks
-    # refuse (streamed_robot: max_step, max_command_speed).
-    offset = min(max(-float(gt.tracking_error @ a), 0.0), offset_max)
     k_force = m.sweep_force_gain / k_press  # m of offset per N of force error per second
     k_stiff = gt.stiffness.moving
     P = np.eye(3) - np.outer(a, a)
@@ -134,7 +130,7 @@ def _slide(
     climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
     lift = 0.0
     n_max = int(np.ceil((total / v + m.sweep_climb_time_max) / dt))
-    last_depth = float((p_tip - c0) @ a) + offset  # where the descent left the setpoint
+    last_depth = float((p_tip - c0) @ a) - float(gt.tracking_error @ a)  # the descent's setpoint
     depth_rate = m.max_speed * dt
     for k in range(1, n_max + 1):
         if not climbing:
@@ -150,8 +146,9 @@ def _slide(
         else:
             depth = min(float((p_tip - c0) @ a) + offset, max_travel)
         # the setpoint moves along the approach at most at the approach speed limit: no step
-        # when the press starts or stops or the tip bounces (a real robot's command checks
-        # refuse steps, streamed_robot)
+        # when the press starts (from the descent's lead, about threshold / K, to
+        # press_force / K) or a climb begins or ends (a real robot's command checks refuse
+        # a step of mm in one cycle, streamed_robot)
         depth = min(max(depth, last_depth - depth_rate), last_depth + depth_rate)
         last_depth = depth
         p_d = P @ lat + a * (a @ c0) + a * depth
@@ -178,8 +175,7 @@ def _slide(
             if lag < m.sweep_climb_done_lag:  # over the edge: press and slide again
                 climbing = False
                 robot.set_axis_stiffness(a, k_press)
-                # press again from where the setpoint is (no step), the force loop ramps it
-                offset = min(max(-float(gt.tracking_error @ a), 0.0), offset_max)
+                offset = press_force / k_press
             elif float((p_tip - c0) @ a) < 0.0:  # a step higher than the start: give up
                 samples.append(low)
                 break
