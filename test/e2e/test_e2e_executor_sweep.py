@@ -72,6 +72,13 @@ def test_sweep_through_the_executor_samples_the_true_surface(ros_env, rclpy_cont
                 "watchdog:=0.5",
                 "-p",
                 "startup_timeout:=20.0",
+                # While the pressed tip sticks and slips at the start of the slide (2000 N/m
+                # across the approach against the joints' and the surface's friction), the
+                # sim's raw 1 kHz F/T reading has contact spikes of 20-90 N lasting a cycle
+                # or two; now and then three in a row passed the 30 N limit's 5 ms. The
+                # force limit is test_e2e_executor.py's; here it only guards the arm.
+                "-p",
+                "force_limit:=60.0",
             ],
         )
     ]
