@@ -130,6 +130,8 @@ def _slide(
     climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
     lift = 0.0
     n_max = int(np.ceil((total / v + m.sweep_climb_time_max) / dt))
+    last_depth = float((p_tip - c0) @ a) - float(gt.tracking_error @ a)  # the descent's setpoint
+    depth_rate = m.max_speed * dt
     for k in range(1, n_max + 1):
         if not climbing:
             s = min(s + v * dt, total)
@@ -141,12 +143,16 @@ def _slide(
             # step stopped the tip; the lateral setpoint waits ahead of it.
             lift += m.sweep_climb_speed * dt
             depth = climb_from - lift
-            p_d = P @ lat + a * (a @ c0) + a * depth
-            gt.command(p_d, R_goal, -a * m.sweep_climb_speed)
         else:
             depth = min(float((p_tip - c0) @ a) + offset, max_travel)
-            p_d = P @ lat + a * (a @ c0) + a * depth
-            gt.command(p_d, R_goal, u * v)
+        # the setpoint moves along the approach at most at the approach speed limit: no step
+        # when the press starts (from the descent's lead, about threshold / K, to
+        # press_force / K) or a climb begins or ends (a real robot's command checks refuse
+        # a step of mm in one cycle, streamed_robot)
+        depth = min(max(depth, last_depth - depth_rate), last_depth + depth_rate)
+        last_depth = depth
+        p_d = P @ lat + a * (a @ c0) + a * depth
+        gt.command(p_d, R_goal, -a * m.sweep_climb_speed if climbing else u * v)
         gt.cycle(integrate=False)  # sliding against friction: no integral wind-up
         p_tip, _ = robot.tool_pose()
         low = p_tip + r * a
