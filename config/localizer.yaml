@@ -5,7 +5,9 @@
 localizer_node:
   ros__parameters:
     frame_id: fr3_link0            # robot base frame of targets, states, belief and markers
-    approach_clearance: 0.005      # m: touches start this far above the map's highest face
+    approach_clearance: 0.001      # m: touches start this far above the highest face they may meet
+    lateral_margin: 0.0005         # m: faces this close to the tip's path count as met
+    map_aware_approach: true       # start each touch above the faces its hypotheses may meet
     travel_margin: 0.003           # m: travel allowed below the lowest face before NO_CONTACT
     unknown_base_travel: 0.05      # m: max travel per touch when the base height is unknown
     approach_speed: 0.015          # m/s along the approach (the paper's robot: 0.01-0.02)

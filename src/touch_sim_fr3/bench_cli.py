@@ -25,11 +25,15 @@ import pinocchio
 from scipy.ndimage import distance_transform_edt
 from tqdm import tqdm
 
+from touch_localizer.core.clearance import FaceClearance
 from touch_localizer.core.region_map import load_map
+from touch_localizer.methods.session import Approach
 from touch_sim_fr3.config import SimConfig, default_config_path, from_flat, load_params_file
 from touch_sim_fr3.scene import NORMAL_AXES
 from touch_sim_fr3.sim import Simulation
 from touch_sim_fr3.touch_robot import CONTACT, NO_CONTACT
+
+LATERAL_MARGIN = Approach.lateral_margin  # m: faces this close to the path count
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -49,7 +53,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=0.02, help="m/s approach speed")
     p.add_argument("--threshold", type=float, default=4.0, help="N force threshold")
     p.add_argument(
-        "--clearance", type=float, default=0.003, help="m: start this far above the highest face"
+        "--clearance",
+        type=float,
+        default=0.003,
+        help="m: start this far above the highest face the tip may meet",
+    )
+    p.add_argument(
+        "--start",
+        choices=("map", "top"),
+        default="map",
+        help="map: each touch starts above the highest face at it and moves there above the "
+        "highest face on its path (core.clearance, as the localizer does); top: both above "
+        "the map's highest face",
     )
     p.add_argument(
         "--edge-margin",
@@ -141,11 +156,26 @@ def run(args) -> dict:
     top = float(np.max(sim.grid.heights))
     datum = float(sim.placement.translation @ n)
 
-    def start_of(xy):
-        return sim.placement.to_robot(np.array([xy[0], xy[1], top + args.clearance]))
+    clearance = FaceClearance(region_map.felt(), LATERAL_MARGIN)
+    here = [None]  # cell of the last touch (None: the arm comes from its home, high above)
+    known = np.zeros(region_map.shape, dtype=bool)  # the placement is known: one hypothesis,
+    known[0, 0] = True  # cell [0, 0], and a touch at cell q is shifted by q from it
 
-    def max_travel_for(h):
-        return float(top + args.clearance - h + 0.005)
+    def heights_of(xy):
+        """(start, traverse level) map heights of a touch at xy, as the localizer's."""
+        cell = region_map.cells_of_xy(np.asarray(xy, dtype=float))
+        last, here[0] = here[0], cell
+        if args.start == "top" or last is None:
+            return top + args.clearance, top + args.clearance
+        start = min(top, clearance.at(known, cell)) + args.clearance
+        move = min(top, max(clearance.along(known, last, cell), start - args.clearance))
+        return start, move + args.clearance
+
+    def touch_at(xy, h):
+        z, z_move = heights_of(xy)
+        start = sim.placement.to_robot(np.array([xy[0], xy[1], z]))
+        travel = float(z - h + 0.005)
+        return sim.touch(start, a, travel, args.speed, args.threshold, z_move - z)
 
     rows = []
     robot = sim.robot
@@ -156,7 +186,8 @@ def run(args) -> dict:
     it = tqdm(range(len(pts)), desc="touches", disable=args.quiet, file=sys.stderr)
     for k in it:
         h_face = float(region_map.region_heights[labs[k]])
-        res = sim.touch(start_of(pts[k]), a, max_travel_for(h_face), args.speed, args.threshold)
+        res = touch_at(pts[k], h_face)
+        trace = robot.force_trace.take()
         h_meas = float(res.point @ n) - datum
         rows.append(
             {
@@ -166,6 +197,7 @@ def run(args) -> dict:
                 "lateral_error_mm": res.lateral_error * 1e3,
                 "sim_s": res.sim_time,
                 "force_n": res.force,
+                "peak_force_n": float(trace.force.max()) if trace is not None else None,
                 "phases": res.phases,
                 "reason": res.reason,
                 "map_xy_mm": (pts[k] * 1e3).round(3).tolist(),
@@ -183,12 +215,12 @@ def run(args) -> dict:
     # The goal: the tip should reach the hole's bottom.
     goal = region_map.goal_centroid()
     h_goal = float(region_map.region_heights[region_map.goal_label])
-    res_hole = sim.touch(start_of(goal), a, max_travel_for(h_goal), args.speed, args.threshold)
+    res_hole = touch_at(goal, h_goal)
     hole_err = (float(res_hole.point @ n) - datum - h_goal) * 1e6
     # Off the object: beyond the grid and its outside margin.
     xmin, xmax, ymin, ymax = region_map.extent()
     off = np.array([xmax + cfg.scene.outside_margin + 0.01, (ymin + ymax) / 2])
-    res_off = sim.touch(start_of(off), a, max_travel_for(0.0), args.speed, args.threshold)
+    res_off = touch_at(off, 0.0)
 
     ok = [r for r in rows if r["status"] == "CONTACT"]
     herr = np.array([abs(r["height_error_um"]) for r in ok]) if ok else np.array([np.nan])
@@ -226,6 +258,11 @@ def run(args) -> dict:
         "sim_s_per_touch_max": float(np.max(simt)),
         "sim_s_per_phase": {kk: float(np.mean(v)) for kk, v in phases.items()},
         "force_at_trigger_n_mean": float(np.mean([r["force_n"] for r in ok])) if ok else None,
+        # the highest tared force along the approach in a descent (the impact spike included)
+        "peak_force_n_max": max((r["peak_force_n"] or 0.0) for r in ok) if ok else None,
+        "peak_force_n_mean": float(np.mean([r["peak_force_n"] or 0.0 for r in ok])) if ok else None,
+        "start": args.start,
+        "clearance": args.clearance,
         "real_time_factor": sim_time / wall,
         # sim seconds per CPU second of this process: what the code does on a free core
         # (the wall figure drops when other processes share the cores)
@@ -273,6 +310,11 @@ def _print(out: dict) -> None:
         f"faces, tip r = {out['tip_radius_mm']:.2f} mm, seed {out['seed']}"
     )
     print(f"  status           {out['status_counts']}")
+    if out["peak_force_n_max"] is not None:
+        print(
+            f"  peak force       max {out['peak_force_n_max']:.1f} N, mean "
+            f"{out['peak_force_n_mean']:.1f} N (impact spike at the control rate)"
+        )
     print(
         f"  height error     mean |e| {out['height_error_um_mean_abs']:.3f} um, "
         f"max |e| {out['height_error_um_max_abs']:.3f} um"

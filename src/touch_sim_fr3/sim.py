@@ -89,14 +89,16 @@ class Simulation:
         """A new localizer run: the displacement knob re-anchors at the next first target."""
         self.displacement.reset()
 
-    def touch(self, start, approach, max_travel, speed, force_threshold) -> TouchResult:
+    def touch(
+        self, start, approach, max_travel, speed, force_threshold, move_clearance=0.0
+    ) -> TouchResult:
         start = np.asarray(start, dtype=float).reshape(3)
         a = np.asarray(approach, dtype=float).reshape(3)
         if not (np.all(np.isfinite(start)) and np.all(np.isfinite(a)) and np.linalg.norm(a) > 0):
             return self.robot.touch(start, approach, max_travel, speed, force_threshold)
         a_unit = a / np.linalg.norm(a)
         executed = self.displacement.command(start, a_unit)
-        res = self.robot.touch(executed, a, max_travel, speed, force_threshold)
+        res = self.robot.touch(executed, a, max_travel, speed, force_threshold, move_clearance)
         if res.status != FAULT:
             res.point = self.displacement.report(res.point, a_unit)
         return res

@@ -134,10 +134,18 @@ class TouchRobot:
 
     # ---- the requests (the shared state machine) ------------------------------------------------
     def touch(
-        self, start, approach, max_travel: float, speed: float, force_threshold: float
+        self,
+        start,
+        approach,
+        max_travel: float,
+        speed: float,
+        force_threshold: float,
+        move_clearance: float = 0.0,
     ) -> TouchResult:
         """One discrete touch; never raises for bad requests (FAULT with a reason instead)."""
-        return self.touching.touch(start, approach, max_travel, speed, force_threshold)
+        return self.touching.touch(
+            start, approach, max_travel, speed, force_threshold, move_clearance
+        )
 
     def sweep(
         self,

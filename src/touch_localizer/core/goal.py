@@ -198,6 +198,16 @@ def _over_limit(name: str, value) -> str:
     return f"{name} {value} is out of range: the limit is 1 .. {SIZE_LIMITS[name]}"
 
 
+def hypothesis_bins(method: str, params: dict) -> tuple[int, int]:
+    """(yaw bins, displacement-scale bins) of a method's hypotheses per first-touch cell."""
+    # infogain's probabilistic belief (and probabilistic with an unknown yaw) defaults to 10
+    # displacement-scale bins (docs/ARCHITECTURE.md, "Unknown yaw and infogain")
+    probabilistic = params.get("belief") == "probabilistic" or params.get("policy") == "argmax"
+    probabilistic |= method == "probabilistic" and "yaw_bins" in params
+    scales = int(params.get("scale_bins", 10 if probabilistic else 1))
+    return int(params.get("yaw_bins", 1)), scales
+
+
 def check_sizes(method: str, params: dict, region_map: RegionMap) -> None:
     """Size parameters within :data:`SIZE_LIMITS`, spacings above :data:`SPACING_LIMITS`, and
     the hypotheses' estimated memory and set-up time within budget; else InvalidGoal."""
@@ -217,13 +227,9 @@ def check_sizes(method: str, params: dict, region_map: RegionMap) -> None:
             raise InvalidGoal(f"{name} must be a finite number (m), got {v!r}")
         if v < low:
             raise InvalidGoal(f"{name} {v:g} m is out of range: the limit is >= {low:g} m")
-    # infogain's probabilistic belief (and probabilistic with an unknown yaw) defaults to 10
-    # displacement-scale bins (docs/ARCHITECTURE.md, "Unknown yaw and infogain")
-    probabilistic = params.get("belief") == "probabilistic" or params.get("policy") == "argmax"
-    probabilistic |= method == "probabilistic" and "yaw_bins" in params
-    scales = int(params.get("scale_bins", 10 if probabilistic else 1))
+    yaws, scales = hypothesis_bins(method, params)
     h, w = region_map.shape
-    cells, yaws = int(h) * int(w), int(params.get("yaw_bins", 1))
+    cells = int(h) * int(w)
     n = cells * yaws * scales
     mem = n * BYTES_PER_HYPOTHESIS
     seconds = n * SECONDS_PER_HYPOTHESIS + cells * yaws**2 * SECONDS_PER_CELL_AND_YAW_PAIR

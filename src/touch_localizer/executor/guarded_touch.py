@@ -155,7 +155,8 @@ class GuardedTouch:
         p0, R0 = self.robot.commanded_pose()
         dist = float(np.linalg.norm(p_goal - p0))
         ang = float(np.linalg.norm(pin.log3(R0.T @ R_goal)))
-        T = max(m.min_move_time, 1.875 * dist / speed, 1.875 * ang / 1.0)
+        # min-jerk peak speed = 1.875 x distance / T, for the position and for the angle
+        T = max(m.min_move_time, 1.875 * dist / speed, 1.875 * ang / m.move_angular_speed)
         n = int(np.ceil(T / self.dt))
         dp = p_goal - p0
         w = pin.log3(R0.T @ R_goal)
@@ -175,32 +176,43 @@ class GuardedTouch:
         self.robot.move_done()
         return n * self.dt
 
-    def approach_path(self, c_start, axis, R_goal) -> float:
-        """Go to c_start without sweeping low over the object: rise first if the start is
-        higher (along -axis), else traverse first and descend last."""
-        p_cur, _ = self.robot.commanded_pose()
+    def approach_path(self, c_start, axis, R_goal, move_clearance: float = 0.0) -> float:
+        """Go to c_start without sweeping low over the object: rise first to the traverse
+        level (the higher of the current level and ``move_clearance`` above the start, along
+        -axis), traverse at it, descend to the start last."""
+        p_cur, R_cur = self.robot.commanded_pose()
         h_cur, h_goal = -(p_cur @ axis), -(c_start @ axis)
+        h_mid = max(h_cur, h_goal + move_clearance)
+        rise = p_cur + (h_mid - h_cur) * (-axis)
+        over = c_start + (h_mid - h_goal) * (-axis)
         t = 0.0
-        if h_goal > h_cur + 1e-6:
-            mid = p_cur + (h_goal - h_cur) * (-axis)
-        else:
-            mid = c_start + (h_cur - h_goal) * (-axis)
-        if np.linalg.norm(mid - p_cur) > 1e-6:
-            t += self.move_to(mid, R_goal, self.motion.move_speed)
-        t += self.move_to(c_start, R_goal, self.motion.move_speed)
+        for p, q in ((p_cur, rise), (rise, over), (over, c_start)):
+            if np.linalg.norm(q - p) > 1e-6:  # (a zero-length move would only idle)
+                t += self.move_to(q, R_goal, self.motion.move_speed)
+        if t == 0.0 and np.linalg.norm(pin.log3(R_cur.T @ R_goal)) > 1e-9:
+            t += self.move_to(c_start, R_goal, self.motion.move_speed)  # a turn on the spot
         return t
 
     # ---- validation -----------------------------------------------------------------------------
-    def validate(self, start, approach, max_travel, speed, force_threshold):
+    def validate(self, start, approach, max_travel, speed, force_threshold, move_clearance=0.0):
         """Checked request -> (start, unit approach, start's tip centre, tool rotation)."""
         m = self.motion
         vals = np.concatenate(
-            [np.ravel(start), np.ravel(approach), [max_travel, speed, force_threshold]]
+            [
+                np.ravel(start),
+                np.ravel(approach),
+                [max_travel, speed, force_threshold, move_clearance],
+            ]
         ).astype(float)
         if not np.all(np.isfinite(vals)):
             raise TouchFault(
                 "invalid target: non-finite value (NaN or inf) in start, approach, "
-                "max_travel, approach_speed or force_threshold"
+                "max_travel, approach_speed, force_threshold or move_clearance"
+            )
+        if not 0 <= move_clearance <= m.max_travel_limit:
+            raise TouchFault(
+                f"invalid target: move_clearance {move_clearance!r} m not in "
+                f"[0, {m.max_travel_limit}]"
             )
         start = np.asarray(start, dtype=float).reshape(3)
         a = np.asarray(approach, dtype=float).reshape(3)
@@ -229,6 +241,7 @@ class GuardedTouch:
         # the compliant setpoint runs beyond max_travel (see descend): the box must hold it
         s_end = max_travel + self.overshoot(force_threshold)
         self.check_in_workspace(np.array([c0, c0 + s_end * a]), "touch path end")
+        self.check_in_workspace(c0 - move_clearance * a, "traverse level above the start")
         bad = self.robot.reachable(ends, R_goal)
         if bad is not None:
             i, why = bad
@@ -239,19 +252,26 @@ class GuardedTouch:
         return start, a, c0, R_goal
 
     # ---- the discrete touch ---------------------------------------------------------------------
-    def touch(self, start, approach, max_travel, speed, force_threshold) -> TouchResult:
-        """One discrete touch; never raises for bad requests (FAULT with a reason instead)."""
+    def touch(
+        self, start, approach, max_travel, speed, force_threshold, move_clearance=0.0
+    ) -> TouchResult:
+        """One discrete touch; never raises for bad requests (FAULT with a reason instead).
+        ``move_clearance``: m above the start of the move's traverse (approach_path)."""
         t_begin = self.robot.now()
         try:
             start, a, c0, R_goal = self.validate(
-                start, approach, max_travel, speed, force_threshold
+                start, approach, max_travel, speed, force_threshold, move_clearance
             )
         except TouchFault as exc:
             return TouchResult(status=FAULT, reason=str(exc), stamp=self.robot.now())
         try:
-            res, phases = self.touch_down(c0, a, R_goal, max_travel, speed, force_threshold)
+            res, phases = self.touch_down(
+                c0, a, R_goal, max_travel, speed, force_threshold, move_clearance
+            )
             t = self.robot.now()
-            self.retract(c0, a, R_goal)
+            # back out to the level the tip came over at: the next move most often passes
+            # over the same faces, and a rise from the start would be a move of its own
+            self.retract(c0 - move_clearance * a, a, R_goal)
             phases["retract"] = self.robot.now() - t
             res.phases = phases
         except ForceLimit as exc:
@@ -299,7 +319,7 @@ class GuardedTouch:
             )
         return over
 
-    def touch_down(self, c0, a, R_goal, max_travel, speed, force_threshold):
+    def touch_down(self, c0, a, R_goal, max_travel, speed, force_threshold, move_clearance=0.0):
         """Approach stiffly to c0, settle, tare, then descend compliant until the trigger or
         max_travel (the first half of a touch and of a sweep).
 
@@ -308,7 +328,7 @@ class GuardedTouch:
         phases = {}
         t = robot.now()
         robot.refresh_dynamics()
-        self.approach_path(c0, a, R_goal)
+        self.approach_path(c0, a, R_goal, move_clearance)
         self.idle(self.motion.settle_time)
         self.do_tare()
         phases["approach"] = robot.now() - t

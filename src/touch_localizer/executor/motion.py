@@ -11,6 +11,7 @@ import numpy as np
 @dataclass
 class MotionConfig:
     move_speed: float = 0.25  # m/s peak of the min-jerk approach moves
+    move_angular_speed: float = 1.0  # rad/s peak of the tool's turn in those moves
     min_move_time: float = 0.15  # s
     settle_time: float = 0.1  # s after each approach move (the integrator pulls in)
     tare_time: float = 0.01  # s of wrench samples averaged for the tare

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from touch_localizer.core.clearance import FaceClearance
 from touch_localizer.core.frames import MapFrame
-from touch_localizer.core.goal import CheckedGoal, InvalidGoal
+from touch_localizer.core.goal import CheckedGoal, InvalidGoal, hypothesis_bins
 from touch_localizer.methods.base import SWEEP, Method, TouchOutcome, TouchRequest
 
 FOUND, MAX_TOUCHES, INCONSISTENT = "found", "max_touches", "inconsistent"
@@ -37,9 +38,13 @@ class RobotFault(ValueError):
 class Approach:
     """How touches are made along the map normal (the localizer's parameters, m)."""
 
-    clearance: float = 0.005  # a touch starts this far above the highest face
+    clearance: float = 0.005  # a touch starts this far above the highest face it may meet
     travel_margin: float = 0.003  # travel allowed below the lowest face
     unknown_base_travel: float = 0.05  # travel per touch when the base height is unknown
+    # m: faces this close to the tip's path count as met: the tip's lateral tracking error
+    # (at most ~0.1 mm at the end of a move, src/touch_sim_fr3/README.md) with room to spare
+    lateral_margin: float = 0.0005
+    map_aware: bool = True  # start touches above the faces they may meet (LocalizationRun)
 
 
 class LocalizationRun:
@@ -49,9 +54,14 @@ class LocalizationRun:
         method: the search method (map frame, relative to the first touch).
         max_touches: stop after this many touches (default: the method's own budget).
         frame: map <-> robot frame of a run on a robot (None for the oracle benchmark).
-        start_height: map height (datum of ``frame``) where touches start.
-        max_travel: m, how far a touch may travel along the approach.
+        start_height: map height (datum of ``frame``) where touches start when nothing
+            better is known (the map's highest face + clearance).
+        max_travel: m, how far a touch may travel along the approach from that height.
         name: the method's name, for messages.
+        approach: the clearances and margins of the touches (:class:`Approach`).
+        map_aware: the method's hypotheses are first-touch cells only (no yaw or scale), so
+            its candidate mask bounds where the tip is on the map: each touch starts just
+            above the face it may meet, not above the map's highest face (:meth:`targets`).
     """
 
     def __init__(
@@ -63,6 +73,8 @@ class LocalizationRun:
         start_height: float = 0.0,
         max_travel: float = 0.0,
         name: str = "",
+        approach: Approach | None = None,
+        map_aware: bool = False,
     ):
         self.method = method
         self.max_touches = int(max_touches if max_touches is not None else method.max_touches)
@@ -70,6 +82,10 @@ class LocalizationRun:
         self.start_height = float(start_height)
         self.max_travel = float(max_travel)
         self.name = name or method.name
+        self.approach = approach or Approach()
+        self.map_aware = bool(map_aware and frame is not None and frame.base_height is not None)
+        self._last_d: np.ndarray | None = None  # displacement of the last touch's target
+        self._clearance: FaceClearance | None = None  # built at the first map-aware target
         self.update_s: list[float] = []  # s per method.update
         self.propose_s: list[float] = []  # s per method.propose
         #: per touch: (contact point (3,) robot frame, felt label or None, region name)
@@ -102,6 +118,8 @@ class LocalizationRun:
             start_height=start,
             max_travel=travel,
             name=goal.method,
+            approach=approach,
+            map_aware=approach.map_aware and hypothesis_bins(goal.method, checked.params) == (1, 1),
         )
 
     # ------------------------------------------------------------------ the loop
@@ -152,12 +170,42 @@ class LocalizationRun:
         }.get(self.ending, "searching")
 
     # ------------------------------------------------------------------ robot frame
-    def targets(self, request: TouchRequest) -> np.ndarray:
-        """(N, 3) robot-frame start points of a request, at the start height."""
+    def targets(self, request: TouchRequest) -> tuple[np.ndarray, float, float]:
+        """The request's (N, 3) robot-frame start points, its max_travel and its
+        move_clearance (m; touch_msgs/ProbeTarget).
+
+        A sweep (and every request without ``map_aware``) starts ``clearance`` above the
+        map's highest face and moves there at the start's level. A touch of a ``map_aware``
+        run starts ``clearance`` above the highest face any surviving hypothesis puts within
+        ``lateral_margin`` of the tip at the target, and its move runs ``clearance`` above
+        the highest face they put within that margin of the straight path from the last
+        touch's target (``core.clearance.FaceClearance``). The travel still reaches
+        ``travel_margin`` below the lowest face."""
         pts = np.atleast_2d(np.asarray(request.points, dtype=float))
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0 or not np.all(np.isfinite(pts)):
             raise RuntimeError(f"method proposed invalid points {pts!r}")
-        return self.frame.to_robot(pts, height=self.start_height)
+        height, move = self.start_height, self.start_height
+        if request.kind != SWEEP:
+            height, move = self._touch_heights(pts[0])
+        travel = self.max_travel - (self.start_height - height)
+        self._last_d = None if request.kind == SWEEP else pts[0].copy()
+        return self.frame.to_robot(pts, height=height), travel, move - height
+
+    def _touch_heights(self, d) -> tuple[float, float]:
+        """Map heights (m) of a touch at displacement ``d`` (2,): (start, traverse level)."""
+        top = self.start_height
+        if not self.map_aware or self._last_d is None or self.method.touches == 0:
+            return top, top
+        mask = self.method.candidate_mask()
+        if not mask.any():
+            return top, top
+        if self._clearance is None:
+            self._clearance = FaceClearance(self.method.felt, self.approach.lateral_margin)
+        c = self.approach.clearance
+        s_from, s_to = self.method.shift_of(self._last_d), self.method.shift_of(d)
+        start = min(top, self._clearance.at(mask, s_to) + c)
+        move = min(top, max(start, self._clearance.along(mask, s_from, s_to) + c))
+        return start, move
 
     def outcome_of(self, request: TouchRequest, point, samples=None, dropped=False):
         """TouchOutcome of a robot answer: contact ``point`` (3,) robot frame or None (no

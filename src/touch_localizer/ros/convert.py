@@ -82,8 +82,8 @@ TARGET_PARAMETERS = (
 
 def probe_target(header, run: LocalizationRun, request, settings: dict) -> ProbeTarget:
     """The ProbeTarget of a run's request (no target_id yet); ``settings``: TARGET_PARAMETERS."""
-    pts = run.targets(request)
-    msg = ProbeTarget(header=header, max_travel=run.max_travel)
+    pts, travel, move_clearance = run.targets(request)
+    msg = ProbeTarget(header=header, max_travel=travel, move_clearance=move_clearance)
     sweep = request.kind == SWEEP
     msg.mode = ProbeTarget.MODE_SWEEP if sweep else ProbeTarget.MODE_TOUCH
     fill_point(msg.start, pts[0])

@@ -181,7 +181,11 @@ class LocalizerNode(Node):
         limits = Limits(frame_id=self.p("frame_id"), max_touches=self.p("max_touches_limit"))
         checked = check_goal(convert.goal_of(goal_handle.request), limits, self._maps)
         approach = session.Approach(
-            self.p("approach_clearance"), self.p("travel_margin"), self.p("unknown_base_travel")
+            self.p("approach_clearance"),
+            self.p("travel_margin"),
+            self.p("unknown_base_travel"),
+            self.p("lateral_margin"),
+            self.p("map_aware_approach"),
         )
         future = self._preparer.submit(
             LocalizationRun.for_goal, checked, self._make_method, approach

@@ -8,9 +8,23 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 PARAMETERS: dict[str, tuple] = {
     "frame_id": ("fr3_link0", "robot base frame of targets, states, belief and markers", None),
     "approach_clearance": (
-        0.005,
-        "m: a touch starts this far above the highest face of the map (along the map normal)",
+        0.001,
+        "m: a touch starts this far above the highest face it may meet, and moves there this "
+        "far above the highest face on its path (along the map normal)",
         (0.0005, 0.1),
+    ),
+    "lateral_margin": (
+        0.0005,
+        "m: faces this close to a touch's path or point count as met (the tip's lateral "
+        "tracking error, placement error)",
+        (0.0, 0.05),
+    ),
+    "map_aware_approach": (
+        True,
+        "start each touch above the faces the surviving hypotheses put under the tip "
+        "(methods without yaw or scale hypotheses, base height known); false: above the "
+        "map's highest face (robots whose displacements are off by more than lateral_margin)",
+        None,
     ),
     "travel_margin": (
         0.003,

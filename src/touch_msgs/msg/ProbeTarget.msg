@@ -14,6 +14,9 @@ geometry_msgs/Vector3 approach  # unit vector, robot frame: direction of motion 
 float64 max_travel              # m along approach from start; travel used up without contact -> NO_CONTACT
 float64 approach_speed          # m/s along approach (the paper's robot: about 0.01-0.02)
 float64 force_threshold         # N: contact when the force against approach stays above this for the debounce time
+float64 move_clearance          # m along -approach above start: the move from the last touch to start passes over the
+                                # object at least this high above start (at the higher of that and the last touch's
+                                # start level), descending to start last; 0 = at the higher of the two starts' levels
 
 # MODE_SWEEP only (ignored for MODE_TOUCH). The sweep first touches down at start along approach,
 # then keeps the tip pressed with press_force (compliant along approach) while sliding through the

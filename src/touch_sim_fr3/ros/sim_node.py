@@ -339,7 +339,14 @@ class SimNode(Node):
                 reason=f"unsupported frame '{msg.header.frame_id}' (use '{FRAME}')",
             )
         elif msg.mode == ProbeTarget.MODE_TOUCH:
-            res = self.sim.touch(start, a, msg.max_travel, msg.approach_speed, msg.force_threshold)
+            res = self.sim.touch(
+                start,
+                a,
+                msg.max_travel,
+                msg.approach_speed,
+                msg.force_threshold,
+                msg.move_clearance,
+            )
         elif msg.mode == ProbeTarget.MODE_SWEEP:
             wps = [[w.x, w.y, w.z] for w in msg.waypoints]
             res = self.sim.sweep(
