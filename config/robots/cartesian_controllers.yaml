@@ -32,6 +32,7 @@ touch_executor:
     workspace_max: [0.7, 0.3, 0.4]
     max_command_speed: 0.3
     max_step: 0.002
+    max_angular_speed: 1.0  # rad/s: per-cycle turn limit (max_angular_speed / command_rate)
     force_limit: 30.0
     watchdog: 0.1
     startup_timeout: 2.0

@@ -5,6 +5,7 @@ import threading
 import time
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from spring_arm import DOWN, R_DOWN, SpringArm
 
@@ -125,3 +126,21 @@ def test_no_feedback_is_reported_by_source():
     t0 = time.monotonic()
     assert robot.wait_for_feedback(0.2) == ["/pose", "/wrench"]
     assert time.monotonic() - t0 >= 0.2
+
+
+def test_a_large_turn_is_commanded_in_bounded_steps(rig):
+    arm, feeder, robot, gt = rig
+    limit = robot.limits.max_angular_speed * robot.dt  # rad per cycle
+    p, R0 = robot.tool_pose()
+    turned = R0 @ pin.exp3(np.array([0.0, 0.0, np.pi / 2]))  # 90 deg about the tool axis
+    with pytest.raises(TouchFault, match="turn in one cycle"):
+        robot.command(p, turned)  # the same turn in one cycle is refused
+    sent = []
+    send = robot.send
+    robot.send = lambda p_frame, R: (sent.append(np.array(R)), send(p_frame, R))
+    gt.motion.move_angular_speed = 0.5 * robot.limits.max_angular_speed
+    gt.move_to(p, turned, gt.motion.move_speed)
+    steps = [np.linalg.norm(pin.log3(a.T @ b)) for a, b in zip(sent, sent[1:], strict=False)]
+    assert len(steps) > np.pi / 2 / limit  # more cycles than the turn needs at the limit
+    assert max(steps) <= limit
+    assert np.allclose(sent[-1], turned, atol=1e-9)

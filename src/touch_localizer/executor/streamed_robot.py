@@ -10,7 +10,8 @@ has fixed gains: the compliance calls are no-ops (``FixedGains``).
 Safety, all raising ``TouchFault`` (the touch then answers FAULT and the arm holds):
 - every command is range-checked before it is sent: finite, tip inside the workspace box,
   at most ``max_step`` and ``max_command_speed`` * period from the previous command (or
-  from the measured tip);
+  from the measured tip), and turned by at most ``max_angular_speed`` * period from the
+  previous command's orientation (or the measured one);
 - a feedback watchdog: no pose or no wrench sample for ``watchdog`` s (wall time);
 - a feedback error (a message in the wrong frame) raised at the next cycle.
 ``hold()`` commands the measured pose: on a fault, and on shutdown.
@@ -23,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from touch_localizer.executor.result import TouchFault
 from touch_localizer.executor.robot import FixedGains
@@ -36,6 +38,7 @@ class SafetyLimits:
     workspace_max: np.ndarray = field(default_factory=lambda: np.array([0.8, 0.4, 0.6]))
     max_command_speed: float = 0.3  # m/s of the commanded tip
     max_step: float = 0.002  # m between two commands
+    max_angular_speed: float = 1.0  # rad/s of the commanded tool orientation
     watchdog: float = 0.1  # s without a pose or wrench sample
     startup_timeout: float = 2.0  # s to wait for the first feedback
 
@@ -259,3 +262,16 @@ class StreamedRobot(FixedGains):
                 f"{lim.max_step * 1e3:.2f} mm, {lim.max_command_speed:.2f} m/s x "
                 f"{self.dt * 1e3:.1f} ms)"
             )
+        R_here = self.tool_pose()[1]
+        R_prev = self._cmd[1] if self._cmd is not None else R_here
+        turn = float(min(_angle(R_prev, R), _angle(R_here, R)))
+        if turn > lim.max_angular_speed * self.dt * 1.0001:
+            raise TouchFault(
+                f"refused command: a {np.degrees(turn):.2f} deg turn in one cycle (limit "
+                f"{lim.max_angular_speed:.2f} rad/s x {self.dt * 1e3:.1f} ms)"
+            )
+
+
+def _angle(R0: np.ndarray, R1: np.ndarray) -> float:
+    """rad: the rotation angle from R0 to R1."""
+    return float(np.linalg.norm(pin.log3(R0.T @ R1)))

@@ -88,6 +88,11 @@ PARAMETERS = {  # name: (default, description)
     "workspace_max": ([0.8, 0.4, 0.6], "m: tip workspace box, upper corner (base frame)"),
     "max_command_speed": (0.3, "m/s: limit of the commanded tip speed"),
     "max_step": (0.002, "m: limit of the commanded tip motion per cycle"),
+    "max_angular_speed": (
+        1.0,
+        "rad/s: limit of the commanded tool rotation (max_angular_speed / command_rate per "
+        "cycle); the approach moves turn the tool at half of it at most",
+    ),
     "force_limit": (30.0, "N: absolute contact force limit (stop, retract, FAULT)"),
     "watchdog": (0.1, "s without pose or wrench feedback: hold and FAULT"),
     "startup_timeout": (2.0, "s to wait for first feedback before a FAULT naming the topic"),
@@ -140,8 +145,16 @@ class TouchExecutorNode(Node):
         lo, hi = np.asarray(p["workspace_min"], float), np.asarray(p["workspace_max"], float)
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
             raise ValueError("workspace_min/max: 3 values each, min < max on every axis")
+        if p["max_angular_speed"] <= 0:
+            raise ValueError("max_angular_speed must be > 0")
         limits = SafetyLimits(
-            lo, hi, p["max_command_speed"], p["max_step"], p["watchdog"], p["startup_timeout"]
+            lo,
+            hi,
+            p["max_command_speed"],
+            p["max_step"],
+            p["max_angular_speed"],
+            p["watchdog"],
+            p["startup_timeout"],
         )
         fb = QoSProfile(depth=10, reliability=_reliability(p["feedback_reliability"]))
         cmd = QoSProfile(depth=10, reliability=_reliability(p["command_reliability"]))
@@ -158,6 +171,8 @@ class TouchExecutorNode(Node):
         )
         motion = MotionConfig(
             move_speed=p["move_speed"],
+            # half the limit: the min-jerk's peak step stays clear of the refusal
+            move_angular_speed=0.5 * p["max_angular_speed"],
             retract_speed=p["retract_speed"],
             settle_time=p["settle_time"],
             debounce_time=p["debounce_time"],
@@ -293,7 +308,7 @@ class TouchExecutorNode(Node):
         start, a = point_array(msg.start), point_array(msg.approach)
         args = (start, a, msg.max_travel, msg.approach_speed, msg.force_threshold)
         if msg.mode == ProbeTarget.MODE_TOUCH:
-            return self.touching.touch(*args)
+            return self.touching.touch(*args, msg.move_clearance)
         if msg.mode == ProbeTarget.MODE_SWEEP:
             wps = [point_array(w) for w in msg.waypoints]
             return run_sweep(
