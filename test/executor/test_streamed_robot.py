@@ -144,3 +144,21 @@ def test_a_large_turn_is_commanded_in_bounded_steps(rig):
     assert len(steps) > np.pi / 2 / limit  # more cycles than the turn needs at the limit
     assert max(steps) <= limit
     assert np.allclose(sent[-1], turned, atol=1e-9)
+
+
+def test_a_late_cycle_is_made_up_by_the_next_one_and_no_more():
+    """Cycles are due every period of robot time: after a cycle that caught the 3 ms sample
+    (the 2 ms one was missed), the next takes the 4 ms sample; one period is never run on
+    two samples of the same period."""
+    limits = SafetyLimits(watchdog=0.02)
+    robot = StreamedRobot(lambda p, R: None, 0.002, OFFSET, limits, sample_period=0.001)
+    robot.on_wrench(np.zeros(6))
+    taken = []
+    for stamp in (0.0, 0.003, 0.004, 0.006):
+        robot.on_pose(np.array([0.5, 0.0, 0.1]), R_DOWN, stamp)
+        robot.cycle()
+        taken.append(robot.now())
+    assert taken == [0.0, 0.003, 0.004, 0.006]
+    robot.on_pose(np.array([0.5, 0.0, 0.1]), R_DOWN, 0.007)  # half a period on: not due
+    with pytest.raises(TouchFault, match="watchdog"):
+        robot.cycle()

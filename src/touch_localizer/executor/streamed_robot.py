@@ -2,10 +2,16 @@
 
 ROS-free and thread-safe. Feedback arrives from another thread (``on_pose``, ``on_wrench``:
 the ROS subscriptions of touch_localizer.ros.touch_executor); each control ``cycle`` of the
-guarded touch waits for the next pose sample, so the state machine runs at the robot's
-feedback rate, and sends one command. The robot's own Cartesian impedance controller
-(franka_ros2's cartesian_impedance_example_controller, FZI's cartesian_compliance_controller)
-has fixed gains: the compliance calls are no-ops (``FixedGains``).
+guarded touch waits for the first new pose sample stamped at its due time (a fixed schedule
+of one period in robot time), so the state machine runs on the robot's clock, and sends one
+command. A cycle that ran late is made up by the next one (due one period after the late
+cycle's due time, not after its sample), at most one period's lag at a time: paced by sample
+arrival instead, every late cycle stretched the touch (2.4 ms instead of 2 at 1 kHz feedback
+on a loaded machine, the touch 1.9x the sim's built-in one).
+
+The robot's own Cartesian impedance controller (franka_ros2's
+cartesian_impedance_example_controller, FZI's cartesian_compliance_controller) has fixed
+gains: the compliance calls are no-ops (``FixedGains``).
 
 Safety, all raising ``TouchFault`` (the touch then answers FAULT and the arm holds):
 - every command is range-checked before it is sent: finite, tip inside the workspace box,
@@ -66,6 +72,7 @@ class StreamedRobot(FixedGains):
         # stamped at least one period (less half a sample) after the previous cycle's
         self.sample_period = float(sample_period or period)
         self._last_stamp: float | None = None
+        self._due: float | None = None  # robot time the last cycle was due
         self.tip_offset = np.asarray(tip_offset, dtype=float).reshape(3)
         self.limits = limits
         self.pose_source, self.wrench_source = pose_source, wrench_source
@@ -207,19 +214,26 @@ class StreamedRobot(FixedGains):
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
             self._n_seen = self._n_pose
+            stamp = self._pose[2]
             if self._last_stamp is not None:
                 self.cycles += 1
-                self.cycle_time += self._pose[2] - self._last_stamp
-            self._last_stamp = self._pose[2]
+                self.cycle_time += stamp - self._last_stamp
+            if self._due is None or stamp == self._last_stamp:
+                self._due = stamp
+            else:  # on schedule; a lag of more than one period is not made up
+                self._due = max(self._due + self.dt, stamp - self.dt)
+            self._last_stamp = stamp
             return self._pose[0].copy(), self._pose[1].copy()
 
     def _next_sample_ready(self) -> bool:
-        """A pose sample not used yet, one control period after the last one used (or one
-        whose stamp does not move: a robot that does not stamp its feedback)."""
+        """A pose sample not used yet, stamped at the next cycle's due time (or one whose
+        stamp does not move: a robot that does not stamp its feedback)."""
         if self._n_pose == self._n_seen:
             return False
         last, stamp = self._last_stamp, self._pose[2]
-        return last is None or stamp == last or stamp >= last + self.dt - 0.5 * self.sample_period
+        if last is None or stamp == last:
+            return True
+        return stamp >= self._due + self.dt - 0.5 * self.sample_period
 
     def reachable(self, centres, R):
         return None  # the workspace box (GuardedTouch.workspace) is the check here
@@ -262,6 +276,8 @@ class StreamedRobot(FixedGains):
                 f"{lim.max_step * 1e3:.2f} mm, {lim.max_command_speed:.2f} m/s x "
                 f"{self.dt * 1e3:.1f} ms)"
             )
+        if self._cmd is not None and np.array_equal(R, self._cmd[1]):
+            return  # the held orientation (every cycle of a touch): no turn
         R_here = self.tool_pose()[1]
         R_prev = self._cmd[1] if self._cmd is not None else R_here
         turn = float(min(_angle(R_prev, R), _angle(R_here, R)))

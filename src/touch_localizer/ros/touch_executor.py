@@ -20,6 +20,7 @@ import threading
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -352,6 +353,11 @@ def main(args=None) -> int:
         lambda stop: TouchExecutorNode(),
         prog="touch_executor",
         argv=args,
+        # rclpy's C++ events executor: the feedback is 2 x feedback_rate messages a second,
+        # and the default executor's Python dispatch costs ~190 us of CPU each (37 % of a
+        # core at 1 kHz, measured on this machine; the events executor ~87 us, 17 %), time the
+        # touch's worker thread then waits for (the GIL) and misses its cycles by
+        make_executor=EventsExecutor,
         on_stop=lambda node, _spin: node.close(),
         spin_slice=SPIN_SLICE,
     )
