@@ -29,6 +29,7 @@ from touch_localizer.methods.base import Method, TouchRequest
 from touch_localizer.ros.client import LocalizeClient, make_goal
 from touch_localizer.ros.fake_robot import create_fake_robot_node
 from touch_localizer.ros.localizer_node import create_localizer_node
+from touch_localizer.ros.localizer_params import PARAMETERS as LOCALIZER_PARAMETERS
 from touch_msgs.msg import SearchState
 
 DOMAIN = 1 + (os.getpid() * 7 + 11) % 101
@@ -204,8 +205,9 @@ def test_success_feedback_and_topics(h):
     g = h.grids[-1]
     assert (g.info.width, g.info.height) == (20, 20) and max(g.data) == 100
     # every target of this goal starts above the highest face and points down the map normal
+    clearance = LOCALIZER_PARAMETERS["approach_clearance"][0]
     for t in h.robot.targets[-4:]:
-        assert t.start.z == pytest.approx(BASE + PANEL + 0.005)
+        assert t.start.z == pytest.approx(BASE + PANEL + clearance)
         assert (t.approach.x, t.approach.y, t.approach.z) == (0.0, 0.0, -1.0)
 
 
