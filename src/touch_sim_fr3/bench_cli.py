@@ -55,7 +55,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--clearance",
         type=float,
-        default=0.003,
+        default=Approach.clearance,
         help="m: start this far above the highest face the tip may meet",
     )
     p.add_argument(
@@ -165,9 +165,11 @@ def run(args) -> dict:
         """(start, traverse level) map heights of a touch at xy, as the localizer's."""
         cell = region_map.cells_of_xy(np.asarray(xy, dtype=float))
         last, here[0] = here[0], cell
-        if args.start == "top" or last is None:
+        if args.start == "top":
             return top + args.clearance, top + args.clearance
         start = min(top, clearance.at(known, cell)) + args.clearance
+        if last is None:  # from the home posture, above every face: traverse at the top
+            return start, top + args.clearance
         move = min(top, max(clearance.along(known, last, cell), start - args.clearance))
         return start, move + args.clearance
 

@@ -38,7 +38,9 @@ class RobotFault(ValueError):
 class Approach:
     """How touches are made along the map normal (the localizer's parameters, m)."""
 
-    clearance: float = 0.005  # a touch starts this far above the highest face it may meet
+    # a touch starts this far above the highest face it may meet: the map's height tolerance
+    # (0.3 mm) plus the tip's vertical error after a move (<= 0.13 mm measured), with room
+    clearance: float = 0.001
     travel_margin: float = 0.003  # travel allowed below the lowest face
     unknown_base_travel: float = 0.05  # travel per touch when the base height is unknown
     # m: faces this close to the tip's path count as met: the tip's lateral tracking error
