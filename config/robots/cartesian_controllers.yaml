@@ -39,6 +39,7 @@ touch_executor:
     move_speed: 0.1
     retract_speed: 0.05
     settle_time: 0.2
+    descent_lead: 0.004  # m: the compliant descent starts this far above the start (overshoot)
     debounce_time: 0.01
     retract_tolerance: 0.002
     max_tracking_error: 0.02

@@ -162,3 +162,16 @@ def test_a_late_cycle_is_made_up_by_the_next_one_and_no_more():
     robot.on_pose(np.array([0.5, 0.0, 0.1]), R_DOWN, 0.007)  # half a period on: not due
     with pytest.raises(TouchFault, match="watchdog"):
         robot.cycle()
+
+
+def test_descent_lead_starts_the_compliant_descent_above_the_start(rig):
+    arm, feeder, robot, gt = rig
+    descents = {}
+    for lead in (0.0, 0.004):
+        gt.motion.descent_lead = lead
+        res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+        assert res.status == CONTACT, res.reason
+        assert res.travel == pytest.approx(0.01, abs=0.001)  # still from the target's start
+        descents[lead] = res.phases["descend"]
+    # the 4 mm lead is covered at the approach speed (20 mm/s): 0.2 s more of descent
+    assert descents[0.004] - descents[0.0] == pytest.approx(0.2, abs=0.05)

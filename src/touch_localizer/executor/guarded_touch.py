@@ -241,7 +241,8 @@ class GuardedTouch:
         # the compliant setpoint runs beyond max_travel (see descend): the box must hold it
         s_end = max_travel + self.overshoot(force_threshold)
         self.check_in_workspace(np.array([c0, c0 + s_end * a]), "touch path end")
-        self.check_in_workspace(c0 - move_clearance * a, "traverse level above the start")
+        lift = max(move_clearance, m.descent_lead)
+        self.check_in_workspace(c0 - lift * a, "traverse level above the start")
         bad = self.robot.reachable(ends, R_goal)
         if bad is not None:
             i, why = bad
@@ -271,7 +272,7 @@ class GuardedTouch:
             t = self.robot.now()
             # back out to the level the tip came over at: the next move most often passes
             # over the same faces, and a rise from the start would be a move of its own
-            self.retract(c0 - move_clearance * a, a, R_goal)
+            self.retract(c0 - max(move_clearance, self.motion.descent_lead) * a, a, R_goal)
             phases["retract"] = self.robot.now() - t
             res.phases = phases
         except ForceLimit as exc:
@@ -324,16 +325,18 @@ class GuardedTouch:
         max_travel (the first half of a touch and of a sweep).
 
         Returns (TouchResult of the descent, phases {"approach": s, "descend": s})."""
-        robot = self.robot
+        robot, lead = self.robot, self.motion.descent_lead
         phases = {}
         t = robot.now()
         robot.refresh_dynamics()
-        self.approach_path(c0, a, R_goal, move_clearance)
+        c_lead = c0 - lead * a  # the compliant descent starts here (MotionConfig.descent_lead)
+        self.approach_path(c_lead, a, R_goal, max(0.0, move_clearance - lead))
         self.idle(self.motion.settle_time)
         self.do_tare()
         phases["approach"] = robot.now() - t
         t = robot.now()
-        result = self.descend(c0, a, R_goal, max_travel, speed, force_threshold)
+        result = self.descend(c_lead, a, R_goal, max_travel + lead, speed, force_threshold)
+        result.travel -= lead  # from the target's start, as the Contact reports it
         phases["descend"] = robot.now() - t
         return result, phases
 

@@ -14,6 +14,10 @@ class MotionConfig:
     move_angular_speed: float = 1.0  # rad/s peak of the tool's turn in those moves
     min_move_time: float = 0.15  # s
     settle_time: float = 0.1  # s after each approach move (the integrator pulls in)
+    # m: the stiff approach stops this far above the target's start and the compliant descent
+    # covers the rest, for a robot whose stiff moves overshoot by more than the localizer's
+    # clearance (a fixed-gain controller without feed-forward); 0 for the sim's own controller
+    descent_lead: float = 0.0
     tare_time: float = 0.01  # s of wrench samples averaged for the tare
     debounce_time: float = 0.01  # s the force must stay above the threshold
     contact_onset_force: float = 1.0  # N: from here on the descent treats the tip as in contact

@@ -100,6 +100,12 @@ PARAMETERS = {  # name: (default, description)
     "move_speed": (0.1, "m/s: peak speed of the approach moves"),
     "retract_speed": (0.05, "m/s: peak speed of the retract"),
     "settle_time": (0.2, "s: rest before the tare"),
+    "descent_lead": (
+        0.004,
+        "m: the stiff approach stops this far above the target's start, the compliant "
+        "descent at the approach speed covers the rest (the localizer's start is only "
+        "approach_clearance above the face; a fixed-gain controller overshoots its stiff moves)",
+    ),
     "debounce_time": (0.01, "s the force must stay above the threshold"),
     "retract_tolerance": (
         0.002,
@@ -176,6 +182,7 @@ class TouchExecutorNode(Node):
             move_angular_speed=0.5 * p["max_angular_speed"],
             retract_speed=p["retract_speed"],
             settle_time=p["settle_time"],
+            descent_lead=p["descent_lead"],
             debounce_time=p["debounce_time"],
             max_contact_force=p["force_limit"],
             max_move_force=p["force_limit"],

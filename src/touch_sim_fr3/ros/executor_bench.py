@@ -34,7 +34,12 @@ from touch_sim_fr3.sim import Simulation
 
 BIN = os.path.dirname(sys.executable)
 # the built-in touch's motion (touch_localizer.executor.MotionConfig defaults)
-BUILT_IN_MOTION = ["move_speed:=0.25", "retract_speed:=0.15", "settle_time:=0.1"]
+BUILT_IN_MOTION = [
+    "move_speed:=0.25",
+    "retract_speed:=0.15",
+    "settle_time:=0.1",
+    "descent_lead:=0.0",
+]
 
 
 def _parser():
