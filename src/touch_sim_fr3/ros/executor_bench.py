@@ -56,6 +56,13 @@ def _parser():
     p.add_argument("--clearance", type=float, default=0.003, help="m above the highest face")
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--logs", metavar="DIR", help="write sim_node.log and touch_executor.log here")
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=1 + os.getpid() % 101,
+        help="ROS_DOMAIN_ID of the sim, the executor and this process (another robot on the "
+        "same domain would answer or command them too)",
+    )
     return p
 
 
@@ -181,7 +188,10 @@ def _figures(rows, jobs, heights, n, datum) -> dict:
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not 0 <= args.domain_id <= 232:
+        parser.error(f"--domain-id must be in 0..232, got {args.domain_id}")
     cfg = _sim_config(args)
     region_map = load_map(args.map)
     sim = Simulation(cfg, region_map=region_map)
@@ -199,7 +209,8 @@ def main(argv=None) -> int:
         )
         for (x, y), h in zip(pts, heights, strict=True)
     ]
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    os.environ.update(ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
     through = _through_executor(args, jobs, env)
     built_in = []
     for start, a, travel in jobs:
