@@ -36,12 +36,14 @@ touch_executor:
     workspace_max: [0.7, 0.3, 0.4]
     max_command_speed: 0.3
     max_step: 0.002
+    max_angular_speed: 1.0  # rad/s: per-cycle turn limit (max_angular_speed / command_rate)
     force_limit: 30.0
     watchdog: 0.1
     startup_timeout: 2.0
     move_speed: 0.1
     retract_speed: 0.05
     settle_time: 0.2
+    descent_lead: 0.004  # m: the compliant descent starts this far above the start (overshoot)
     debounce_time: 0.01
     retract_tolerance: 0.002
     max_tracking_error: 0.02

@@ -9,6 +9,7 @@ import threading
 import time
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from spring_arm import DOWN, R_DOWN, SpringArm
 
@@ -151,3 +152,52 @@ def test_no_feedback_is_reported_by_source():
     t0 = time.monotonic()
     assert robot.wait_for_feedback(0.2) == ["/pose", "/wrench"]
     assert time.monotonic() - t0 >= 0.2
+
+
+def test_a_large_turn_is_commanded_in_bounded_steps(rig):
+    arm, feeder, robot, gt = rig
+    limit = robot.limits.max_angular_speed * robot.dt  # rad per cycle
+    p, R0 = robot.tool_pose()
+    turned = R0 @ pin.exp3(np.array([0.0, 0.0, np.pi / 2]))  # 90 deg about the tool axis
+    with pytest.raises(TouchFault, match="turn in one cycle"):
+        robot.command(p, turned)  # the same turn in one cycle is refused
+    sent = []
+    send = robot.send
+    robot.send = lambda p_frame, R: (sent.append(np.array(R)), send(p_frame, R))
+    gt.motion.move_angular_speed = 0.5 * robot.limits.max_angular_speed
+    gt.move_to(p, turned, gt.motion.move_speed)
+    steps = [np.linalg.norm(pin.log3(a.T @ b)) for a, b in zip(sent, sent[1:], strict=False)]
+    assert len(steps) > np.pi / 2 / limit  # more cycles than the turn needs at the limit
+    assert max(steps) <= limit
+    assert np.allclose(sent[-1], turned, atol=1e-9)
+
+
+def test_a_late_cycle_is_made_up_by_the_next_one_and_no_more():
+    """Cycles are due every period of robot time: after a cycle that caught the 3 ms sample
+    (the 2 ms one was missed), the next takes the 4 ms sample; one period is never run on
+    two samples of the same period."""
+    limits = SafetyLimits(watchdog=0.02)
+    robot = StreamedRobot(lambda p, R: None, 0.002, OFFSET, limits, sample_period=0.001)
+    robot.on_wrench(np.zeros(6))
+    taken = []
+    for stamp in (0.0, 0.003, 0.004, 0.006):
+        robot.on_pose(np.array([0.5, 0.0, 0.1]), R_DOWN, stamp)
+        robot.cycle()
+        taken.append(robot.now())
+    assert taken == [0.0, 0.003, 0.004, 0.006]
+    robot.on_pose(np.array([0.5, 0.0, 0.1]), R_DOWN, 0.007)  # half a period on: not due
+    with pytest.raises(TouchFault, match="watchdog"):
+        robot.cycle()
+
+
+def test_descent_lead_starts_the_compliant_descent_above_the_start(rig):
+    arm, feeder, robot, gt = rig
+    descents = {}
+    for lead in (0.0, 0.004):
+        gt.motion.descent_lead = lead
+        res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+        assert res.status == CONTACT, res.reason
+        assert res.travel == pytest.approx(0.01, abs=0.001)  # still from the target's start
+        descents[lead] = res.phases["descend"]
+    # the 4 mm lead is covered at the approach speed (20 mm/s): 0.2 s more of descent
+    assert descents[0.004] - descents[0.0] == pytest.approx(0.2, abs=0.05)

@@ -20,6 +20,7 @@ import threading
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -106,12 +107,23 @@ PARAMETERS = {  # name: (default, description)
     "workspace_max": ([0.8, 0.4, 0.6], "m: tip workspace box, upper corner (base frame)"),
     "max_command_speed": (0.3, "m/s: limit of the commanded tip speed"),
     "max_step": (0.002, "m: limit of the commanded tip motion per cycle"),
+    "max_angular_speed": (
+        1.0,
+        "rad/s: limit of the commanded tool rotation (max_angular_speed / command_rate per "
+        "cycle); the approach moves turn the tool at half of it at most",
+    ),
     "force_limit": (30.0, "N: absolute contact force limit (stop, retract, FAULT)"),
     "watchdog": (0.1, "s without pose or wrench feedback: hold and FAULT"),
     "startup_timeout": (2.0, "s to wait for first feedback before a FAULT naming the topic"),
     "move_speed": (0.1, "m/s: peak speed of the approach moves"),
     "retract_speed": (0.05, "m/s: peak speed of the retract"),
     "settle_time": (0.2, "s: rest before the tare"),
+    "descent_lead": (
+        0.004,
+        "m: the stiff approach stops this far above the target's start, the compliant "
+        "descent at the approach speed covers the rest (the localizer's start is only "
+        "approach_clearance above the face; a fixed-gain controller overshoots its stiff moves)",
+    ),
     "debounce_time": (0.01, "s the force must stay above the threshold"),
     "retract_tolerance": (
         0.002,
@@ -169,8 +181,16 @@ class TouchExecutorNode(Node):
         lo, hi = np.asarray(p["workspace_min"], float), np.asarray(p["workspace_max"], float)
         if lo.shape != (3,) or hi.shape != (3,) or not np.all(lo < hi):
             raise ValueError("workspace_min/max: 3 values each, min < max on every axis")
+        if p["max_angular_speed"] <= 0:
+            raise ValueError("max_angular_speed must be > 0")
         limits = SafetyLimits(
-            lo, hi, p["max_command_speed"], p["max_step"], p["watchdog"], p["startup_timeout"]
+            lo,
+            hi,
+            p["max_command_speed"],
+            p["max_step"],
+            p["max_angular_speed"],
+            p["watchdog"],
+            p["startup_timeout"],
         )
         fb = QoSProfile(depth=10, reliability=_reliability(p["feedback_reliability"]))
         cmd = QoSProfile(depth=10, reliability=_reliability(p["command_reliability"]))
@@ -188,8 +208,11 @@ class TouchExecutorNode(Node):
         lag_scale = max(1.0, SWEEP_LAG_STIFFNESS / p["lateral_stiffness"])
         motion = MotionConfig(
             move_speed=p["move_speed"],
+            # half the limit: the min-jerk's peak step stays clear of the refusal
+            move_angular_speed=0.5 * p["max_angular_speed"],
             retract_speed=p["retract_speed"],
             settle_time=p["settle_time"],
+            descent_lead=p["descent_lead"],
             debounce_time=p["debounce_time"],
             max_contact_force=p["force_limit"],
             max_move_force=p["force_limit"],
@@ -329,7 +352,7 @@ class TouchExecutorNode(Node):
         start, a = point_array(msg.start), point_array(msg.approach)
         args = (start, a, msg.max_travel, msg.approach_speed, msg.force_threshold)
         if msg.mode == ProbeTarget.MODE_TOUCH:
-            return self.touching.touch(*args)
+            return self.touching.touch(*args, msg.move_clearance)
         if msg.mode == ProbeTarget.MODE_SWEEP:
             wps = [point_array(w) for w in msg.waypoints]
             return run_sweep(
@@ -373,6 +396,11 @@ def main(args=None) -> int:
         lambda stop: TouchExecutorNode(),
         prog="touch_executor",
         argv=args,
+        # rclpy's C++ events executor: the feedback is 2 x feedback_rate messages a second,
+        # and the default executor's Python dispatch costs ~190 us of CPU each (37 % of a
+        # core at 1 kHz, measured on this machine; the events executor ~87 us, 17 %), time the
+        # touch's worker thread then waits for (the GIL) and misses its cycles by
+        make_executor=EventsExecutor,
         on_stop=lambda node, _spin: node.close(),
         spin_slice=SPIN_SLICE,
     )

@@ -34,7 +34,12 @@ from touch_sim_fr3.sim import Simulation
 
 BIN = os.path.dirname(sys.executable)
 # the built-in touch's motion (touch_localizer.executor.MotionConfig defaults)
-BUILT_IN_MOTION = ["move_speed:=0.25", "retract_speed:=0.15", "settle_time:=0.1"]
+BUILT_IN_MOTION = [
+    "move_speed:=0.25",
+    "retract_speed:=0.15",
+    "settle_time:=0.1",
+    "descent_lead:=0.0",
+]
 
 
 def _parser():
@@ -51,6 +56,13 @@ def _parser():
     p.add_argument("--clearance", type=float, default=0.003, help="m above the highest face")
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--logs", metavar="DIR", help="write sim_node.log and touch_executor.log here")
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=1 + os.getpid() % 101,
+        help="ROS_DOMAIN_ID of the sim, the executor and this process (another robot on the "
+        "same domain would answer or command them too)",
+    )
     return p
 
 
@@ -174,7 +186,10 @@ def _figures(rows, jobs, heights, n, datum) -> dict:
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not 0 <= args.domain_id <= 232:
+        parser.error(f"--domain-id must be in 0..232, got {args.domain_id}")
     cfg = _sim_config(args)
     region_map = load_map(args.map)
     sim = Simulation(cfg, region_map=region_map)
@@ -192,7 +207,8 @@ def main(argv=None) -> int:
         )
         for (x, y), h in zip(pts, heights, strict=True)
     ]
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    os.environ.update(ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
     through = _through_executor(args, jobs, env)
     built_in = []
     for start, a, travel in jobs:
