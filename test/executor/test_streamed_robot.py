@@ -16,7 +16,7 @@ from spring_arm import DOWN, R_DOWN, SpringArm
 from touch_localizer.executor.guarded_touch import GuardedTouch
 from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
 from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
-from touch_localizer.executor.streamed_robot import SafetyLimits, StreamedRobot
+from touch_localizer.executor.streamed_robot import HOLD_LIMIT, SafetyLimits, StreamedRobot
 
 PERIOD = 0.004  # s: 250 Hz feedback keeps the threads light on a shared machine
 SILENCE = 0.3  # s of feeder time it runs on without feedback after a stop, then stands still
@@ -201,3 +201,22 @@ def test_descent_lead_starts_the_compliant_descent_above_the_start(rig):
         descents[lead] = res.phases["descend"]
     # the 4 mm lead is covered at the approach speed (20 mm/s): 0.2 s more of descent
     assert descents[0.004] - descents[0.0] == pytest.approx(0.2, abs=0.05)
+
+
+def test_the_hold_integrator_takes_out_the_arms_static_error(rig):
+    """An arm whose joints' friction leaves the tip 0.4 mm short of the setpoint (a controller
+    without an integrator, as franka_ros2's example is) touches where it was sent, and the
+    correction stays within its limit."""
+    arm, feeder, robot, gt = rig
+    short = np.array([-0.0004, 0.0002, 0.0])
+    plain = arm.equilibrium
+    arm.equilibrium = lambda: plain() + short
+    gt.motion.settle_time = 0.2  # the presets' (the rig's 0.05 s is for speed)
+    res = gt.touch([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0)
+    assert res.status == CONTACT, res.reason
+    lateral = np.linalg.norm(res.point[:2] - [0.5, 0.0])
+    assert lateral < 0.1e-3, f"{lateral * 1e3:.3f} mm off"  # 0.45 mm without the integrator
+    assert np.linalg.norm(robot._correction) <= HOLD_LIMIT + 1e-12
+    robot.hold()  # a hold drops the correction: it commands where the arm is
+    assert np.allclose(feeder.last_sent[0] + R_DOWN @ OFFSET, arm.p, atol=1e-6)
+    assert not np.any(robot._correction)

@@ -133,7 +133,10 @@ def test_touch_answered_once_per_target_id(rig):
     n_commands = arm.commands
     again = ask(_target(7))  # re-sent: the stored answer, no second touch
     assert again.target_id == 7 and again.point.z == c.point.z
-    assert arm.commands == n_commands
+    # The last commands of the first touch may still be in flight when its Contact arrives
+    # (another topic: DDS orders nothing between them) and land after it; a second touch
+    # would be hundreds (settle, tare, descent and retract at 250 Hz).
+    assert arm.commands - n_commands < 5
     c8 = ask(_target(8))
     assert c8.target_id == 8 and c8.status == Contact.CONTACT
 

@@ -11,7 +11,15 @@ on a loaded machine, the touch 1.9x the sim's built-in one).
 
 The robot's own Cartesian impedance controller (franka_ros2's
 cartesian_impedance_example_controller, FZI's cartesian_compliance_controller) has fixed
-gains: the compliance calls are no-ops (``FixedGains``).
+gains: the compliance calls are no-ops (``FixedGains``). It has no integrator either, so the
+joints' friction leaves the tool short of a held setpoint (about 0.5 mm at 2000 N/m in the
+sim's low-level mode), and a touch lands that far from where the localizer assumes it did.
+So this robot integrates the tip's error into a correction of what it sends (``HOLD_GAIN``,
+at most ``HOLD_LIMIT``): all of it while the guarded touch holds still in free space (the
+settle and the tare before each descent), the part across the approach during a compliant
+descent until the contact's onset (the moving joints' friction pushes the tip sideways).
+It rests during moves (integrating their lag would wind it up) and in contact (the press and
+the contact's friction are not an error), is kept through both, and is dropped by ``hold()``.
 
 Safety, all raising ``TouchFault`` (the touch then answers FAULT and the arm holds):
 - every command is range-checked before it is sent: finite, tip inside the workspace box,
@@ -36,6 +44,13 @@ from touch_localizer.executor.result import TouchFault
 from touch_localizer.executor.robot import FixedGains
 
 WRENCH_GRACE = 0.01  # s: see cycle()
+#: 1/s: the hold integrator's gain. Its time constant (0.1 s) leaves ~13 % of the error
+#: after the guarded touch's 0.2 s settle and less after the tare; slower than the arm's
+#: own response (2000 N/m on a few kg: ~25 rad/s), so it does not excite it.
+HOLD_GAIN = 10.0
+#: m: the largest correction; above the friction error, below one command step
+#: (max_command_speed x period at 500 Hz: 0.6 mm is the smallest preset's)
+HOLD_LIMIT = 0.0005
 
 
 @dataclass
@@ -85,6 +100,11 @@ class StreamedRobot(FixedGains):
         self._error: str | None = None
         self._stopping = False
         self._cmd: tuple[np.ndarray, np.ndarray] | None = None  # tip centre, R
+        self._sent: np.ndarray | None = None  # the tip centre last sent (correction included)
+        self._correction = np.zeros(3)  # the hold integrator's (module docstring)
+        self._compliant_axis: np.ndarray | None = None  # a descent's approach axis
+        self._touching = False  # after the contact's onset: the integrator rests
+        self._held = False  # no new setpoint since the last cycle
         self.n_commands = 0
         # robot time the control cycles spanned: more than cycles * dt when this process
         # cannot keep up (the touch then runs slower than planned, never faster)
@@ -176,9 +196,11 @@ class StreamedRobot(FixedGains):
     def command(self, p, R, v=None, acc=None) -> None:
         p = np.asarray(p, dtype=float)
         R = np.asarray(R, dtype=float)
-        self._check_command(p, R)
+        sent = p + self._correction
+        self._check_command(sent, R)
         self._cmd = (p.copy(), R.copy())
-        self._send(p, R)
+        self._held = False
+        self._send(sent, R)
 
     def cycle(self, integrate: bool = True) -> tuple[np.ndarray, np.ndarray]:
         lim = self.limits
@@ -223,7 +245,40 @@ class StreamedRobot(FixedGains):
             else:  # on schedule; a lag of more than one period is not made up
                 self._due = max(self._due + self.dt, stamp - self.dt)
             self._last_stamp = stamp
-            return self._pose[0].copy(), self._pose[1].copy()
+            p_tip, R_tip = self._pose[0].copy(), self._pose[1].copy()
+        if integrate and self._cmd is not None and not self._touching:
+            self._integrate_hold(p_tip)
+        self._held = True
+        return p_tip, R_tip
+
+    def _integrate_hold(self, p_tip: np.ndarray) -> None:
+        """One step of the hold integrator (module docstring). Holding still, it sends the
+        corrected setpoint itself; in a descent the next command carries it."""
+        e = self._cmd[0] - p_tip
+        if self._compliant_axis is not None:
+            a = self._compliant_axis
+            e = e - a * (e @ a)
+        elif not self._held:
+            return  # a move: its lag is not a static error
+        c = self._correction + HOLD_GAIN * self.dt * e
+        n = float(np.linalg.norm(c))
+        self._correction = c if n <= HOLD_LIMIT else c * (HOLD_LIMIT / n)
+        if self._held:
+            sent = self._cmd[0] + self._correction
+            self._check_command(sent, self._cmd[1])
+            self._send(sent, self._cmd[1])
+
+    def begin_compliant(self, axis, k) -> None:
+        a = np.asarray(axis, dtype=float).reshape(3)
+        self._compliant_axis = a / np.linalg.norm(a)
+        self._touching = False
+
+    def contact_onset(self) -> None:
+        self._touching = True
+
+    def end_compliant(self) -> None:
+        self._compliant_axis = None
+        self._touching = False
 
     def _next_sample_ready(self) -> bool:
         """A pose sample not used yet, stamped at the next cycle's due time (or one whose
@@ -248,11 +303,13 @@ class StreamedRobot(FixedGains):
         if pose is None:
             return
         self._cmd = (pose[0].copy(), pose[1].copy())
+        self._correction = np.zeros(3)
         self._send(pose[0], pose[1])
 
     # ---- commands -------------------------------------------------------------------------------
     def _send(self, p_tip: np.ndarray, R: np.ndarray) -> None:
         self.n_commands += 1
+        self._sent = np.array(p_tip, dtype=float)
         self.send(p_tip - R @ self.tip_offset, R)
 
     def _check_command(self, p: np.ndarray, R: np.ndarray) -> None:
@@ -268,7 +325,7 @@ class StreamedRobot(FixedGains):
         # A step is measured from the previous command or from the measured tip, whichever is
         # nearer: moving the setpoint back onto the arm (releasing a press) is never a jump.
         here = self.tool_pose()[0]
-        prev = self._cmd[0] if self._cmd is not None else here
+        prev = self._sent if self._sent is not None else here
         step = float(min(np.linalg.norm(p - prev), np.linalg.norm(p - here)))
         if step > lim.max_step or step > lim.max_command_speed * self.dt * 1.0001:
             raise TouchFault(

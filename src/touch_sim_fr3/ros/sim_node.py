@@ -35,7 +35,7 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.executors import MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -411,12 +411,27 @@ class SimNode(Node):
 
 
 def main(args=None):
+    made = {}
+
+    def make_node(stop):
+        made["node"] = SimNode(stop.event)
+        return made["node"]
+
+    def make_executor():
+        # Touch mode: two threads, since /insert's execute callback waits for the worker
+        # while targets arrive. The low-level mode serves no action, and there a
+        # multi-threaded executor's hand-offs of the 500 Hz command callbacks between its
+        # threads starved the stepping thread of the GIL (the pose stream fell from 1000 to
+        # a few samples a second once touch_executor's commands flowed).
+        if made["node"].low_level is not None:
+            return SingleThreadedExecutor()
+        return MultiThreadedExecutor(num_threads=2)
+
     return run_node(
-        lambda stop: SimNode(stop.event),
+        make_node,
         prog="sim_node",
         argv=args,
-        # two threads: /insert's execute callback waits for the worker while targets arrive
-        make_executor=lambda: MultiThreadedExecutor(num_threads=2),
+        make_executor=make_executor,
         on_stop=lambda node, _spin: node.close(),
         spin_slice=SPIN_SLICE,
     )
