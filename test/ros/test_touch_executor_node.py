@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -197,8 +198,15 @@ def _parameters(node, executor, spin_until, names):
 
     client = node.create_client(GetParameters, "/touch_executor/get_parameters")
     assert spin_until(executor, client.service_is_ready, TIMEOUT), "no get_parameters service"
-    future = client.call_async(GetParameters.Request(names=names))
-    assert spin_until(executor, future.done, TIMEOUT)
+    # "ready" means the request reached a server; its reply can still be lost while the
+    # server's response writer has not yet discovered this client's reader (volatile DDS
+    # topics): ask again until one reply comes (the request only reads)
+    deadline = time.monotonic() + TIMEOUT
+    future = None
+    while future is None or not future.done():
+        assert time.monotonic() < deadline, "no reply from get_parameters"
+        future = client.call_async(GetParameters.Request(names=names))
+        spin_until(executor, future.done, 2.0)
     values = [parameter_value_to_python(v) for v in future.result().values]
     return dict(zip(names, values, strict=True))
 
