@@ -72,11 +72,12 @@ def test_sweep_through_the_executor_samples_the_true_surface(ros_env, rclpy_cont
                 "watchdog:=0.5",
                 "-p",
                 "startup_timeout:=20.0",
-                # While the pressed tip sticks and slips at the start of the slide (2000 N/m
-                # across the approach against the joints' and the surface's friction), the
-                # sim's raw 1 kHz F/T reading has contact spikes of 20-90 N lasting a cycle
-                # or two; now and then three in a row passed the 30 N limit's 5 ms. The
-                # force limit is test_e2e_executor.py's; here it only guards the arm.
+                # The pressed tip chatters on the housing top while it slides (2000 N/m on
+                # the arm's few kg): the sim's 1 kHz F/T reading is 1 ms impacts of 20-90 N
+                # with 0 N between, 3 N on the mean. The executor's cycle reads the mean of
+                # its samples and the limit needs 5 ms over it, so the default 30 N holds
+                # (6 of 6 loaded runs); the force limit is test_e2e_executor.py's subject,
+                # here it only guards the arm, with a margin.
                 "-p",
                 "force_limit:=60.0",
             ],

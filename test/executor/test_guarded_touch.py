@@ -6,7 +6,7 @@ from spring_arm import DOWN, SpringArm, SpringArmRobot
 
 from touch_localizer.executor.guarded_touch import GuardedTouch
 from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
-from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT
+from touch_localizer.executor.result import CONTACT, FAULT, NO_CONTACT, ForceLimit
 from touch_localizer.executor.sweep import run_sweep
 
 BOX = (np.array([0.3, -0.2, -0.05]), np.array([0.7, 0.2, 0.2]))
@@ -57,6 +57,20 @@ def test_force_limit_stops_retracts_and_faults():
     assert "force limit" in res.reason and "retracted" in res.reason
     assert abs(robot.arm.p[2] - start[2]) < 1e-3  # lifted off again
     assert robot.arm.force()[2] == 0.0
+
+
+@pytest.mark.parametrize("dt, cycles", [(0.001, 5), (0.002, 3), (0.004, 2), (0.01, 2)])
+def test_the_force_limit_needs_force_limit_time_over_it_and_two_samples(dt, cycles):
+    """5 ms over the limit trips it: never sooner (2.5 cycles at 500 Hz is 3, not 2) and
+    never on one sample (a 1-2 ms impact at a low feedback rate)."""
+    robot = SpringArmRobot(SpringArm(dt=dt))
+    gt = GuardedTouch(robot, MotionConfig(max_contact_force=30.0), ApproachStiffness(), 0.0, BOX)
+    over = 0
+    for _ in range(cycles - 1):
+        over = gt.check_force_limit(31.0**2, over)
+    with pytest.raises(ForceLimit, match=f"for {cycles * dt * 1e3:.0f} ms"):
+        gt.check_force_limit(31.0**2, over)
+    assert gt.check_force_limit(31.0**2, gt.check_force_limit(29.0**2, over)) == 1
 
 
 @pytest.mark.parametrize(

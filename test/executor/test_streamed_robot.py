@@ -220,3 +220,50 @@ def test_the_hold_integrator_takes_out_the_arms_static_error(rig):
     robot.hold()  # a hold drops the correction: it commands where the arm is
     assert np.allclose(feeder.last_sent[0] + R_DOWN @ OFFSET, arm.p, atol=1e-6)
     assert not np.any(robot._correction)
+
+
+def test_a_cycles_wrench_is_the_mean_of_the_samples_since_the_last_cycle():
+    """1 kHz feedback into a 500 Hz loop: a 1 ms impact between two cycles is kept as its
+    impulse (the last sample alone reads 0 N), and a wrench slower than the cycles reads
+    its last sample."""
+    robot = StreamedRobot(lambda p, R: None, 0.002, OFFSET, SafetyLimits(), sample_period=0.001)
+    tip = np.array([0.5, 0.0, 0.1])
+    robot.on_wrench(np.zeros(6))
+    robot.on_pose(tip, R_DOWN, 0.0)
+    robot.cycle()
+    for f in (80.0, 0.0):
+        robot.on_wrench(np.array([0.0, 0.0, f, 0.0, 0.0, 0.0]))
+        robot.on_pose(tip, R_DOWN, 0.002 if f == 0.0 else 0.001)
+    robot.cycle()
+    assert robot.wrench()[2] == pytest.approx(40.0)
+    robot.on_pose(tip, R_DOWN, 0.004)  # no wrench sample for this cycle
+    robot.cycle()
+    assert robot.wrench()[2] == 0.0
+
+
+def test_stay_here_with_the_hold_correction_is_not_a_jump_at_1_kHz():
+    """At 1 kHz one step is 0.3 mm (0.3 m/s): commanding the measured tip after a press
+    sends it plus the hold correction (up to 0.5 mm from the arm), which is no jump; a real
+    jump is still refused."""
+    sent = []
+    robot = StreamedRobot(lambda p, R: sent.append(p), 0.001, OFFSET, SafetyLimits())
+    robot.on_wrench(np.zeros(6))
+    stamp = [0.0]
+
+    def feed(tip):
+        stamp[0] += 0.001
+        robot.on_pose(tip - R_DOWN @ OFFSET, R_DOWN, stamp[0])
+        return robot.cycle()
+
+    held = np.array([0.5, 0.0, 0.1])
+    feed(held)
+    robot.command(held, R_DOWN)
+    for _ in range(300):
+        feed(held - [0.00025, 0.0, 0.0])  # the arm stays 0.25 mm short of the setpoint
+    assert np.linalg.norm(robot._correction) == pytest.approx(HOLD_LIMIT)
+    pressed = held - [0.0, 0.0, 0.003]  # pressed 3 mm below (the sweep's press)
+    feed(pressed)
+    robot.command(pressed, R_DOWN)  # "stay here"
+    assert np.allclose(sent[-1] + R_DOWN @ OFFSET, pressed + robot._correction)
+    with pytest.raises(TouchFault, match="step in one cycle"):
+        robot.command(pressed + [0.0, 0.0, 0.001], R_DOWN)

@@ -11,6 +11,8 @@ from the robot's kinematics, retract. ``sweep.run_sweep`` builds the pressed sli
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -311,8 +313,9 @@ class GuardedTouch:
         m = self.motion
         over = over + 1 if f2 > m.max_contact_force**2 else 0
         # at least 2 samples in a row: at a low feedback rate one sample may catch the
-        # 1-2 ms impact spike (hundreds of N, src/touch_sim_fr3/README.md)
-        n_limit = max(2, int(round(m.force_limit_time / self.dt)))
+        # 1-2 ms impact spike (hundreds of N, src/touch_sim_fr3/README.md); and never less
+        # than force_limit_time (rounded down, 2.5 cycles at 500 Hz gave 4 ms for 5)
+        n_limit = max(2, math.ceil(m.force_limit_time / self.dt - 1e-9))
         if over >= n_limit:
             raise ForceLimit(
                 f"force limit: {np.sqrt(f2):.1f} N on the probe for "

@@ -21,6 +21,13 @@ descent until the contact's onset (the moving joints' friction pushes the tip si
 It rests during moves (integrating their lag would wind it up) and in contact (the press and
 the contact's friction are not an error), is kept through both, and is dropped by ``hold()``.
 
+Feedback faster than the control period (franka_ros2's broadcaster at 1 kHz, a 500 Hz loop):
+``wrench()`` is the mean of the wrench samples that arrived for the current cycle, not the
+last of them. A pressed tip chatters on a stiff face in 1 ms impacts with no force between
+(the sim's low-level mode: 0 N, then 80 N, then 0 N); the last sample alone catches one
+impact in two, the sweep's press loop (executor/sweep.py) then reads too little force, pushes
+harder and the impacts grow until the force limit trips. The mean keeps the force's impulse.
+
 Safety, all raising ``TouchFault`` (the touch then answers FAULT and the arm holds):
 - every command is range-checked before it is sent: finite, tip inside the workspace box,
   at most ``max_step`` and ``max_command_speed`` * period from the previous command (or
@@ -48,8 +55,8 @@ WRENCH_GRACE = 0.01  # s: see cycle()
 #: after the guarded touch's 0.2 s settle and less after the tare; slower than the arm's
 #: own response (2000 N/m on a few kg: ~25 rad/s), so it does not excite it.
 HOLD_GAIN = 10.0
-#: m: the largest correction; above the friction error, below one command step
-#: (max_command_speed x period at 500 Hz: 0.6 mm is the smallest preset's)
+#: m: the largest correction; above the friction error (a spring of K x 0.5 mm, 1 N at
+#: 2000 N/m, when the arm does not move at all)
 HOLD_LIMIT = 0.0005
 
 
@@ -96,7 +103,10 @@ class StreamedRobot(FixedGains):
         self._pose = None  # (p_tip, R, stamp, wall time)
         self._n_pose = 0
         self._n_seen = 0
-        self._wrench = None  # (w, wall time)
+        self._wrench = None  # (w, wall time): the last sample
+        self._w_sum = np.zeros(6)  # the samples since the last cycle (their sum and count)
+        self._w_count = 0
+        self._cycle_wrench: np.ndarray | None = None  # their mean, taken at the cycle
         self._error: str | None = None
         self._stopping = False
         self._cmd: tuple[np.ndarray, np.ndarray] | None = None  # tip centre, R
@@ -121,8 +131,11 @@ class StreamedRobot(FixedGains):
             self._cond.notify_all()
 
     def on_wrench(self, w) -> None:
+        w = np.asarray(w, dtype=float).reshape(6)
         with self._cond:
-            self._wrench = (np.asarray(w, dtype=float).reshape(6), self.clock())
+            self._wrench = (w, self.clock())
+            self._w_sum += w
+            self._w_count += 1
             self._cond.notify_all()
 
     def feedback_error(self, why: str) -> None:
@@ -186,7 +199,9 @@ class StreamedRobot(FixedGains):
         with self._cond:
             if self._wrench is None:
                 raise TouchFault(f"no wrench received on {self.wrench_source}")
-            return self._wrench[0].copy()
+            if self._cycle_wrench is None:  # before the first cycle: the last sample
+                return self._wrench[0].copy()
+            return self._cycle_wrench.copy()
 
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         if self._cmd is None:
@@ -236,6 +251,12 @@ class StreamedRobot(FixedGains):
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
             self._n_seen = self._n_pose
+            if self._w_count:
+                self._cycle_wrench = self._w_sum / self._w_count
+                self._w_sum = np.zeros(6)
+                self._w_count = 0
+            else:  # a wrench slower than the cycles (within the watchdog): its last sample
+                self._cycle_wrench = self._wrench[0].copy()
             stamp = self._pose[2]
             if self._last_stamp is not None:
                 self.cycles += 1
@@ -323,10 +344,18 @@ class StreamedRobot(FixedGains):
                 f"{np.round(lim.workspace_max, 4).tolist()}"
             )
         # A step is measured from the previous command or from the measured tip, whichever is
-        # nearer: moving the setpoint back onto the arm (releasing a press) is never a jump.
+        # nearer: moving the setpoint back onto the arm (releasing a press) is never a jump;
+        # nor is moving it onto the arm plus the hold correction (commanding "stay here" after
+        # a press: at most HOLD_LIMIT from the arm, more than one step at 1 kHz).
         here = self.tool_pose()[0]
         prev = self._sent if self._sent is not None else here
-        step = float(min(np.linalg.norm(p - prev), np.linalg.norm(p - here)))
+        step = float(
+            min(
+                np.linalg.norm(p - prev),
+                np.linalg.norm(p - here),
+                np.linalg.norm(p - here - self._correction),
+            )
+        )
         if step > lim.max_step or step > lim.max_command_speed * self.dt * 1.0001:
             raise TouchFault(
                 f"refused command: a {step * 1e3:.2f} mm step in one cycle (limits "
