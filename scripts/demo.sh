@@ -16,7 +16,10 @@
 # The last line printed is one JSON object: success, touches, error_mm, wall_s, mcap, ...
 # --robot franka_ros2 (or cartesian_controllers) runs the sim in that robot's low-level mode
 # (real time) and the touch executor with the preset config/robots/<robot>.yaml in between;
-# the recording then also holds the command, pose and wrench topics.
+# the recording then also holds the command, pose and wrench topics. The executor's feedback
+# watchdog is then 0.5 s instead of the preset's 0.1 s: the sim is a Python process stepping
+# in real time on a machine it shares with every other node, and a pause of it is not the
+# dropout of a real robot's 1 kHz stream that the watchdog is for.
 # --insert: after a successful Localize the sim inserts the tool at the reported hole (its
 # /insert action, touch_msgs/action/Insert); the JSON line gains "inserted" (the depth was
 # reached in time under the force limit), "insert_depth_mm" and "insert_reason".
@@ -177,7 +180,7 @@ if [[ -z "$FAILURE" ]]; then
     -p "seed:=$SEED" -p "guess:=[$GUESS_X, $GUESS_Y, $GUESS_Z]" -p "base_height:=$BASE_HEIGHT" \
     "${SIM_ARGS[@]}"
   if [[ "$ROBOT" != sim ]]; then
-    start executor touch_executor --ros-args --params-file "$PRESET"
+    start executor touch_executor --ros-args --params-file "$PRESET" -p watchdog:=0.5
   fi
   start localizer localizer_node --ros-args --params-file "$REPO/config/localizer.yaml" \
     -p use_sim_time:=true
