@@ -5,11 +5,12 @@ and their console scripts (see docs/ARCHITECTURE.md). Installed editable into
 .venv by scripts/setup.sh; built by colcon on a real ROS 2 Jazzy install, where
 setup.cfg sends the scripts to lib/touch_localization for ``ros2 run``.
 """
+
 import os
 
 from setuptools import find_packages, setup
 
-PACKAGE = 'touch_localization'
+PACKAGE = "touch_localization"
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
@@ -19,52 +20,53 @@ def share_tree(folder):
     core.region_map.config_dir()/maps_dir() look there (config/robots/ holds the presets)."""
     entries = []
     for root, dirs, files in os.walk(os.path.join(HERE, folder)):
-        dirs[:] = sorted(d for d in dirs if not d.startswith(('.', '__')))
+        dirs[:] = sorted(d for d in dirs if not d.startswith((".", "__")))
         rel = os.path.relpath(root, HERE)
-        paths = sorted(os.path.join(rel, f) for f in files if not f.startswith('.'))
+        paths = sorted(os.path.join(rel, f) for f in files if not f.startswith("."))
         if paths:
-            entries.append(('share/' + PACKAGE + '/' + rel.replace(os.sep, '/'), paths))
+            entries.append(("share/" + PACKAGE + "/" + rel.replace(os.sep, "/"), paths))
     return entries
 
 
 setup(
     name=PACKAGE,
-    version='0.1.0',
+    version="0.1.0",
     # every subpackage too (touch_localizer.methods): an editable install hides a missing one
-    packages=find_packages(os.path.join(HERE, 'src'),
-                           include=['touch_localizer', 'touch_localizer.*',
-                                    'touch_sim_fr3', 'touch_sim_fr3.*']),
-    package_dir={'': 'src'},
+    packages=find_packages(
+        os.path.join(HERE, "src"),
+        include=["touch_localizer", "touch_localizer.*", "touch_sim_fr3", "touch_sim_fr3.*"],
+    ),
+    package_dir={"": "src"},
     # the paper's Table 1 (touch_localizer.bench.table1)
-    package_data={'touch_localizer.bench': ['paper_table1.yaml']},
+    package_data={"touch_localizer.bench": ["paper_table1.yaml"]},
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
-        ('share/' + PACKAGE, ['package.xml']),
-        *share_tree('config'),
-        *share_tree('maps'),
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        *share_tree("config"),
+        *share_tree("maps"),
     ],
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     # colcon runs pytest only when the test deps are declared this way
     # (with tests_require it silently falls back to unittest).
-    extras_require={'test': ['pytest']},
+    extras_require={"test": ["pytest"]},
     zip_safe=False,
-    maintainer='Touch Localization Maintainers',
-    maintainer_email='maintainers@touch-localization.example.org',
-    description='Touch-based hole localization for robotic assembly (ROS 2 Jazzy).',
-    license='Apache-2.0',
+    maintainer="Touch Localization Maintainers",
+    maintainer_email="maintainers@touch-localization.example.org",
+    description="Touch-based hole localization for robotic assembly (ROS 2 Jazzy).",
+    license="Apache-2.0",
     entry_points={
-        'console_scripts': [
-            'localizer_node = touch_localizer.ros.localizer_node:main',
-            'sim_node = touch_sim_fr3.ros.sim_node:main',
-            'touch_executor = touch_localizer.ros.touch_executor:main',
-            'fake_robot = touch_localizer.ros.fake_robot:main',
-            'touch-map = touch_localizer.cli.map:main',
-            'touch-bench = touch_localizer.cli.bench:main',
-            'touch-sim-bench = touch_sim_fr3.bench_cli:main',
-            'touch-localize = touch_localizer.ros.localize_cli:main',
-            'touch-record = touch_localizer.ros.recorder:main',
-            'touch-replay = touch_localizer.cli.replay:main',
-            'touch-table1 = touch_localizer.cli.table1:main',
+        "console_scripts": [
+            "localizer_node = touch_localizer.ros.localizer_node:main",
+            "sim_node = touch_sim_fr3.ros.sim_node:main",
+            "touch_executor = touch_localizer.ros.touch_executor:main",
+            "fake_robot = touch_localizer.ros.fake_robot:main",
+            "touch-map = touch_localizer.cli.map:main",
+            "touch-bench = touch_localizer.cli.bench:main",
+            "touch-sim-bench = touch_sim_fr3.bench_cli:main",
+            "touch-localize = touch_localizer.ros.localize_cli:main",
+            "touch-record = touch_localizer.ros.recorder:main",
+            "touch-replay = touch_localizer.cli.replay:main",
+            "touch-table1 = touch_localizer.cli.table1:main",
         ],
     },
 )

@@ -28,8 +28,8 @@ done
 cd "$REPO"
 
 # Lint and format first: any finding fails the run (configuration: ruff.toml).
-ruff check src test
-ruff format --check src test
+ruff check .
+ruff format --check .
 
 set +e
 python -m pytest -m "not slow" -ra "${args[@]}"
