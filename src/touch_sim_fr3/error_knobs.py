@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,16 @@ class ErrorKnobs:
             v = getattr(self, name)
             if not (np.isfinite(v) and 0.0 <= v <= 0.005):
                 raise ValueError(f"{name} must be in [0, 5 mm], got {v!r}")
+
+    def log_note(self) -> str:
+        """The knobs that are on as ``; error knobs: name value, ...`` ("" when none is): the
+        sim's start line says which experiment a log belongs to."""
+        on = [
+            f"{f.name} {getattr(self, f.name):g}"
+            for f in dataclasses.fields(self)
+            if f.name != "seed" and getattr(self, f.name) != f.default
+        ]
+        return f"; error knobs: {', '.join(on)}" if on else ""
 
     @property
     def active(self) -> bool:

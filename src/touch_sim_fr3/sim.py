@@ -153,9 +153,10 @@ class Simulation:
         return res
 
     def insert(self, entry, axis, depth, max_force, time_limit, feedback=None) -> InsertResult:
-        """Insert the tool at ``entry`` along ``axis`` (touch_sim_fr3.insertion). A goal that
-        fails ``core.insertion.check_insert``, or whose axis is not the object's approach
-        axis (the sim's tool is mounted along it), is refused before anything moves."""
+        """Insert the tool at ``entry`` (commanded, like a touch's start) along ``axis``
+        (touch_sim_fr3.insertion). A goal that fails ``core.insertion.check_insert``, or whose
+        axis is not the object's approach axis (the sim's tool is mounted along it), is refused
+        before anything moves."""
         try:
             req = check_insert(entry, axis, depth, max_force, time_limit)
         except ValueError as exc:
@@ -166,6 +167,10 @@ class Simulation:
                 reason=f"refused: the axis is {off:.1f} deg off the object's approach axis "
                 f"(limit {MAX_AXIS_OFF_DEG:g} deg)"
             )
+        # the robot executes every commanded displacement through the error knob, the
+        # insertion too: the localizer found the hole where it must be commanded
+        # (touch_sim_fr3.error_knobs; the identity at displacement_scale 1)
+        req = dataclasses.replace(req, entry=self.displacement.command(req.entry, req.axis))
         grid = self.grid
         top = float(max(np.nanmax(grid.heights), grid.outside_height))
         top_robot = float(

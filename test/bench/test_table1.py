@@ -146,6 +146,3 @@ def test_sim_rows_count_the_insertion_and_read_the_sim_time(tmp_path):
     ]
     with pytest.raises(RuntimeError, match="no run touched: invalid goal"):
         table1_sim.sim_row(row, bench, logs, radius=0.0018)
-    noisy = table1.select_rows(["audio_noisy_det"])[0]
-    assert "displacement" in table1_sim.sim_skip_reason(noisy)
-    assert table1_sim.sim_skip_reason(row) is None

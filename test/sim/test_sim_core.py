@@ -147,6 +147,12 @@ def test_displacement_knob_scales_execution_and_reports_commanded_frame():
     assert np.allclose(reported[:2], cmd[:2]) and reported[2] == pytest.approx(0.05)
 
 
+def test_the_start_line_names_the_error_knobs_that_are_on():
+    assert ErrorKnobs().log_note() == "" and ErrorKnobs(seed=4).log_note() == ""
+    knobs = ErrorKnobs(displacement_scale=1.2, height_noise=0.0002)
+    assert knobs.log_note() == "; error knobs: displacement_scale 1.2, height_noise 0.0002"
+
+
 def test_sideways_object_touched_along_x():
     cfg = SimConfig(
         map_name="stepped_block", normal_axis="-x", guess=(0.0, 0.0, 0.5), base_height=-0.56, seed=1

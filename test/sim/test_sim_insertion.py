@@ -9,7 +9,9 @@ import pytest
 from touch_localizer.core.insertion import insertion_for
 from touch_localizer.mapping.tool_model import capture_radius
 from touch_sim_fr3.config import SimConfig
+from touch_sim_fr3.error_knobs import ErrorKnobs
 from touch_sim_fr3.sim import Simulation
+from touch_sim_fr3.touch_robot import FAULT
 
 BASE = 0.05
 
@@ -73,3 +75,21 @@ def test_bad_goals_are_refused_and_nothing_moves(sim, change, words):
     assert res.reason.startswith("refused") and words in res.reason
     assert sim.robot.time == t0  # no control cycle ran
     assert np.array_equal(sim.robot.joint_state()[0], q0)
+
+
+def test_a_robot_with_a_displacement_error_inserts_where_it_was_commanded_to():
+    # the robot executes 1.2 x each displacement from its first touch (the sim's knob): the
+    # hole the localizer finds is where the robot must be commanded, 1/1.2 of the way there
+    knobs = ErrorKnobs(displacement_scale=1.2)
+    noisy = Simulation(SimConfig(map_name="audio_pin", seed=3, base_height=BASE, errors=knobs))
+    anchor = np.array(noisy.cfg.guess, dtype=float)
+    first = noisy.touch(anchor, [0.0, 0.0, -1.0], 0.05, 0.015, 4.0)
+    assert first.status != FAULT, first.reason
+    hole = noisy.hole_position()
+    lateral = np.array([*(hole[:2] - anchor[:2]), 0.0])
+    # the first touch is far enough off the hole that 1.2 x misses it by more than the capture
+    assert 0.2 * np.linalg.norm(lateral) > capture_radius(noisy.region_map) + 0.001
+    commanded = _request(noisy, tuple(-lateral[:2] * (1 - 1 / 1.2)))
+    res = _insert(noisy, commanded)
+    assert res.inserted, res.reason
+    assert not _insert(noisy, _request(noisy)).inserted  # the true hole, commanded: 1.2 x past it

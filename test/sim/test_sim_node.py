@@ -198,3 +198,22 @@ def test_node_bad_settings_exit_2_with_message(ros_env, param, words):
     )
     assert proc.returncode == 2
     assert words in proc.stderr and "Traceback" not in proc.stderr + proc.stdout
+
+
+def test_sim_bench_s_sim_runs_with_its_displacement_error_and_says_so(ros_env, tmp_path):
+    from touch_localizer.core.region_map import load_map
+    from touch_localizer.ros.sim_worker import _stop_sim, _wait_line, sim_argv
+
+    p0 = load_map("audio_pin").goal_centroid() + [0.005, 0.0]
+    log = tmp_path / "sim.log"
+    with open(log, "w") as out:
+        argv = sim_argv("audio_pin", p0, 1.2)
+        sim = subprocess.Popen(argv, env=ros_env, stdout=out, stderr=subprocess.STDOUT)
+    try:
+        ready = _wait_line(log, "sim ready", sim, START_TIMEOUT)
+    finally:
+        _stop_sim(sim)
+    text = log.read_text()
+    assert ready, text[-2000:]
+    line = next(x for x in text.splitlines() if "sim ready" in x)
+    assert "map 'audio_pin'" in line and line.endswith("; error knobs: displacement_scale 1.2")

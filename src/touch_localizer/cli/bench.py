@@ -173,6 +173,15 @@ def parse_params(items, methods) -> dict:
     return out
 
 
+def check_method_params(method: str, region_map, params: dict, max_touches: int) -> None:
+    """ValueError naming the problem unless ``method`` builds with ``params`` (built once, so
+    that bad parameters are refused before any trial runs)."""
+    p = dict(params)
+    p.setdefault("max_touches", max_touches)
+    p["base_height_known"] = base_height_known_for(method, p)
+    make_method(method, region_map, **p)
+
+
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
@@ -219,10 +228,7 @@ def _run(args) -> int:
     sweeps = parse_sweeps(args.sweep, methods, params)
     rows, grid = expand_rows(kind, params, knobs, sweeps)
     for row in rows.values():  # refuse bad parameters before running anything
-        p = dict(row.params)
-        p.setdefault("max_touches", args.max_touches)
-        p["base_height_known"] = base_height_known_for(row.method, p)
-        make_method(row.method, region_map, **p)
+        check_method_params(row.method, region_map, row.params, args.max_touches)
 
     plan = BenchPlan(region_map, rows, args.seed, args.trials, args.initial_error, args.max_touches)
     bar = tqdm(

@@ -1,7 +1,7 @@
 """``touch-table1``: the paper's Table 1 on our maps, the paper's figures next to ours.
 
     touch-table1 --trials 100 --seed 3 --json t1.json [--rows audio_alg1,taskboard_probe]
-    touch-table1 --sim --sim-trials 10        (also end to end through the sim, slow)
+    touch-table1 --sim --sim-trials 10 [--sim-workers 2]   (also end to end in the sim, slow)
 
 Oracle rows run in the touch oracle (``touch_localizer.bench.table1``); their time is the
 touch count x the sim's measured mean time per touch (``--s-per-touch``). The connector rows
@@ -49,6 +49,13 @@ def parse_args(argv=None):
         "--sim-trials", type=int, default=10, help="trials per row in the sim (default 10)"
     )
     p.add_argument(
+        "--sim-workers",
+        type=int,
+        default=1,
+        help="sim runs at once per row (sim_bench --workers: each its own process and ROS "
+        "domain; default 1)",
+    )
+    p.add_argument(
         "--sim-max-touches",
         type=int,
         default=1000,
@@ -75,6 +82,8 @@ def _run(args) -> int:
         raise ValueError(f"--s-per-touch must be > 0 s, got {args.s_per_touch}")
     if args.sim and args.sim_trials < 1:
         raise ValueError(f"--sim-trials must be >= 1, got {args.sim_trials}")
+    if args.sim_workers < 1:
+        raise ValueError(f"--sim-workers must be >= 1, got {args.sim_workers}")
     ids = [i for i in (args.rows or "").split(",") if i]
     rows = table1.select_rows(ids)
     total = sum(r.trials or args.trials for r in rows)
@@ -88,6 +97,7 @@ def _run(args) -> int:
                 args.seed,
                 table1.load_paper(),
                 args.sim_max_touches,
+                workers=args.sim_workers,
                 progress=bar,
             )
     print(table1.format_markdown(doc))

@@ -6,8 +6,10 @@ sim per trial, trial k of seed S is the oracle's trial k) in a subprocess and re
 sim times the sim logs ("... in X s sim"). Each successful localization is followed by an
 insertion at the reported hole (``sim_bench --insert``); a row's ``success`` is the fraction
 inserted, as the paper counts (Table 1: the pin went in), ``localized`` the fraction whose
-reported hole was within the goal's radius of the truth. Rows that need method parameters or
-the oracle's displacement error are not run: sim_bench passes neither.
+reported hole was within the goal's radius of the truth. A row's method parameters go to the
+localizer (``sim_bench --param``, in each goal's method_params) and its displacement error to
+the sim (``sim_bench --displacement-scale``, the sim's errors.displacement_scale), so every
+row runs; a row whose sim_bench fails is reported as not run, with the reason.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from touch_localizer.bench.table1 import Row
 from touch_localizer.core.goal import hole_radius
@@ -27,15 +30,6 @@ from touch_localizer.core.region_map import load_map
 
 #: A sim log line ends with the target's duration: "... in 1.09 s sim".
 _SIM_TIME = re.compile(r"in ([0-9.]+) s sim")
-
-
-def sim_skip_reason(row: Row) -> str | None:
-    """Why ``row`` cannot run end to end, or None."""
-    if row.displacement_scale != 1.0:
-        return "the sim has no displacement-error knob in sim_bench"
-    if row.params:
-        return "sim_bench passes no method parameters"
-    return None
 
 
 def sim_time(log: Path) -> float | None:
@@ -73,14 +67,25 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
         "goal_radius_mm": round(radius * 1e3, 3),
         "reported_success": float(np.mean(reported)),
         "wall_s": round(float(np.mean([r.get("wall_s", np.nan) for r in runs])), 2),
+        # as sim_bench ran it (its JSON): what the localizer and the sim were given
+        "params": bench.get("params", {}).get(row.method, {}),
+        "displacement_scale": bench.get("displacement_scale", 1.0),
     }
 
 
-def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Path) -> dict:
-    """Run sim_bench for ``row``; returns the ``ours`` entry (raises RuntimeError on failure)."""
-    logs = workdir / row.id
-    out = workdir / f"{row.id}.json"
-    cmd = [
+def param_args(row: Row) -> list[str]:
+    """``--param METHOD.KEY=VALUE`` for each of the row's method parameters (VALUE as YAML,
+    which sim_bench reads back: JSON would give 1e-09, a string to YAML 1.1)."""
+    out = []
+    for key, value in row.params.items():
+        text = yaml.safe_dump(value, default_flow_style=True).removesuffix("...\n").strip()
+        out += ["--param", f"{row.method}.{key}={text}"]
+    return out
+
+
+def sim_bench_argv(row: Row, trials, seed, max_touches, workers, logs: Path, out: Path) -> list:
+    """The sim_bench command line of ``row``: its map, method, parameters and displacement."""
+    return [
         sys.executable,
         "-m",
         "touch_localizer.ros.sim_bench",
@@ -98,8 +103,20 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
         str(logs),
         "--json",
         str(out),
+        "--workers",
+        str(workers),
+        "--displacement-scale",
+        repr(float(row.displacement_scale)),
+        *param_args(row),
         "--insert",
     ]
+
+
+def run_sim_row(row: Row, trials, seed, max_touches, workers, workdir: Path) -> dict:
+    """Run sim_bench for ``row``; returns the ``ours`` entry (raises RuntimeError on failure)."""
+    logs = workdir / row.id
+    out = workdir / f"{row.id}.json"
+    cmd = sim_bench_argv(row, trials, seed, max_touches, workers, logs, out)
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if proc.returncode != 0 or not out.is_file():
         tail = proc.stderr.strip().splitlines()[-3:]
@@ -108,8 +125,8 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
     return sim_row(row, bench, logs, hole_radius(load_map(row.map_name)))
 
 
-def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progress=None):
-    """The ``where: "sim"`` rows of the ``--json`` document (skipped rows say why)."""
+def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, workers=1, progress=None):
+    """The ``where: "sim"`` rows of the ``--json`` document (a row that failed says why)."""
     out = []
     with tempfile.TemporaryDirectory(prefix="touch_table1_sim_") as tmp:
         for row in rows:
@@ -120,16 +137,11 @@ def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progre
                 "where": "sim",
                 "paper": ref.get("paper"),
             }
-            reason = sim_skip_reason(row)
-            if reason:
+            try:
+                entry["ours"] = run_sim_row(row, trials, seed, max_touches, workers, Path(tmp))
+            except RuntimeError as e:
                 entry["ours"] = None
-                entry["skipped"] = reason
-            else:
-                try:
-                    entry["ours"] = run_sim_row(row, trials, seed, max_touches, Path(tmp))
-                except RuntimeError as e:
-                    entry["ours"] = None
-                    entry["skipped"] = str(e)
+                entry["skipped"] = str(e)
             out.append(entry)
             if progress is not None:
                 progress.update(1)

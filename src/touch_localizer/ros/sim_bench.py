@@ -5,13 +5,18 @@ Run k of seed S is touch-bench's trial k played by sim_node and localizer_node
 touch counts compare trial by trial with the oracle benchmark). ``--workers N`` runs N at
 once: each worker is a process with its own reserved ROS domain id (ros/domain_ids.py), its
 own localizer node and its own sim per run (ros/worker_pool.py). The report is the same for
-any N: runs are listed by k, not by completion. Prints figures and writes JSON.
+any N: runs are listed by k, not by completion. ``--param METHOD.KEY=VALUE`` (touch-bench's
+syntax and checks, cli/bench.py) goes into each goal's method_params, ``--displacement-scale
+K`` to each run's sim (its errors.displacement_scale: the robot executes K x each commanded
+displacement from its first touch; the hole is then judged where the robot must be
+commanded, as touch-bench judges it). Prints figures and writes JSON (with both).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import tempfile
 import time
@@ -20,9 +25,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from touch_localizer.cli.bench import check_method_params, parse_params
+from touch_localizer.core.goal import GOAL_FIELDS
+from touch_localizer.core.region_map import load_map
 from touch_localizer.ros.domain_ids import DOMAIN_COUNT, NoFreeDomainId, claim_domain_ids
 from touch_localizer.ros.sim_worker import SIM_START_TIMEOUT_S, failed_run
 from touch_localizer.ros.worker_pool import WorkerPool
+from touch_sim_fr3.error_knobs import ErrorKnobs
 
 #: The worker of every run: ros/sim_worker.py's JSON-lines loop.
 WORKER_ARGV = [sys.executable, "-m", "touch_localizer.ros.sim_worker"]
@@ -51,6 +60,22 @@ def parse_args(argv=None) -> argparse.Namespace:
         help="s after which a run whose worker has not answered is failed and its worker "
         "killed (default: the sim's start time plus max-touches x touch-timeout plus 60 s)",
     )
+    p.add_argument(
+        "--displacement-scale",
+        type=float,
+        default=1.0,
+        metavar="K",
+        help="the sim's robot executes K x each commanded displacement from its first touch "
+        "(the sim's errors.displacement_scale; paper's noise test: 1.2; default 1)",
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="METHOD.KEY=VALUE",
+        help="a method parameter sent in each goal's method_params, e.g. spiral.sweep=true "
+        "(repeatable; VALUE is YAML; as touch-bench's --param)",
+    )
     p.add_argument("--logs", default=None, help="folder for the sim logs (default: a temp dir)")
     p.add_argument("--json", default=None)
     p.add_argument(
@@ -74,7 +99,33 @@ def parse_args(argv=None) -> argparse.Namespace:
     elif not args.run_timeout > 0:
         p.error(f"--run-timeout must be > 0 s (got {args.run_timeout})")
     args.method = args.method or ["alg1", "probabilistic"]
+    k = args.displacement_scale
+    if not (math.isfinite(k) and k > 0):
+        p.error(f"--displacement-scale must be a finite number > 0 (got {k})")
+    try:
+        ErrorKnobs(displacement_scale=k).validate()
+    except ValueError as e:
+        p.error(f"--displacement-scale {k}: the sim refuses it: {e}")
+    try:
+        args.params = parse_params(args.param, args.method)
+        check_goal_params(args)
+    except ValueError as e:
+        p.error(str(e))
     return args
+
+
+def check_goal_params(args) -> None:
+    """ValueError unless every method builds with its --param values, as the localizer
+    would build it from the goal (touch-bench checks its rows the same way before running)."""
+    region_map = load_map(args.map)
+    for method, params in args.params.items():
+        clash = sorted(set(params) & set(GOAL_FIELDS))
+        if clash:
+            raise ValueError(
+                f"--param {method}.{clash[0]}: a field of the Localize goal, not a method "
+                "parameter (sim_bench sets it)"
+            )
+        check_method_params(method, region_map, params, args.max_touches)
 
 
 def make_tasks(args, logs: Path) -> list[dict]:
@@ -89,6 +140,8 @@ def make_tasks(args, logs: Path) -> list[dict]:
             "touch_timeout": args.touch_timeout,
             "logs": str(logs),
             "insert": bool(args.insert),
+            "displacement_scale": args.displacement_scale,
+            "params": args.params[method],
         }
         for method in args.method
         for k in range(args.trials)
@@ -121,7 +174,14 @@ def run_bench(args, domain_ids: list[int], logs: Path) -> dict:
     t0 = time.monotonic()
     with tqdm(total=len(tasks), desc=f"{args.map} x{len(domain_ids)}", file=sys.stderr) as bar:
         results = pool.run(tasks, on_result=lambda _i, _r: bar.update(1))
-    out = {"map": args.map, "trials": args.trials, "seed": args.seed, "methods": {}}
+    out = {
+        "map": args.map,
+        "trials": args.trials,
+        "seed": args.seed,
+        "displacement_scale": args.displacement_scale,
+        "params": args.params,
+        "methods": {},
+    }
     for method in args.method:
         runs = [r for t, r in zip(tasks, results, strict=True) if t["method"] == method]
         out["methods"][method] = summarize(runs)

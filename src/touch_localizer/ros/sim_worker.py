@@ -5,7 +5,9 @@ lines on stdin/stdout: ``python -m touch_localizer.ros.sim_worker``).
 For run k of seed S the first touch lands on the map point
 ``trials.draw_first_touch(map, default_rng([S, k]))`` -- exactly `touch-bench`'s trial k --
 and the sim is started with that point (``-p p0:=[x, y]``), so the touch counts compare trial
-by trial with the oracle benchmark; the method's own randomness is seeded by ``[S, k, 2]``.
+by trial with the oracle benchmark; the method's own randomness is seeded by ``[S, k, 2]``
+(unless the task's params set ``seed``), the task's params go into the goal's method_params
+and its displacement_scale to the sim (``-p errors.displacement_scale:=K``).
 Nothing depends on which worker runs a task, so any number of workers gives the same runs.
 The sim is restarted for each run (its object placement is fixed at start).
 """
@@ -46,18 +48,22 @@ SIM_POLL_S = 0.5
 OWN_NODES = Counter(localizer_node=1, touch_localize_client=1, sim_node=1, touch_insert_client=1)
 
 
-def true_hole(region_map, p0) -> np.ndarray:
-    """Robot-frame lateral position of the sim's hole: the object is placed so that the guess
-    lands on map point p0 (docs/ARCHITECTURE.md "Trials")."""
-    return np.array(GUESS[:2]) + region_map.goal_centroid() - np.asarray(p0, float)
+def true_hole(region_map, p0, displacement_scale: float = 1.0) -> np.ndarray:
+    """Robot-frame lateral position the robot must be commanded to for the sim's hole: the
+    object is placed so that the guess lands on map point p0 (docs/ARCHITECTURE.md "Trials"),
+    and a robot that executes k x the commanded displacement from its first touch (the sim's
+    errors.displacement_scale) reaches the hole when commanded 1/k of the way there, as
+    touch-bench judges (bench.runner.run_trial's true_hole)."""
+    return np.array(GUESS[:2]) + (region_map.goal_centroid() - np.asarray(p0, float)) / float(
+        displacement_scale
+    )
 
 
-def judge_run(result, region_map, p0, k: int, wall: float) -> dict:
+def judge_run(result, region_map, p0, k: int, wall: float, displacement_scale=1.0) -> dict:
     """One run's figures; success means the hole (core.goal.judge_hole)."""
     hole = np.array([result.hole_position.point.x, result.hole_position.point.y])
-    verdict = judge_hole(
-        result.success, hole, true_hole(region_map, p0), region_map, result.message
-    )
+    truth = true_hole(region_map, p0, displacement_scale)
+    verdict = judge_hole(result.success, hole, truth, region_map, result.message)
     return {
         "k": k,
         "p0": np.asarray(p0, float).tolist(),
@@ -88,6 +94,16 @@ def failed_run(task: dict, reason: str) -> dict:
     return {"k": int(task["k"]), "success": False, "touches": 0, "message": reason}
 
 
+def method_params(task: dict) -> dict:
+    """The goal's method_params of a run: the task's params, and the method's own randomness
+    seeded as touch-bench's trial k unless they set it (bench.runner.run_trial), so each run
+    is the oracle trial k played by the sim."""
+    seed, k = int(task["seed"]), int(task["k"])
+    out = {"seed": int(np.random.default_rng([seed, k, 2]).integers(2**31))}
+    out.update(task.get("params") or {})
+    return out
+
+
 def foreign_nodes(names) -> list[str]:
     """The node names in a domain's graph beyond :data:`OWN_NODES`, as "name xN" (best
     effort: the discovery of a process that joined moments ago may lag)."""
@@ -95,8 +111,9 @@ def foreign_nodes(names) -> list[str]:
     return sorted(f"{name} x{n}" for name, n in extra.items())
 
 
-def sim_argv(map_name: str, p0) -> list[str]:
-    """sim_node's command line for a run whose first touch lands on map point p0."""
+def sim_argv(map_name: str, p0, displacement_scale: float = 1.0) -> list[str]:
+    """sim_node's command line for a run whose first touch lands on map point p0, on a robot
+    that executes ``displacement_scale`` x each commanded displacement (its error knob)."""
     return [
         str(Path(sys.executable).parent / "sim_node"),
         "--ros-args",
@@ -110,6 +127,8 @@ def sim_argv(map_name: str, p0) -> list[str]:
         f"base_height:={BASE}",
         "-p",
         f"p0:=[{float(p0[0])!r}, {float(p0[1])!r}]",
+        "-p",
+        f"errors.displacement_scale:={float(displacement_scale)!r}",
     ]
 
 
@@ -149,7 +168,8 @@ class SimRunner:
         self._maps: dict = {}
 
     def run(self, task: dict) -> dict:
-        """One run: ``task`` has map, method, seed, k, max_touches, touch_timeout, logs.
+        """One run: ``task`` has map, method, seed, k, max_touches, touch_timeout, logs, and
+        optionally params (the method's), displacement_scale (the sim's) and insert.
 
         The result carries ``latencies_ms``: the node's Contact -> next ProbeTarget latencies
         during this run (the driver pools them per method)."""
@@ -161,7 +181,8 @@ class SimRunner:
         log = Path(task["logs"]) / f"sim_{method}_{k}.log"
         self.node.link.latencies.clear()
         with open(log, "w") as sim_log:
-            sim = subprocess.Popen(sim_argv(name, p0), stdout=sim_log, stderr=subprocess.STDOUT)
+            argv = sim_argv(name, p0, task.get("displacement_scale", 1.0))
+            sim = subprocess.Popen(argv, stdout=sim_log, stderr=subprocess.STDOUT)
         try:
             if not _wait_line(log, "sim ready", sim, SIM_START_TIMEOUT_S):
                 out = failed_run(task, f"sim did not start (exit code {sim.poll()}; see {log})")
@@ -183,10 +204,7 @@ class SimRunner:
     def _localize(self, task, region_map, p0, sim) -> dict:
         if not self.client.wait_for_server(timeout=10.0):
             return failed_run(task, "no localizer action server")
-        seed, k = int(task["seed"]), int(task["k"])
-        # the method's own randomness seeded as touch-bench's trial k, so each run is the
-        # oracle trial k played by the sim
-        mseed = int(np.random.default_rng([seed, k, 2]).integers(2**31))
+        k = int(task["k"])
         goal = make_goal(
             task["map"],
             task["method"],
@@ -194,7 +212,7 @@ class SimRunner:
             base_height=BASE,
             max_touches=int(task["max_touches"]),
             touch_timeout=float(task["touch_timeout"]),
-            method_params={"seed": mseed},
+            method_params=method_params(task),
         )
         t0 = time.monotonic()
         if not self.client.send_goal(goal):
@@ -209,7 +227,8 @@ class SimRunner:
         if result is None:
             self._cancel()
             return failed_run(task, "no localization result before the deadline")
-        out = judge_run(result, region_map, p0, k, time.monotonic() - t0)
+        wall = time.monotonic() - t0
+        out = judge_run(result, region_map, p0, k, wall, task.get("displacement_scale", 1.0))
         out["latencies_ms"] = [v * 1e3 for v in self.node.link.latencies]
         if task.get("insert"):
             if self.inserter is None:

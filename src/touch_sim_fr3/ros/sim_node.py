@@ -183,7 +183,7 @@ class SimNode(Node):
             f"{np.round(self.sim.p0 * 1e3, 2).tolist()} mm, map orientation (x,y,z,w) "
             f"{np.round(q, 4).tolist()}, base height {self.cfg.base_height} m, "
             f"rtf {self.cfg.real_time_factor or 'max'}; true hole (ground truth) "
-            f"{np.round(hole, 4).tolist()}"
+            f"{np.round(hole, 4).tolist()}{self.cfg.errors.log_note()}"
         )
         self.worker = threading.Thread(target=self._work, name="sim_worker", daemon=True)
         self.worker.start()
