@@ -16,7 +16,14 @@ from touch_localizer.cli.bench import parse_params
 from touch_localizer.core.goal import _method_params, hole_radius
 from touch_localizer.core.region_map import load_map
 from touch_localizer.ros import sim_bench
-from touch_localizer.ros.sim_worker import GUESS, judge_run, method_params, sim_argv
+from touch_localizer.ros.localizer_params import PARAMETERS
+from touch_localizer.ros.sim_worker import (
+    GUESS,
+    judge_run,
+    localizer_settings,
+    method_params,
+    sim_argv,
+)
 from touch_localizer.ros.sim_worker import true_hole as sim_true_hole
 
 # A worker speaking ros/worker_pool.py's protocol that answers each task with the task itself.
@@ -90,11 +97,21 @@ def test_the_json_records_the_knob_and_the_params_each_worker_got(tmp_path, monk
     assert rc == 0
     doc = json.loads(out.read_text())
     assert doc["displacement_scale"] == 1.2 and doc["params"] == {"spiral": {"sweep": True}}
+    assert doc["localizer_params"] == {"map_aware_approach": False}
     tasks = [r["task"] for r in doc["methods"]["spiral"]["runs"]]
     assert [(t["k"], t["displacement_scale"], t["params"]) for t in tasks] == [
         (0, 1.2, {"sweep": True}),
         (1, 1.2, {"sweep": True}),
     ]
+
+
+def test_a_robot_with_a_displacement_error_starts_touches_above_the_highest_face():
+    # map-aware starts sit among the faces the hypotheses put under the tip: with 1.2 x
+    # those are not the faces under it (a k = 0 run of seed 3 on audio_pin hit one at 52 N)
+    assert localizer_settings({"displacement_scale": 1.2}) == {"map_aware_approach": False}
+    assert localizer_settings({"displacement_scale": 1.0}) == {"map_aware_approach": True}
+    assert localizer_settings({}) == {"map_aware_approach": True}
+    assert set(localizer_settings({})) <= set(PARAMETERS)  # the node declares them
 
 
 def test_the_goal_carries_the_params_as_the_localizer_reads_them():

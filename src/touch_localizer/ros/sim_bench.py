@@ -9,7 +9,8 @@ any N: runs are listed by k, not by completion. ``--param METHOD.KEY=VALUE`` (to
 syntax and checks, cli/bench.py) goes into each goal's method_params, ``--displacement-scale
 K`` to each run's sim (its errors.displacement_scale: the robot executes K x each commanded
 displacement from its first touch; the hole is then judged where the robot must be
-commanded, as touch-bench judges it). Prints figures and writes JSON (with both).
+commanded, as touch-bench judges it, and the localizer's map_aware_approach is off:
+ros/sim_worker.py's localizer_settings). Prints figures and writes JSON (with all three).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from touch_localizer.cli.bench import check_method_params, parse_params
 from touch_localizer.core.goal import GOAL_FIELDS
 from touch_localizer.core.region_map import load_map
 from touch_localizer.ros.domain_ids import DOMAIN_COUNT, NoFreeDomainId, claim_domain_ids
-from touch_localizer.ros.sim_worker import SIM_START_TIMEOUT_S, failed_run
+from touch_localizer.ros.sim_worker import SIM_START_TIMEOUT_S, failed_run, localizer_settings
 from touch_localizer.ros.worker_pool import WorkerPool
 from touch_sim_fr3.error_knobs import ErrorKnobs
 
@@ -180,6 +181,7 @@ def run_bench(args, domain_ids: list[int], logs: Path) -> dict:
         "seed": args.seed,
         "displacement_scale": args.displacement_scale,
         "params": args.params,
+        "localizer_params": localizer_settings(vars(args)),
         "methods": {},
     }
     for method in args.method:

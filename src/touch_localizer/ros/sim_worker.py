@@ -28,6 +28,7 @@ import numpy as np
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor
+from rclpy.parameter import Parameter
 
 from touch_localizer.core.goal import judge_hole
 from touch_localizer.core.insertion import insertion_for
@@ -102,6 +103,14 @@ def method_params(task: dict) -> dict:
     out = {"seed": int(np.random.default_rng([seed, k, 2]).integers(2**31))}
     out.update(task.get("params") or {})
     return out
+
+
+def localizer_settings(task: dict) -> dict:
+    """The localizer node's parameters for a run. A robot whose displacements are off (the
+    sim's displacement error) starts each touch above the map's highest face: the faces the
+    hypotheses put under the tip are not the ones under it, and a start among them collides
+    (ros/localizer_params.py, map_aware_approach)."""
+    return {"map_aware_approach": float(task.get("displacement_scale", 1.0)) == 1.0}
 
 
 def foreign_nodes(names) -> list[str]:
@@ -180,6 +189,11 @@ class SimRunner:
         p0 = draw_first_touch(region_map, np.random.default_rng([seed, k]))
         log = Path(task["logs"]) / f"sim_{method}_{k}.log"
         self.node.link.latencies.clear()
+        settings = localizer_settings(task)
+        answers = self.node.set_parameters([Parameter(n, value=v) for n, v in settings.items()])
+        refused = [a.reason for a in answers if not a.successful]
+        if refused:
+            return failed_run(task, f"localizer refused {settings}: {'; '.join(refused)}")
         with open(log, "w") as sim_log:
             argv = sim_argv(name, p0, task.get("displacement_scale", 1.0))
             sim = subprocess.Popen(argv, stdout=sim_log, stderr=subprocess.STDOUT)
