@@ -146,3 +146,13 @@ def test_sim_rows_count_the_insertion_and_read_the_sim_time(tmp_path):
     ]
     with pytest.raises(RuntimeError, match="no run touched: invalid goal"):
         table1_sim.sim_row(row, bench, logs, radius=0.0018)
+    # the robot refused the method's one sweep in every run: the row did not search
+    refused = "target 9: robot fault: invalid sweep: path 1.565 m long (limit 0.3 m)"
+    bench["methods"]["alg1"]["runs"] = [
+        {"k": k, "success": False, "touches": 1, "message": refused} for k in range(2)
+    ]
+    with pytest.raises(RuntimeError, match="the robot refused every run: target 9: robot fault"):
+        table1_sim.sim_row(row, bench, logs, radius=0.0018)
+    # one refused run among searches is a failed run, not a row that cannot run
+    bench["methods"]["alg1"]["runs"][1] = {"k": 1, "success": False, "touches": 30, "message": "x"}
+    assert table1_sim.sim_row(row, bench, logs, radius=0.0018)["success"] == 0.0

@@ -9,7 +9,9 @@ inserted, as the paper counts (Table 1: the pin went in), ``localized`` the frac
 reported hole was within the goal's radius of the truth. A row's method parameters go to the
 localizer (``sim_bench --param``, in each goal's method_params) and its displacement error to
 the sim (``sim_bench --displacement-scale``, the sim's errors.displacement_scale), so every
-row runs; a row whose sim_bench fails is reported as not run, with the reason.
+row runs; a row whose sim_bench fails, or whose every run the robot refused as an invalid
+target (the connector's spiral without registration asks one sweep of 1.6 m; the executor
+takes at most executor.sweep.MAX_PATH = 0.3 m), is reported as not run, with the reason.
 """
 
 from __future__ import annotations
@@ -27,6 +29,10 @@ import yaml
 from touch_localizer.bench.table1 import Row
 from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
+
+#: What a run's message holds when the robot refused a target as invalid (the executor's
+#: TouchFault "invalid target: ..." / "invalid sweep: ...", through ros.convert's RobotFault).
+REFUSED = "robot fault: invalid"
 
 #: A sim log line ends with the target's duration: "... in 1.09 s sim".
 _SIM_TIME = re.compile(r"in ([0-9.]+) s sim")
@@ -46,6 +52,10 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
     if runs and all(r.get("touches", 0) == 0 for r in runs):
         # nothing was touched: the sim or the goal failed, not the search
         raise RuntimeError(f"row {row.id}: no run touched: {runs[0].get('message', '')}")
+    if runs and all(REFUSED in r.get("message", "") for r in runs):
+        # the robot refused the method's request itself (executor's checks, e.g. a sweep
+        # longer than executor.sweep.MAX_PATH): the row cannot run, it did not search
+        raise RuntimeError(f"row {row.id}: the robot refused every run: {runs[0]['message']}")
     # success is the insertion after a localization whose hole was right (sim_bench's
     # success: core.goal.hole_reached); reported_success is the localizer's own verdict
     localized = [bool(r.get("success")) for r in runs]
