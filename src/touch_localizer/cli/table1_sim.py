@@ -6,8 +6,12 @@ sim per trial, trial k of seed S is the oracle's trial k) in a subprocess and re
 sim times the sim logs ("... in X s sim"). Each successful localization is followed by an
 insertion at the reported hole (``sim_bench --insert``); a row's ``success`` is the fraction
 inserted, as the paper counts (Table 1: the pin went in), ``localized`` the fraction whose
-reported hole was within the goal's radius of the truth. Rows that need method parameters or
-the oracle's displacement error are not run: sim_bench passes neither.
+reported hole was within the goal's radius of the truth. A row's method parameters go to the
+localizer (``sim_bench --param``, in each goal's method_params) and its displacement error to
+the sim (``sim_bench --displacement-scale``, the sim's errors.displacement_scale), so every
+row runs; a row whose sim_bench fails, or whose every run the robot refused as an invalid
+target (the connector's spiral without registration asks one sweep of 1.6 m; the executor
+takes at most executor.sweep.MAX_PATH = 0.3 m), is reported as not run, with the reason.
 """
 
 from __future__ import annotations
@@ -20,22 +24,18 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from touch_localizer.bench.table1 import Row
 from touch_localizer.core.goal import hole_radius
 from touch_localizer.core.region_map import load_map
 
+#: What a run's message holds when the robot refused a target as invalid (the executor's
+#: TouchFault "invalid target: ..." / "invalid sweep: ...", through ros.convert's RobotFault).
+REFUSED = "robot fault: invalid"
+
 #: A sim log line ends with the target's duration: "... in 1.09 s sim".
 _SIM_TIME = re.compile(r"in ([0-9.]+) s sim")
-
-
-def sim_skip_reason(row: Row) -> str | None:
-    """Why ``row`` cannot run end to end, or None."""
-    if row.displacement_scale != 1.0:
-        return "the sim has no displacement-error knob in sim_bench"
-    if row.params:
-        return "sim_bench passes no method parameters"
-    return None
 
 
 def sim_time(log: Path) -> float | None:
@@ -52,6 +52,10 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
     if runs and all(r.get("touches", 0) == 0 for r in runs):
         # nothing was touched: the sim or the goal failed, not the search
         raise RuntimeError(f"row {row.id}: no run touched: {runs[0].get('message', '')}")
+    if runs and all(REFUSED in r.get("message", "") for r in runs):
+        # the robot refused the method's request itself (executor's checks, e.g. a sweep
+        # longer than executor.sweep.MAX_PATH): the row cannot run, it did not search
+        raise RuntimeError(f"row {row.id}: the robot refused every run: {runs[0]['message']}")
     # success is the insertion after a localization whose hole was right (sim_bench's
     # success: core.goal.hole_reached); reported_success is the localizer's own verdict
     localized = [bool(r.get("success")) for r in runs]
@@ -73,14 +77,25 @@ def sim_row(row: Row, bench: dict, logs: Path, radius: float) -> dict:
         "goal_radius_mm": round(radius * 1e3, 3),
         "reported_success": float(np.mean(reported)),
         "wall_s": round(float(np.mean([r.get("wall_s", np.nan) for r in runs])), 2),
+        # as sim_bench ran it (its JSON): what the localizer and the sim were given
+        "params": bench.get("params", {}).get(row.method, {}),
+        "displacement_scale": bench.get("displacement_scale", 1.0),
     }
 
 
-def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Path) -> dict:
-    """Run sim_bench for ``row``; returns the ``ours`` entry (raises RuntimeError on failure)."""
-    logs = workdir / row.id
-    out = workdir / f"{row.id}.json"
-    cmd = [
+def param_args(row: Row) -> list[str]:
+    """``--param METHOD.KEY=VALUE`` for each of the row's method parameters (VALUE as YAML,
+    which sim_bench reads back: JSON would give 1e-09, a string to YAML 1.1)."""
+    out = []
+    for key, value in row.params.items():
+        text = yaml.safe_dump(value, default_flow_style=True).removesuffix("...\n").strip()
+        out += ["--param", f"{row.method}.{key}={text}"]
+    return out
+
+
+def sim_bench_argv(row: Row, trials, seed, max_touches, workers, logs: Path, out: Path) -> list:
+    """The sim_bench command line of ``row``: its map, method, parameters and displacement."""
+    return [
         sys.executable,
         "-m",
         "touch_localizer.ros.sim_bench",
@@ -98,8 +113,20 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
         str(logs),
         "--json",
         str(out),
+        "--workers",
+        str(workers),
+        "--displacement-scale",
+        repr(float(row.displacement_scale)),
+        *param_args(row),
         "--insert",
     ]
+
+
+def run_sim_row(row: Row, trials, seed, max_touches, workers, workdir: Path) -> dict:
+    """Run sim_bench for ``row``; returns the ``ours`` entry (raises RuntimeError on failure)."""
+    logs = workdir / row.id
+    out = workdir / f"{row.id}.json"
+    cmd = sim_bench_argv(row, trials, seed, max_touches, workers, logs, out)
     proc = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     if proc.returncode != 0 or not out.is_file():
         tail = proc.stderr.strip().splitlines()[-3:]
@@ -108,8 +135,8 @@ def run_sim_row(row: Row, trials: int, seed: int, max_touches: int, workdir: Pat
     return sim_row(row, bench, logs, hole_radius(load_map(row.map_name)))
 
 
-def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progress=None):
-    """The ``where: "sim"`` rows of the ``--json`` document (skipped rows say why)."""
+def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, workers=1, progress=None):
+    """The ``where: "sim"`` rows of the ``--json`` document (a row that failed says why)."""
     out = []
     with tempfile.TemporaryDirectory(prefix="touch_table1_sim_") as tmp:
         for row in rows:
@@ -120,16 +147,11 @@ def sim_rows(rows, trials: int, seed: int, paper: dict, max_touches: int, progre
                 "where": "sim",
                 "paper": ref.get("paper"),
             }
-            reason = sim_skip_reason(row)
-            if reason:
+            try:
+                entry["ours"] = run_sim_row(row, trials, seed, max_touches, workers, Path(tmp))
+            except RuntimeError as e:
                 entry["ours"] = None
-                entry["skipped"] = reason
-            else:
-                try:
-                    entry["ours"] = run_sim_row(row, trials, seed, max_touches, Path(tmp))
-                except RuntimeError as e:
-                    entry["ours"] = None
-                    entry["skipped"] = str(e)
+                entry["skipped"] = str(e)
             out.append(entry)
             if progress is not None:
                 progress.update(1)
