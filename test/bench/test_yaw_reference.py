@@ -2,10 +2,13 @@
 
 ``test/fixtures/yaw_reference.json`` holds the per-trial results (touches, success, hole
 error) of the probabilistic method with 36 yaw bins on stepped_block (the unknown-yaw
-benchmark of docs/benchmarks.md, its first trials), recorded with the code that computed
-the likelihood over whole (Y, H, W) planes. The stack belief now gathers it at the support
-(``methods/infogain/shifted_labels``), the same floats by construction; this pins that the
-trials did not change. ``test_results_reference.py`` covers the known-yaw methods.
+benchmark of docs/benchmarks.md, its first trials), recorded with the likelihood computed
+over whole (Y, H, W) planes (the stack belief's gathered paths disabled) and the move's
+top masses chosen by value (``stack_belief.top_masses``: np.argpartition's choice among
+ties differed between an AVX2 and an AVX-512 machine). The stack belief gathers the
+likelihood at the support (``methods/infogain/shifted_labels``), the same floats by
+construction; this pins that the trials are the whole-plane ones.
+``test_results_reference.py`` covers the known-yaw methods.
 """
 
 from __future__ import annotations
