@@ -147,53 +147,67 @@ def summed_over_shifts(
 
 def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
     """(n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
-    shift k is in ``bits``; see :func:`summed_over_shifts`."""
+    shift k is in ``bits``; see :func:`summed_over_shifts`.
+
+    A hypothesis farther than the shifts' chessboard radius r from every label edge (seen
+    from their middle shift: they lie within r of it) reads one label at all of them (about
+    60 % of a large support on stepped_block): its code is all or none, and only the others
+    are coded shift by shift. Each code's sum is made once, so the values are those of
+    coding every hypothesis."""
     K = len(shifts)
     if K > MAX_CODE_BITS:
         raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {K}")
-    code = _interior_codes(padded, p, shifts, bits)
+    mid = shifts[len(shifts) // 2]
+    radius = int(np.abs(shifts - mid).max())
+    view = padded.shifted(*mid)
+    if view is None or radius >= 255:  # no interior test: code every hypothesis
+        code = _codes(padded, p, shifts, bits)
+        return _code_sums(code, K, adds, start)[code]
+    every = sum(1 << k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None)
+    near = np.take(padded.shifted_distance(*mid), p, mode="clip") <= radius
+    code = _codes(padded, p[near], shifts, bits)
+    table = _code_sums(np.concatenate([code, [0, every]]), K, adds, start)
+    out = np.where(np.take(view, p, mode="clip") & bits, table[every], table[0])
+    out[near] = table[code]
+    return out
+
+
+def _code_sums(code, K, adds, start) -> np.ndarray:
+    """(2^K,) table: start + adds[k] for each bit k of the code (in order), at the codes
+    that occur in ``code`` (0 elsewhere)."""
     present = np.flatnonzero(np.bincount(code, minlength=1 << K))
     val = np.full(present.size, start)
     for k in range(K):  # the whole-plane order of additions, once per code
         val += ((present >> k) & 1) * adds[k]
     table = np.zeros(1 << K)
     table[present] = val
-    return table[code]
+    return table
 
 
-def _interior_codes(padded, p, shifts, bits) -> np.ndarray:
-    """(n,) int64 codes of :func:`_codes`, shift by shift only near label edges: the shifts
-    of one touch lie within a square of chessboard radius r about their middle one, so a
-    hypothesis whose middle point is farther than r from every edge reads one label at all
-    of them (about 60 % of a large support on stepped_block) and its code is all or none."""
-    mid = shifts[len(shifts) // 2]
-    radius = int(np.abs(shifts - mid).max())
-    view = padded.shifted(*mid)
-    if view is None or radius >= 255:
-        return _codes(padded, p, shifts, bits)
-    inside = np.take(padded.shifted_distance(*mid), p, mode="clip") > radius
-    every = sum(1 << k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None)
-    code = np.where(np.take(view, p, mode="clip") & bits, np.int64(every), np.int64(0))
-    near = np.flatnonzero(~inside)
-    code[near] = _codes(padded, p[near], shifts, bits)
-    return code
+#: Hypotheses coded at a time by :func:`_codes`: their indices, labels and code bytes stay
+#: in cache across the shifts (and so do the plane rows they read, the support being sorted).
+CODE_CHUNK = 1 << 16
 
 
 def _codes(padded, p, shifts, bits) -> np.ndarray:
     """(n,) int64: bit k set where hypothesis p's label at shift k is in ``bits`` (built a
-    byte at a time)."""
+    byte at a time, CODE_CHUNK hypotheses at a time)."""
     K, n = len(shifts), p.size
-    lab, hit = np.empty(n, np.uint8), np.empty(n, bool)
+    views = [padded.shifted(di, dj) for di, dj in shifts]
+    lab, hit = np.empty(min(n, CODE_CHUNK), np.uint8), np.empty(min(n, CODE_CHUNK), bool)
     code_bytes = np.zeros(((K + 7) // 8, n), np.uint8)
-    for k, (di, dj) in enumerate(shifts):  # distinct shifts (<= length scales)
-        view = padded.shifted(di, dj)
-        if view is None:  # off every plane: no hypothesis flips
-            continue
-        np.take(view, p, out=lab, mode="clip")  # valid indices: skip the check
-        np.bitwise_and(lab, bits, out=lab)
-        np.not_equal(lab, 0, out=hit)
-        np.left_shift(hit.view(np.uint8), k % 8, out=lab)
-        np.bitwise_or(code_bytes[k // 8], lab, out=code_bytes[k // 8])
+    for lo in range(0, n, CODE_CHUNK):
+        pc = p[lo : lo + CODE_CHUNK]
+        lc, hc = lab[: pc.size], hit[: pc.size]
+        for k, view in enumerate(views):  # distinct shifts (<= length scales)
+            if view is None:  # off every plane: no hypothesis flips
+                continue
+            byte = code_bytes[k // 8, lo : lo + pc.size]
+            np.take(view, pc, out=lc, mode="clip")  # valid indices: skip the check
+            np.bitwise_and(lc, bits, out=lc)
+            np.not_equal(lc, 0, out=hc)
+            np.left_shift(hc.view(np.uint8), k % 8, out=lc)
+            np.bitwise_or(byte, lc, out=byte)
     code = code_bytes[0].astype(np.int64)
     for j in range(1, len(code_bytes)):
         code |= code_bytes[j].astype(np.int64) << (8 * j)
