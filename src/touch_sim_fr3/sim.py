@@ -20,8 +20,22 @@ from touch_sim_fr3.scene import NORMAL_AXES, build_scene, quat_wxyz
 from touch_sim_fr3.surface import grid_from_map
 from touch_sim_fr3.touch_robot import FAULT, TouchResult, TouchRobot
 
-POINT_TIP_RADIUS = 0.0005  # m: the sim's tip for maps that assume a point contact
+#: m: the sim's tip for maps that assume a point contact (tip_radius 0): the smallest sphere
+#: ProbeGeometry builds (one 0.1 mm cell of the shipped maps). A sphere of radius r shrinks
+#: the map's holes by r and grows its faces by r (core.felt_map): 0.5 mm halved audio_pin's
+#: felt goal (9.12 -> 4.60 mm^2) and made sim runs read the rim where touch-bench's oracle
+#: reads the hole (docs/benchmarks.md, "The sim's tip on point-contact maps").
+POINT_TIP_RADIUS = 0.0001
 MAX_AXIS_OFF_DEG = 2.0  # an insertion axis further off the approach axis is refused
+
+
+def sim_tip_radius(configured: float, map_tip_radius: float) -> float:
+    """m: the sim's tip sphere: the configured one (> 0), else the map's, else (a map made for
+    a point contact, e.g. a tool-space map whose labels are already what the plug feels)
+    :data:`POINT_TIP_RADIUS`, as close to a point as the sim builds."""
+    if configured > 0:
+        return float(configured)
+    return float(map_tip_radius) if map_tip_radius > 0 else POINT_TIP_RADIUS
 
 
 class Simulation:
@@ -36,14 +50,8 @@ class Simulation:
         self.cfg = cfg
         self.region_map = region_map if region_map is not None else load_map(cfg.map_name)
         rm = self.region_map
-        # A map made for a point contact (tip_radius 0, e.g. a plug modelled as a point with
-        # the goal grown by its radius) is touched with a small sphere.
-        tip = (
-            cfg.tip_radius
-            if cfg.tip_radius > 0
-            else (rm.tip_radius if rm.tip_radius > 0 else POINT_TIP_RADIUS)
-        )
-        self.probe = ProbeGeometry(tip_radius=float(tip), length=float(cfg.probe_length))
+        tip = sim_tip_radius(cfg.tip_radius, rm.tip_radius)
+        self.probe = ProbeGeometry(tip_radius=tip, length=float(cfg.probe_length))
         R_map = NORMAL_AXES[cfg.normal_axis]
         guess = np.asarray(cfg.guess, dtype=float)
         if len(cfg.p0):
