@@ -4,7 +4,7 @@
 error) of the probabilistic method with 36 yaw bins on stepped_block (the unknown-yaw
 benchmark of docs/benchmarks.md, its first trials), recorded with the likelihood computed
 over whole (Y, H, W) planes (the stack belief's gathered paths disabled) and the move's
-top masses chosen by value (``stack_belief.top_masses``: np.argpartition's choice among
+top masses chosen by value (``methods.infogain.top_masses``: np.argpartition's choice among
 ties differed between an AVX2 and an AVX-512 machine). The stack belief gathers the
 likelihood at the support (``methods/infogain/shifted_labels``), the same floats by
 construction; this pins that the trials are the whole-plane ones.

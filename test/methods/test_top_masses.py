@@ -1,9 +1,9 @@
-"""stack_belief.top_masses: the n largest masses, chosen by value alone (np.argpartition's
+"""methods.infogain.top_masses: the n largest masses, chosen by value alone (np.argpartition's
 choice among ties varies with numpy's SIMD dispatch, so trials varied between machines)."""
 
 import numpy as np
 
-from touch_localizer.methods.infogain.stack_belief import top_masses
+from touch_localizer.methods.infogain.top_masses import top_masses
 
 
 def test_distinct_masses_give_the_n_largest_in_index_order():

@@ -30,6 +30,7 @@ from touch_localizer.methods.infogain.shifted_labels import (
     summed_over_shifts,
     touched_flags,
 )
+from touch_localizer.methods.infogain.top_masses import top_masses
 from touch_localizer.methods.length_bins import length_bins
 
 
@@ -45,27 +46,6 @@ def displacement_scales(n_d: int, sigma_rel: float) -> tuple[np.ndarray, np.ndar
     if not np.isfinite(sigma_rel) or sigma_rel < 0:
         raise ValueError(f"sigma_rel must be >= 0, got {sigma_rel}")
     return length_bins(1.0, sigma_rel, int(n_d))
-
-
-def top_masses(mass: np.ndarray, n: int) -> np.ndarray:
-    """Ascending indices of ``n`` of the largest masses, the same on every machine.
-
-    np.argpartition's choice among equal masses depends on its implementation (numpy
-    dispatches it by the CPU's SIMD width), and after the second touch of the unknown-yaw
-    benchmark ~2 M of 3 M hypotheses tie at the maximum: the same seed gave other trials
-    on an AVX2 machine than on an AVX-512 one. The n-th largest VALUE is unique, so: every
-    mass above it, then the ties at it taken evenly spread over their indices (not the
-    first ones: the flat order is bin, row, column, and the move uses their centroid)."""
-    size = mass.size
-    if n >= size:
-        return np.arange(size)
-    v = np.partition(mass, size - n)[size - n]
-    above = np.flatnonzero(mass > v)
-    tied = np.flatnonzero(mass == v)
-    need = n - above.size
-    # need <= tied.size points spaced >= 1 apart: distinct after truncation
-    pick = tied[np.linspace(0, tied.size - 1, need).astype(np.intp)]
-    return np.sort(np.concatenate([above, pick]))
 
 
 class StackBelief(HypothesisModel):
