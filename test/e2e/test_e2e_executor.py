@@ -126,12 +126,13 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
             sim.send_signal(signal.SIGCONT)
         c, at = contacts[2]
         assert c.status == Contact.FAULT and "watchdog" in c.reason, c.reason
-        # Within 0.3 s of the last sample, by the executor's own clock when it decided (the
-        # reason gives the feedback's age then); the Contact's delivery to this process adds
-        # scheduling and DDS delays that a loaded machine stretches (1.0 s seen), so that
-        # is bounded by the 5 s wait above only.
+        # Not before the 100 ms watchdog, by the executor's own clock when it decided (the
+        # reason gives the feedback's age then). How soon after it is the OS's: a loaded
+        # machine left the executor unscheduled for 1.1 s once, so the bound in time is
+        # checked on a virtual clock (test_streamed_robot.py, within 0.3 s), and here the
+        # FAULT's arrival only by the 5 s wait above.
         age_ms = float(re.search(r"for (\d+) ms", c.reason).group(1))
-        assert age_ms < 300, c.reason
+        assert age_ms >= 100, c.reason
         assert at - stopped < 5.0
         c = ask(_target(3, y=0.012))  # and the next touch works
         assert c.status == Contact.CONTACT, c.reason

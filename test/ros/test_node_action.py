@@ -421,3 +421,37 @@ def test_a_shutdown_aborts_with_its_own_code_not_canceled(tmp_path, ros_domain_i
         assert "shutting down" in result.message
     finally:
         other.close()
+
+
+def test_the_client_sends_no_request_while_its_thread_processes_responses(h, monkeypatch):
+    """rclpy's ActionClient registers a request's future only after sending it: a response
+    processed in between is dropped and the goal, accepted by the server, looks rejected.
+    The client's spin thread must not be inside spin_once while a request is sent."""
+    client = h.client
+    spinning = threading.Event()
+    overlaps = []
+    spin_once = client._executor.spin_once
+
+    def spin_flagged(*a, **k):
+        spinning.set()
+        try:
+            return spin_once(*a, **k)
+        finally:
+            spinning.clear()
+
+    monkeypatch.setattr(client._executor, "spin_once", spin_flagged)
+    send = client._action.send_goal_async
+
+    def send_checked(*a, **k):
+        overlaps.append(spinning.is_set())
+        return send(*a, **k)
+
+    monkeypatch.setattr(client._action, "send_goal_async", send_checked)
+    # the spin thread is inside spin_once nearly all the time (its 50 ms wait)
+    assert wait_until(spinning.is_set, 5.0)
+    h.robot.mute = True
+    for _ in range(3):
+        assert client.send_goal(goal(touch_timeout=30.0))
+        assert client.cancel()
+        client.wait(timeout=10.0)
+    assert overlaps == [False, False, False]

@@ -84,6 +84,11 @@ class LocalizeClient:
         self._action = ActionClient(self.node, Localize, server)
         self._executor = SingleThreadedExecutor(context=context)
         self._executor.add_node(self.node)
+        # Held while spinning and while a request is sent: rclpy's ActionClient sends a
+        # request, then registers its future, and a response processed in between is
+        # dropped ("Ignoring unexpected goal response"): the goal runs on the server while
+        # this client times out and reports it rejected (seen in a loaded demo run).
+        self._requests = threading.Lock()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._spin, name=f"{node_name}-spin", daemon=True)
         self._thread.start()
@@ -108,7 +113,8 @@ class LocalizeClient:
     def _spin(self):
         while not self._stop.is_set():
             try:
-                self._executor.spin_once(timeout_sec=0.05)
+                with self._requests:
+                    self._executor.spin_once(timeout_sec=0.05)
             except Exception:  # context shut down under us: stop spinning
                 if self._stop.is_set() or not self.node.context.ok():
                     return
@@ -134,14 +140,16 @@ class LocalizeClient:
             self._status = None
             self.feedback = []
             self._seen_feedback = 0
-        future = self._action.send_goal_async(goal, feedback_callback=self._on_feedback)
+        with self._requests:
+            future = self._action.send_goal_async(goal, feedback_callback=self._on_feedback)
         handle = self._wait_future(future, timeout)
         if handle is None or not handle.accepted:
             return False
         with self._cond:
             self._goal_handle = handle
             self._last_news = time.monotonic()
-        handle.get_result_async().add_done_callback(self._on_result)
+        with self._requests:
+            handle.get_result_async().add_done_callback(self._on_result)
         return True
 
     def _on_feedback(self, msg):
@@ -209,7 +217,9 @@ class LocalizeClient:
             handle = self._goal_handle
         if handle is None:
             return False
-        response = self._wait_future(handle.cancel_goal_async(), timeout)
+        with self._requests:
+            cancel = handle.cancel_goal_async()
+        response = self._wait_future(cancel, timeout)
         return response is not None and len(response.goals_canceling) > 0
 
     def abandon(self) -> None:
