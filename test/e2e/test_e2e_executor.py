@@ -54,7 +54,17 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         "-p",
         "real_time_factor:=1.0",
     ]
-    ex_cmd = [os.path.join(BIN, "touch_executor"), "--ros-args", "--params-file", str(PRESET)]
+    # startup_timeout 20 s: this process seeing the sim's feedback does not mean the
+    # executor's discovery has (a loaded run's first target faulted "no publisher" after the
+    # preset's 2 s); that rule is test_touch_executor_node.py's. The 100 ms watchdog stays.
+    ex_cmd = [
+        os.path.join(BIN, "touch_executor"),
+        "--ros-args",
+        "--params-file",
+        str(PRESET),
+        "-p",
+        "startup_timeout:=20.0",
+    ]
     procs = [
         subprocess.Popen(
             c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
