@@ -5,10 +5,10 @@ as touch-bench judges it. touch-table1 --sim hands a row's knob and parameters t
 
 import json
 import sys
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from localize_result import localize_result
 
 from touch_localizer.bench import table1
 from touch_localizer.cli import table1_sim
@@ -125,24 +125,14 @@ def test_the_goal_carries_the_params_as_the_localizer_reads_them():
     }
 
 
-def _result(xy):
-    point = SimpleNamespace(x=float(xy[0]), y=float(xy[1]), z=0.0)
-    return SimpleNamespace(
-        success=True,
-        hole_position=SimpleNamespace(point=point),
-        touches=5,
-        message="hole found",
-    )
-
-
 def test_with_a_displacement_error_the_hole_is_judged_where_it_must_be_commanded():
     m = load_map("audio_pin")
     p0 = m.goal_centroid() + [0.012, -0.009]  # 15 mm from the hole: 1.2 x moves it 3 mm
     commanded = np.array(GUESS[:2]) + (m.goal_centroid() - p0) / 1.2
     assert np.allclose(sim_true_hole(m, p0, 1.2), commanded)
-    assert judge_run(_result(commanded), m, p0, 0, 1.0, displacement_scale=1.2)["success"]
+    assert judge_run(localize_result(commanded), m, p0, 0, 1.0, displacement_scale=1.2)["success"]
     # the same report judged as if the robot had no error is 15 mm / 6 off: not the hole
-    far = judge_run(_result(commanded), m, p0, 0, 1.0)
+    far = judge_run(localize_result(commanded), m, p0, 0, 1.0)
     assert far["error_mm"] == pytest.approx(2.5)
     assert far["error_mm"] > hole_radius(m) * 1e3 and not far["success"]
 
