@@ -16,6 +16,7 @@ import scipy
 from touch_localizer import __version__ as tl_version
 from touch_localizer.bench.bounds import information_bound, tree_bound  # noqa: F401 (re-export)
 from touch_localizer.bench.oracle import TouchOracle, perturbed_map
+from touch_localizer.core.heap_reuse import keep_freed_memory
 from touch_localizer.core.region_map import RegionMap
 from touch_localizer.core.trials import draw_first_touch
 from touch_localizer.methods import make_method, method_class
@@ -74,6 +75,7 @@ def run_trial(
     record: bool = False,
 ) -> TrialResult:
     """Run one trial of method ``name``; ``record`` keeps candidate masks for plots."""
+    keep_freed_memory()  # in whichever process runs it: the CLI's, a pool's or Ray's
     params = dict(params or {})
     knobs = knobs or OracleKnobs()
     p0 = draw_first_touch(region_map, np.random.default_rng([seed, index]), initial_error)

@@ -29,6 +29,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Header
 
 from touch_localizer.core.goal import InvalidGoal, Limits, MapLibrary, check_goal
+from touch_localizer.core.heap_reuse import keep_freed_memory
 from touch_localizer.core.region_map import maps_dir as default_maps_dir
 from touch_localizer.methods import make_method as default_make_method
 from touch_localizer.methods import session
@@ -314,6 +315,8 @@ def create_localizer_node(**kwargs) -> LocalizerNode:
 
 
 def main(argv=None) -> int:
+    keep_freed_memory()  # the updates' large arrays reuse freed pages (core/heap_reuse.py)
+
     def finish_goal(node, spin):
         node.begin_shutdown()
         # let a running goal send its (aborted) result before the executor stops

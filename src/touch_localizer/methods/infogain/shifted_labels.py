@@ -8,9 +8,10 @@ the support is a few hundred thousand to a few million hypotheses. Here the labe
 are stored once per stack with a border of the outside label as wide as the plane (a shift
 that stays on the padded plane needs no range test: off the canvas it reads the outside
 label, as the whole-plane shift's untouched border does), one bit per label in a uint8 (a
-touch's answer for every label is then one bit mask), so one touch costs one gather per
-hypothesis and distinct shift, from a view of the planes offset by the shift (no index
-arithmetic per hypothesis).
+touch's answer for every label is then one bit mask), beside a plane of each cell's distance
+to the nearest label edge. A touch then reads, per hypothesis, the label at the middle shift
+and only the shifts farther from it than that distance (``label_codes``: one compiled pass,
+the same floats bit for bit).
 """
 
 from __future__ import annotations
@@ -19,16 +20,13 @@ import numpy as np
 from scipy import ndimage
 
 from touch_localizer.core.grid_index import unflatten
+from touch_localizer.methods.infogain import label_codes
 
 #: Largest padded stack kept (bytes): 9 x the stack's cells, one byte each (twice: labels
 #: and distances). The unknown-yaw
 #: stacks of the paper's methods (36 bins of 488 x 482 cells on stepped_block: 76 MB) fit;
 #: a 360-bin stack (yaw x scale hypotheses) does not and keeps the other likelihood paths.
 MAX_PADDED_BYTES = 256 * 2**20
-
-#: Most distinct shifts of one touch that ``summed_over_shifts`` codes (a table of 2^K
-#: sums: 8 MB at 20, the paper's N_d).
-MAX_CODE_BITS = 20
 
 
 class PaddedLabels:
@@ -44,7 +42,7 @@ class PaddedLabels:
         planes = np.full(self.padded_shape, 1 << outside_label, dtype=np.uint8)
         planes[:, H : 2 * H, W : 2 * W] = np.left_shift(1, labels).astype(np.uint8)
         self.flat = planes.reshape(-1)
-        self._origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
+        self.origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
         # chessboard distance (capped at 255) from each padded cell to the nearest cell with
         # a 4-neighbour of another label: every cell within a smaller distance has its label
         dist = np.full(self.padded_shape, 255, np.uint8)
@@ -60,6 +58,7 @@ class PaddedLabels:
                 np.minimum(d, 255, out=d)
                 dist[y] = d
         self.distance = dist.reshape(-1)
+        label_codes.compiled_kernel()  # its ~1 s here, while the method prepares, not in a touch
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:
@@ -78,11 +77,11 @@ class PaddedLabels:
         _, H, W = self.shape
         if abs(di) >= H or abs(dj) >= W:
             return None
-        return self.flat[self._origin + int(di) * self.padded_shape[2] + int(dj) :]
+        return self.flat[self.origin + int(di) * self.padded_shape[2] + int(dj) :]
 
     def shifted_distance(self, di: int, dj: int) -> np.ndarray:
         """``distance`` seen from the shift (di, dj), like :meth:`shifted` (a valid shift)."""
-        return self.distance[self._origin + int(di) * self.padded_shape[2] + int(dj) :]
+        return self.distance[self.origin + int(di) * self.padded_shape[2] + int(dj) :]
 
     @staticmethod
     def mask(labels: np.ndarray) -> np.uint8:
@@ -153,65 +152,23 @@ def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
     from their middle shift: they lie within r of it) reads one label at all of them (about
     60 % of a large support on stepped_block): its code is all or none, and only the others
     are coded shift by shift. Each code's sum is made once, so the values are those of
-    coding every hypothesis."""
-    K = len(shifts)
-    if K > MAX_CODE_BITS:
-        raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {K}")
+    coding every hypothesis (``label_codes.summed_by_code``, one compiled pass)."""
+    # a shift off every plane reads the outside label, which never flips: its bit stays 0
+    valid = [k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None]
     mid = shifts[len(shifts) // 2]
-    radius = int(np.abs(shifts - mid).max())
-    view = padded.shifted(*mid)
-    if view is None or radius >= 255:  # no interior test: code every hypothesis
-        code = _codes(padded, p, shifts, bits)
-        return _code_sums(code, K, adds, start)[code]
-    every = sum(1 << k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None)
-    near = np.take(padded.shifted_distance(*mid), p, mode="clip") <= radius
-    code = _codes(padded, p[near], shifts, bits)
-    table = _code_sums(np.concatenate([code, [0, every]]), K, adds, start)
-    out = np.where(np.take(view, p, mode="clip") & bits, table[every], table[0])
-    out[near] = table[code]
-    return out
-
-
-def _code_sums(code, K, adds, start) -> np.ndarray:
-    """(2^K,) table: start + adds[k] for each bit k of the code (in order), at the codes
-    that occur in ``code`` (0 elsewhere)."""
-    present = np.flatnonzero(np.bincount(code, minlength=1 << K))
-    val = np.full(present.size, start)
-    for k in range(K):  # the whole-plane order of additions, once per code
-        val += ((present >> k) & 1) * adds[k]
-    table = np.zeros(1 << K)
-    table[present] = val
-    return table
-
-
-#: Hypotheses coded at a time by :func:`_codes`: their indices, labels and code bytes stay
-#: in cache across the shifts (and so do the plane rows they read, the support being sorted).
-CODE_CHUNK = 1 << 16
-
-
-def _codes(padded, p, shifts, bits) -> np.ndarray:
-    """(n,) int64: bit k set where hypothesis p's label at shift k is in ``bits`` (built a
-    byte at a time, CODE_CHUNK hypotheses at a time)."""
-    K, n = len(shifts), p.size
-    views = [padded.shifted(di, dj) for di, dj in shifts]
-    lab, hit = np.empty(min(n, CODE_CHUNK), np.uint8), np.empty(min(n, CODE_CHUNK), bool)
-    code_bytes = np.zeros(((K + 7) // 8, n), np.uint8)
-    for lo in range(0, n, CODE_CHUNK):
-        pc = p[lo : lo + CODE_CHUNK]
-        lc, hc = lab[: pc.size], hit[: pc.size]
-        for k, view in enumerate(views):  # distinct shifts (<= length scales)
-            if view is None:  # off every plane: no hypothesis flips
-                continue
-            byte = code_bytes[k // 8, lo : lo + pc.size]
-            np.take(view, pc, out=lc, mode="clip")  # valid indices: skip the check
-            np.bitwise_and(lc, bits, out=lc)
-            np.not_equal(lc, 0, out=hc)
-            np.left_shift(hc.view(np.uint8), k % 8, out=lc)
-            np.bitwise_or(byte, lc, out=byte)
-    code = code_bytes[0].astype(np.int64)
-    for j in range(1, len(code_bytes)):
-        code |= code_bytes[j].astype(np.int64) << (8 * j)
-    return code
+    return label_codes.summed_by_code(
+        padded.flat,
+        padded.distance,
+        p,
+        padded.origin,
+        padded.padded_shape[2],
+        shifts[valid],
+        np.array(valid, np.int64),
+        None if padded.shifted(*mid) is None else mid,
+        int(bits),
+        adds,
+        start,
+    )
 
 
 def touched_flags(

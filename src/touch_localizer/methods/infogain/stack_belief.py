@@ -20,17 +20,14 @@ from __future__ import annotations
 import numpy as np
 
 from touch_localizer.core.felt_map import rises_agree
-from touch_localizer.core.grid_index import bins_of_flat, cells_of_flat, unflatten
+from touch_localizer.core.grid_index import unflatten
 from touch_localizer.methods.hypotheses import HypothesisModel
+from touch_localizer.methods.infogain.argmax_move import argmax_move
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
+from touch_localizer.methods.infogain.label_codes import MAX_CODE_BITS
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.scoring import touched_labels
-from touch_localizer.methods.infogain.shifted_labels import (
-    MAX_CODE_BITS,
-    summed_over_shifts,
-    touched_flags,
-)
-from touch_localizer.methods.infogain.top_masses import top_masses
+from touch_localizer.methods.infogain.shifted_labels import summed_over_shifts, touched_flags
 from touch_localizer.methods.length_bins import length_bins
 
 
@@ -336,10 +333,11 @@ class StackBelief(HypothesisModel):
         new /= total
         keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
         if not keep.all():
-            self.support = support[keep]
-            new = new[keep]
+            kept = np.flatnonzero(keep)  # one scan of the mask, then gathers (not 3 scans)
+            self.support = support[kept]
+            new = new[kept]
             if self._pidx_of is support:  # the padded indices follow the support
-                self._pidx, self._pidx_of = self._pidx[keep], self.support
+                self._pidx, self._pidx_of = self._pidx[kept], self.support
         new /= new.sum()
         self.mass = new
         self._belief = None
@@ -403,32 +401,14 @@ class StackBelief(HypothesisModel):
         estimate, (p_g - p_e) / s (s the displacement scale of the estimate's bin(s); 1
         without scale hypotheses). The paper's move (Algorithm 1 step 3).
 
-        Probabilistic: p_e = argmax P, among near-ties (within 1e-9) the one nearest their
-        centroid, skipping hypotheses whose move lies within ``tried_radius`` cells of a
-        move in ``tried`` (K, 2) -- as the core's probabilistic method does: with an
-        uncertain length a miss barely lowers P(p_e), so plain argmax can repeat a touch.
+        Probabilistic: p_e = argmax P, skipping hypotheses whose move lies within
+        ``tried_radius`` cells of a move in ``tried`` (K, 2)
+        (``methods.infogain.argmax_move``).
         """
-        g = self.stack.goal_rc
         if not self.probabilistic:
+            g = self.stack.goal_rc
             return (g - self.estimate_cell()) / self.stack.scale_estimate(self.belief)
-        n = min(self.support.size, 4096)
-        top = top_masses(self.mass, n)
-        flat = self.support[top]
-        m = self.mass[top]
-        shape = self.stack.labels.shape
-        rc = cells_of_flat(flat, shape).astype(float)
-        moves = (g - rc) / self.stack.bin_scale[bins_of_flat(flat, shape)][:, None]
-        ok = np.ones(n, bool)
-        if tried is not None and len(tried) and tried_radius > 0:
-            d2 = ((moves[:, None, :] - np.asarray(tried, float)[None]) ** 2).sum(-1)
-            ok = d2.min(axis=1) > tried_radius**2
-            if not ok.any():
-                ok[:] = True
-        best = m[ok].max()
-        near = ok & (m >= best * (1 - 1e-9))
-        c = rc[near].mean(axis=0)
-        k = np.flatnonzero(near)[np.argmin(((rc[near] - c) ** 2).sum(axis=1))]
-        return moves[k]
+        return argmax_move(self, tried, tried_radius)
 
     def candidate_area(self) -> float:
         """m^2 of cells that still hold the hole (deterministic: the set; probabilistic: the

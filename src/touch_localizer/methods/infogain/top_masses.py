@@ -19,10 +19,39 @@ def top_masses(mass: np.ndarray, n: int) -> np.ndarray:
     size = mass.size
     if n >= size:
         return np.arange(size)
-    v = np.partition(mass, size - n)[size - n]
-    above = np.flatnonzero(mass > v)
-    tied = np.flatnonzero(mass == v)
+    at, values = _at_or_above_nth(mass, n)
+    if values is None:  # n or more tie at the largest mass: it is the n-th largest
+        above, tied = at[:0], at
+    else:
+        v = np.partition(values, values.size - n)[values.size - n]
+        above, tied = at[values > v], at[values == v]
     need = n - above.size
     # need <= tied.size points spaced >= 1 apart: distinct after truncation
     pick = tied[np.linspace(0, tied.size - 1, need).astype(np.intp)]
     return np.sort(np.concatenate([above, pick]))
+
+
+#: Every SAMPLE_STRIDE-th mass estimates the cut (see :func:`_at_or_above_nth`).
+SAMPLE_STRIDE = 64
+
+
+def _at_or_above_nth(mass: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """(indices, masses) of a subset holding every mass >= the n-th largest, in index
+    order (masses None: the subset is the n or more that tie at the largest mass). The
+    subset is the masses at or above a cut that a strided sample puts at about 2n of them
+    (one pass; the selection then runs on thousands instead of millions), or all of them
+    when fewer than n pass the cut. Exact either way: the n-th largest of the subset is the
+    n-th largest of all."""
+    sample = mass[::SAMPLE_STRIDE]
+    rank = min(sample.size, 2 * n // SAMPLE_STRIDE + 1)
+    if mass.size > 8 * n and rank < sample.size:
+        cut = np.partition(sample, sample.size - rank)[sample.size - rank]
+        if cut == mass.max():  # the largest value is tied throughout: most pass the cut
+            at = np.flatnonzero(mass == cut)
+            if at.size >= n:
+                return at, None
+        else:
+            at = np.flatnonzero(mass >= cut)
+            if at.size >= n:
+                return at, mass[at]
+    return np.arange(mass.size), mass
