@@ -2,12 +2,16 @@
 --workers 1 trial for trial; sweeps; Ray is imported only for --backend ray."""
 
 import json
+import os
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 
 import pytest
 
 import touch_localizer.cli.bench as bench_cli
+from touch_localizer.bench.parallel import worker_environment
 
 SMALL = ["--map", "audio_socket", "--methods", "alg1,infogain", "--trials", "6", "--seed", "4"]
 
@@ -37,6 +41,21 @@ def test_two_workers_give_the_results_of_one(tmp_path):
         assert two["results"][row]["per_trial"] == one["results"][row]["per_trial"]
         assert two["results"][row]["update_ms_p50"] > 0  # measured in the workers
     assert _timeless(two) == _timeless(one)
+
+
+def test_pool_workers_start_with_one_blas_thread_unless_the_caller_chose(monkeypatch):
+    """N workers keep N cores busy: OpenBLAS threads per worker would oversubscribe them.
+    A thread count the caller set is kept, and the caller's environment is restored."""
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    with worker_environment():
+        with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool:
+            seen = [
+                pool.submit(os.getenv, k).result()
+                for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
+            ]
+    assert seen == ["1", "3"]
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
 
 
 def test_ray_local_gives_the_results_of_one_worker(tmp_path):

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 
@@ -132,16 +133,40 @@ def _run_in_worker(batch: list) -> list:
     return _WORKER_PLAN.run_batch(batch)
 
 
+#: BLAS thread counts a pool's workers start with, unless the caller's environment sets
+#: them: N workers already keep N cores busy, and OpenBLAS's own threads (one per core in
+#: each worker) only oversubscribe them. 100 audio_socket trials of alg1, probabilistic
+#: and infogain on 2 cores: 11.9 s with 2 workers as they were, 8.1 s with one thread each
+#: (12.4 s in one process).
+WORKER_BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextmanager
+def worker_environment():
+    """The environment the pool's workers are spawned with (WORKER_BLAS_THREADS added
+    where unset); the caller's environment is restored on exit."""
+    added = {k: v for k, v in WORKER_BLAS_THREADS.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 def _run_pool(plan, jobs, workers, progress) -> list:
     # spawn, not fork: the caller may hold threads (tqdm's monitor), which fork does not copy
     ctx = get_context("spawn")
     done = []
-    with ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)),
-        mp_context=ctx,
-        initializer=_init_worker,
-        initargs=(plan,),
-    ) as pool:
+    with (
+        worker_environment(),
+        ProcessPoolExecutor(
+            max_workers=min(workers, len(jobs)),
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(plan,),
+        ) as pool,
+    ):
         pending = {pool.submit(_run_in_worker, b) for b in batches(jobs, workers)}
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
