@@ -87,12 +87,13 @@ class StepMethod(Method):
 
 # "slow" is a method that takes until SLOW_RELEASE is set to prepare
 SLOW_STARTED, SLOW_RELEASE = threading.Event(), threading.Event()
+SLOW_HOLD = 60.0  # s: how long "slow" prepares unless released
 
 
 def stub_make_method(name, region_map, **params):
     if name == "slow":
         SLOW_STARTED.set()
-        SLOW_RELEASE.wait(timeout=30.0)
+        SLOW_RELEASE.wait(timeout=SLOW_HOLD)
     elif name != "stub":
         raise ValueError(f"unknown method {name!r}; valid: stub, slow")
     return StepMethod(region_map, **params)
@@ -369,12 +370,14 @@ def test_the_node_answers_while_a_method_prepares(h):
             assert not other.send_goal(goal()), "a second goal must be rejected while preparing"
         finally:
             other.destroy()
+        # "at once": well before the method is ready (a cancel that waited for it would take
+        # SLOW_HOLD); not a bound in real time, which a loaded machine stretches (4.3 s seen)
         t0 = time.monotonic()
-        assert h.client.cancel(timeout=5.0)
-        result = h.client.wait(timeout=5.0)
+        assert h.client.cancel(timeout=15.0)
+        result = h.client.wait(timeout=20.0)
         assert result is not None and result.error_code == result.ERROR_CANCELED
         assert "while the method was being prepared" in result.message
-        assert time.monotonic() - t0 < 3.0
+        assert time.monotonic() - t0 < SLOW_HOLD / 2
         assert not SLOW_RELEASE.is_set(), "the cancel must not wait for the method"
         assert len(h.robot.targets) == n, "a canceled goal must not move the robot"
     finally:
