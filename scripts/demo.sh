@@ -198,9 +198,12 @@ INSERT_ARGS=()
 if [[ -z "$FAILURE" ]]; then
   # In the background, so that a signal reaches the trap at once (bash runs traps only
   # between foreground commands) and is forwarded to touch-localize, which cancels the goal.
+  # The log exists before tail starts: the background job's own redirection may come later
+  # (a loaded run's tail found no file and printed no touch lines).
+  : > "$OUT/localize.log"
   touch-localize --map "$MAP" --method "$METHOD" --guess "$GUESS_X" "$GUESS_Y" "$GUESS_Z" \
     --base-height "$BASE_HEIGHT" --max-touches "$MAX_TOUCHES" --touch-timeout "$TOUCH_TIMEOUT" \
-    --json-out "$OUT/result.json" "${INSERT_ARGS[@]}" > "$OUT/localize.log" 2>&1 &
+    --json-out "$OUT/result.json" "${INSERT_ARGS[@]}" >> "$OUT/localize.log" 2>&1 &
   LOCALIZE_PID=$!
   tail -n +1 -f --pid="$LOCALIZE_PID" "$OUT/localize.log" &
   TAIL_PID=$!

@@ -378,12 +378,13 @@ def start_localize(*extra, touch_timeout="5.0"):
 def test_signal_on_touch_localize_cancels_the_goal(tmp_path, procs, sig, code):
     localizer(procs)
     robot(procs, seed=3, touch_time=0.5)
-    c = start_localize("--max-touches", "200")
+    # the default 3 s for the acknowledgement is a user's wait; a loaded machine took longer
+    c = start_localize("--max-touches", "200", "--cancel-timeout", "20")
     try:
         first = c.stdout.readline()
         assert first.startswith("touch   1"), first
         c.send_signal(sig)
-        out, _ = c.communicate(timeout=20)
+        out, _ = c.communicate(timeout=40)
     finally:
         if c.poll() is None:
             c.kill()

@@ -24,7 +24,7 @@ from touch_localizer.ros.entrypoint import StopRequest, init_rclpy
 from touch_localizer.ros.insert_client import InsertClient, insert_summary
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_UNAVAILABLE, EXIT_SERVER_LOST = 0, 1, 2, 3, 4
-CANCEL_ACK_S = 3.0  # s to wait for the server to acknowledge a cancel
+CANCEL_ACK_S = 3.0  # s to wait for the server to acknowledge a cancel (--cancel-timeout)
 RESULT_AFTER_CANCEL_S = 5.0  # s to wait for the canceled goal's result
 # Discovery can miss a live server for a moment: it counts as gone after this long unseen.
 SERVER_GONE_S = 1.0
@@ -98,6 +98,12 @@ def parse_args(argv=None):
         help="give up when no feedback arrived for this many touch timeouts (the localizer "
         "aborts a goal itself after one touch timeout without an answer; default 3)",
     )
+    p.add_argument(
+        "--cancel-timeout",
+        type=float,
+        default=CANCEL_ACK_S,
+        help=f"s to wait for the server to acknowledge a cancel (default {CANCEL_ACK_S:g})",
+    )
     p.add_argument("--json-out", default=None, help="write the result as JSON to this file")
     p.add_argument(
         "--insert",
@@ -118,6 +124,8 @@ def parse_args(argv=None):
         p.error("--touch-timeout must be > 0")
     if not (math.isfinite(args.silence_factor) and args.silence_factor >= 1.0):
         p.error("--silence-factor must be a number >= 1")
+    if not (math.isfinite(args.cancel_timeout) and args.cancel_timeout > 0):
+        p.error("--cancel-timeout must be a number > 0")
     if args.insert and args.base_height is None:
         p.error("--insert needs --base-height (the hole opening's height comes from it)")
     if args.yaw is not None and (args.yaw[2] < 0 or args.yaw[2] != int(args.yaw[2])):
@@ -199,13 +207,13 @@ def say(text: str) -> None:
     print(f"touch-localize: {text}", file=sys.stderr, flush=True)
 
 
-def cancel_and_wait(client: LocalizeClient, why: str) -> None:
+def cancel_and_wait(client: LocalizeClient, why: str, ack_timeout: float) -> None:
     """Cancel the goal, wait briefly for the acknowledgement and for the final result."""
-    if client.cancel(timeout=CANCEL_ACK_S):
+    if client.cancel(timeout=ack_timeout):
         say(f"{why}: goal canceled")
         client.wait(timeout=RESULT_AFTER_CANCEL_S)
     else:
-        say(f"{why}: the server did not acknowledge the cancel within {CANCEL_ACK_S:g} s")
+        say(f"{why}: the server did not acknowledge the cancel within {ack_timeout:g} s")
 
 
 def follow(client: LocalizeClient, args, stop: StopRequest) -> int | None:
@@ -215,10 +223,10 @@ def follow(client: LocalizeClient, args, stop: StopRequest) -> int | None:
     unseen_since = None
     while not client.is_done():
         if stop.is_set():
-            cancel_and_wait(client, f"interrupted ({stop.signal_name})")
+            cancel_and_wait(client, f"interrupted ({stop.signal_name})", args.cancel_timeout)
             return stop.exit_code
         if time.monotonic() > deadline:
-            cancel_and_wait(client, f"no result within {args.timeout:g} s")
+            cancel_and_wait(client, f"no result within {args.timeout:g} s", args.cancel_timeout)
             return EXIT_FAILED
         if client.server_available():
             unseen_since = None
