@@ -11,7 +11,7 @@ from multiprocessing import get_context
 import pytest
 
 import touch_localizer.cli.bench as bench_cli
-from touch_localizer.bench.parallel import worker_environment
+from touch_localizer.bench.parallel import start_local_ray, worker_environment
 
 SMALL = ["--map", "audio_socket", "--methods", "alg1,infogain", "--trials", "6", "--seed", "4"]
 
@@ -63,6 +63,18 @@ def test_ray_local_gives_the_results_of_one_worker(tmp_path):
     ray_doc = _bench(tmp_path, "ray", "--workers", "2", "--backend", "ray")
     assert ray_doc["execution"]["backend"] == "ray"
     assert _timeless(ray_doc) == _timeless(one)
+
+
+def test_local_ray_workers_run_at_the_drivers_priority():
+    """Ray's default (niceness 15) starved the trials whenever anything else was running."""
+    import ray
+
+    start_local_ray(1)
+    try:
+        worker_nice = ray.get(ray.remote(lambda: os.nice(0)).remote())
+    finally:
+        ray.shutdown()
+    assert worker_nice == os.nice(0)
 
 
 def test_cli_and_process_pool_do_not_import_ray():

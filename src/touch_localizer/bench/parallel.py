@@ -187,6 +187,30 @@ class _PlanHolder:
         return self.plan.run_batch(batch)
 
 
+#: Ray's system settings for the local instance that --backend ray starts without --address.
+#: Ray runs its workers at niceness 15 by default, so that a cluster's own services stay
+#: responsive. Here the workers ARE the job, and the driver only waits on them. Under other
+#: load they got about 5 % of a core each: 12 audio_socket trials, with two busy loops
+#: beside them on this 2-core machine, took 59 s at niceness 15 and 10 s at the driver's.
+LOCAL_RAY_SYSTEM_CONFIG = {"worker_niceness": 0}
+
+
+def start_local_ray(workers: int) -> None:
+    """A new local Ray instance with ``workers`` CPUs, whose workers run at this process's
+    priority (LOCAL_RAY_SYSTEM_CONFIG)."""
+    import ray
+
+    # "local": a new instance, even when this machine runs a cluster (ray start), which a
+    # bare ray.init() would join
+    ray.init(
+        address="local",
+        num_cpus=workers,
+        include_dashboard=False,
+        log_to_driver=False,
+        _system_config=LOCAL_RAY_SYSTEM_CONFIG,
+    )
+
+
 def _run_ray(plan, jobs, workers, address, progress) -> list:
     import ray  # heavy optional dependency (seconds to import): only for --backend ray
     from ray.util import ActorPool
@@ -194,11 +218,7 @@ def _run_ray(plan, jobs, workers, address, progress) -> list:
     started = not ray.is_initialized()
     if started:
         if address is None:
-            # "local": a new instance, even when this machine runs a cluster (ray start),
-            # which a bare ray.init() would join
-            ray.init(
-                address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False
-            )
+            start_local_ray(workers)
         else:
             ray.init(address=address, log_to_driver=False)
     try:
