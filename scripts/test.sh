@@ -4,6 +4,7 @@
 #   scripts/test.sh                  every test in test/ except those marked slow
 #   scripts/test.sh -m slow          only the slow ones;  scripts/test.sh -m ""  all of them
 #   scripts/test.sh test/test_x.py -k name -x    any pytest arguments
+#   TOUCH_TEST_TIMEOUT=S scripts/test.sh         bound each test to S seconds (default 1200)
 # Works from any directory. Exits non-zero when a test fails or when no test ran.
 set -euo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -31,8 +32,10 @@ cd "$REPO"
 ruff check .
 ruff format --check .
 
+# Every test is bounded: a hang fails the run with every thread's stack instead of using up
+# CI's time. 1200 s is about 5 x the slowest test (the fresh set-up test, 246 s alone).
 set +e
-python -m pytest -m "not slow" -ra "${args[@]}"
+python -m pytest -m "not slow" -ra --timeout="${TOUCH_TEST_TIMEOUT:-1200}" --timeout-method=thread "${args[@]}"
 rc=$?
 set -e
 if [[ $rc == 5 ]]; then

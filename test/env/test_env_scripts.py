@@ -40,6 +40,25 @@ def test_test_sh_treats_no_collected_tests_as_failure(tmp_path):
     assert "collected no tests" in out.stderr
 
 
+def test_test_sh_ends_a_hung_test_with_a_failure_and_its_stack(tmp_path):
+    """A hang would use up CI's time: test.sh bounds every test (TOUCH_TEST_TIMEOUT)."""
+    (tmp_path / "test_hangs.py").write_text(
+        "import threading\n\ndef test_hangs():\n    threading.Event().wait()\n"
+    )
+    env = {**os.environ, "TOUCH_TEST_TIMEOUT": "5"}
+    out = subprocess.run(
+        [TEST_SH, "-q", "-p", "no:cacheprovider", "test_hangs.py"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert out.returncode != 0
+    report = out.stdout + out.stderr
+    assert "Timeout" in report and "test_hangs" in report, report
+
+
 def test_env_sh_twice_adds_each_path_once():
     script = (
         f'source "{ENV_SH}" && source "{ENV_SH}" && '
