@@ -243,17 +243,20 @@ def test_robot_killed_mid_search_aborts_within_timeout_and_restarted_robot_serve
         assert first.startswith("touch   1"), first
         procs.stop("robot", signal.SIGKILL)
         t_kill = time.monotonic()
-        out, _ = p.communicate(timeout=30)
+        out, _ = p.communicate(timeout=90)
     finally:
         if p.poll() is None:
             p.kill()
     assert p.returncode == 1, out
+    # The message says the touch timeout (2 s) ended the goal. The time bounds only tell that
+    # from waiting for the goal's --timeout (600 s): on a loaded machine the teardown alone
+    # took seconds.
     assert "FAILED (timeout)" in out and "did not answer target" in out
-    assert time.monotonic() - t_kill < 2.0 + 0.4 + 5.0, "abort must come within the touch timeout"
+    assert time.monotonic() - t_kill < 60.0, "abort must come from the touch timeout"
     robot(procs, seed=11)
     q, r = localize(tmp_path)
     assert q.returncode == 0 and r["success"], q.stdout + q.stderr
-    assert time.monotonic() - t0 < 90
+    assert time.monotonic() - t0 < 300.0
 
 
 def test_cli_user_errors_exit_nonzero_without_traceback(tmp_path):
@@ -342,8 +345,9 @@ def test_localizer_stopped_mid_goal_aborts_it_and_exits(tmp_path, procs):
             what="the goal to be running",
         )
         t0 = time.monotonic()
-        assert procs.stop("localizer", signal.SIGINT, timeout=20) == 0
-        assert time.monotonic() - t0 < 10.0
+        # well before the goal's 120 s touch timeout, which it must not wait for
+        assert procs.stop("localizer", signal.SIGINT, timeout=60) == 0
+        assert time.monotonic() - t0 < 60.0
         out, _ = c.communicate(timeout=30)
     finally:
         if c.poll() is None:
@@ -413,14 +417,18 @@ def test_localizer_killed_mid_goal_is_noticed(tmp_path, procs):
         assert first.startswith("touch   1"), first
         procs.stop("localizer", signal.SIGKILL)
         t_kill = time.monotonic()
-        out, _ = c.communicate(timeout=60)
+        out, _ = c.communicate(timeout=120)
     finally:
         if c.poll() is None:
             c.kill()
     waited = time.monotonic() - t_kill
     assert c.returncode == 4, out
+    # The client's own clock decides: the server unseen, or 6 s (3 x the touch timeout)
+    # without feedback. What follows (a 1 s cancel, the ROS teardown) is the machine's
+    # speed: 13.6 s in all on a loaded run. The bound only tells "noticed" from "waited
+    # for the goal's --timeout" (600 s).
     assert "disappeared" in out or "no feedback for 6 s" in out, out
-    assert waited < 3 * 2.0 + 5.0, f"noticed only after {waited:.1f} s (silence limit 6 s)"
+    assert waited < 60.0, f"noticed only after {waited:.1f} s (the goal's timeout is 600 s)"
 
 
 def test_client_context_manager_cancels_a_running_goal_on_exit(tmp_path, procs):

@@ -115,7 +115,9 @@ def test_sim_killed_mid_search_then_restarted(tmp_path):
         assert c.returncode == 1 and "FAILED (timeout)" in out and "did not answer target" in out, (
             out
         )
-        assert time.monotonic() - t_kill < 5.0 + 10.0
+        # the message says the touch timeout (5 s) ended it; the bound only tells that from the
+        # goal's --timeout (600 s), since a loaded machine's teardown takes seconds too
+        assert time.monotonic() - t_kill < 60.0
         s = sim(tmp_path, seed=2)
         wait_for_text(tmp_path / "sim.log", "sim ready", 180)
         p = subprocess.run(

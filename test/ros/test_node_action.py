@@ -267,11 +267,13 @@ def test_cancel_while_waiting_for_a_contact(h):
     assert h.client.send_goal(goal(touch_timeout=30.0))
     assert wait_until(lambda: len(h.robot.targets) > n), "no target issued"
     t0 = time.monotonic()
-    assert h.client.cancel(timeout=5.0)
-    result = h.client.wait(timeout=10.0)
+    assert h.client.cancel(timeout=7.0)
+    result = h.client.wait(timeout=7.0)
     assert result is not None and result.error_code == result.ERROR_CANCELED
     assert h.client.status == GoalStatus.STATUS_CANCELED
-    assert time.monotonic() - t0 < 5.0, "cancel must not wait for the touch timeout"
+    # half the touch timeout: a node that waited for it would take 30 s, and a loaded
+    # machine's seconds stay well below
+    assert time.monotonic() - t0 < 30.0 / 2, "cancel must not wait for the touch timeout"
 
 
 def test_second_goal_is_rejected_while_one_runs(h):

@@ -2,6 +2,7 @@
 with a stand-in worker (no ROS): results in task order, one distinct domain per worker, and a
 run whose worker dies, hangs or garbles the protocol reported as failed, not a hang."""
 
+import os
 import sys
 import time
 
@@ -28,6 +29,12 @@ for line in sys.stdin:
         with open(task["hang"], "w") as f:
             f.write(str(child.pid))
         time.sleep(300)
+    if task.get("wait_for"):  # blocks until the task holding "release" opens the FIFO
+        with open(task["wait_for"]) as f:
+            f.read()
+    if task.get("release"):
+        with open(task["release"], "w") as f:
+            f.write("go")
     if task.get("garble"):
         print("not json", flush=True)
         continue
@@ -51,13 +58,18 @@ def two_domains():
 
 
 def test_results_come_in_task_order_from_workers_on_distinct_domains(tmp_path, two_domains):
-    # the first tasks take longest, so they finish after later ones
-    tasks = [{"k": k, "sleep": 0.6 if k < 2 else 0.0} for k in range(6)]
+    # Task 0 cannot end before the last task has run: it waits on a FIFO that task 5 opens.
+    # So one worker holds task 0 while the other runs tasks 1-5, and the results arrive out
+    # of task order on any machine, however loaded.
+    fifo = tmp_path / "release"
+    os.mkfifo(fifo)
+    tasks = [{"k": k} for k in range(6)]
+    tasks[0]["wait_for"] = tasks[5]["release"] = str(fifo)
     arrivals = []
     pool = WorkerPool(ARGV, two_domains, _failed, run_timeout=60.0, log_dir=tmp_path)
     results = pool.run(tasks, on_result=lambda i, _r: arrivals.append(i))
     assert [r["k"] for r in results] == list(range(6))
-    assert sorted(arrivals) == list(range(6)) and arrivals != list(range(6))
+    assert sorted(arrivals) == list(range(6)) and arrivals[:4] == [1, 2, 3, 4]
     assert len(set(two_domains)) == 2
     assert {r["domain"] for r in results} == {str(d) for d in two_domains}
     assert len({r["pid"] for r in results}) == 2  # two long-lived workers, no restarts
