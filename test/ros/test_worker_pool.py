@@ -38,7 +38,6 @@ for line in sys.stdin:
     if task.get("garble"):
         print("not json", flush=True)
         continue
-    time.sleep(task.get("sleep", 0.0))
     reply = {"k": task["k"], "domain": os.environ["ROS_DOMAIN_ID"], "pid": os.getpid(),
              "range": os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]}
     print(json.dumps({"index": req["index"], "result": reply}), flush=True)
