@@ -9,8 +9,21 @@ from touch_localizer.replay.recording import read_recording
 from touch_localizer.replay.summary import touch_rows
 from touch_localizer.ros.header_stamps import stamp_reader
 
-MAX_STAMP_LAG_S = 2.0  # s: a header stamp lies within this of its log time
+# s: how far a header stamp may lie from its log time (the recorder's sim time on receipt).
+# A publisher on another clock is off by far more (wall time: 1.7e9 s; a steady clock: the
+# machine's uptime). Within it: delivery, not clocks. A reliable sample lost in transport is
+# resent at the writer's next heartbeat (Fast DDS: every 3 s), and a loaded machine can miss
+# several; a node starved of CPU takes /clock late, so a busy publisher stamps behind and a
+# busy recorder logs behind or ahead (6.45 s seen in a demo's /touch/search_state).
+MAX_STAMP_LAG_S = 20.0
 CONTACT, NO_CONTACT = 0, 1  # touch_msgs/Contact status
+
+
+def assert_one_clock(topic: str, stamp_ns: int, log_time_ns: int) -> None:
+    """Assert a message's header stamp is on its recorder's clock (MAX_STAMP_LAG_S)."""
+    assert abs(log_time_ns - stamp_ns) * 1e-9 <= MAX_STAMP_LAG_S, (
+        f"{topic}: stamp {stamp_ns * 1e-9:.3f} s, logged at {log_time_ns * 1e-9:.3f} s"
+    )
 
 
 def check_one_clock(mcap: Path) -> dict[str, int]:
@@ -22,10 +35,7 @@ def check_one_clock(mcap: Path) -> dict[str, int]:
         stamp = stamp_reader(m.msgtype)(m.data)
         if stamp is None:
             continue
-        lag = abs(stamp - m.log_time) * 1e-9
-        assert lag <= MAX_STAMP_LAG_S, (
-            f"{m.topic}: stamp {stamp * 1e-9:.3f} s, logged at {m.log_time * 1e-9:.3f} s"
-        )
+        assert_one_clock(m.topic, stamp, m.log_time)
         counted[m.topic] = counted.get(m.topic, 0) + 1
     # summaries count seconds from the first message, not from 1970
     rows = touch_rows(rec)

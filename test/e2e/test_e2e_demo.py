@@ -15,6 +15,7 @@ from collections import Counter
 from pathlib import Path
 
 from helpers import child, tool
+from one_clock import assert_one_clock
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -80,14 +81,15 @@ def test_demo_runs_and_cleans_up(tmp_path, ros_env):
 
     from rosbags.highlevel import AnyReader
 
-    counts, gaps = Counter(), []
-    with AnyReader([out / "run.mcap"]) as reader:
+    counts, stamped = Counter(), 0
+    with AnyReader([out / "run.mcap"]) as reader:  # rosbags: a reader we did not write
         for con, log_time, raw in reader.messages():
             counts[con.topic] += 1
             stamp = _stamp_ns(reader.deserialize(raw, con.msgtype))
             if stamp:  # one clock: header stamps and log times agree (sim time)
-                gaps.append((abs(stamp - log_time) / 1e9, con.topic))
-    assert gaps and max(gaps)[0] < 2.0, max(gaps)
+                assert_one_clock(con.topic, stamp, log_time)
+                stamped += 1
+    assert stamped > 0
     for topic in (
         "/touch/probe_target",
         "/touch/contact",
