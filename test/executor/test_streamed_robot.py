@@ -246,6 +246,64 @@ def test_a_cycles_wrench_is_the_mean_of_the_samples_since_the_last_cycle():
     assert robot.wrench()[2] == 0.0
 
 
+def _tare_fed(wrench_at) -> tuple[GuardedTouch, np.ndarray, int]:
+    """A tare at rest on a streamed robot whose cycle k gets the samples ``wrench_at(k)``
+    (k, 6), fed in the control thread itself (no feeder thread, a frozen clock: no
+    watchdog, nothing timed). Returns the guarded touch after ``do_tare(DOWN)``, every
+    sample fed during the tare and its cycles."""
+    robot = StreamedRobot(lambda p, R: None, PERIOD, OFFSET, SafetyLimits(), clock=lambda: 0.0)
+    tip = np.array([0.5, 0.0, 0.1])
+    robot.on_wrench(np.zeros(6))
+    robot.on_pose(tip, R_DOWN, 0.0)
+    robot.cycle()  # takes the samples before the tare
+    fed, k = [], [0]
+
+    def cycle(integrate=True, _cycle=robot.cycle):
+        k[0] += 1
+        for w in wrench_at(k[0]):
+            robot.on_wrench(w)
+            fed.append(w)
+        robot.on_pose(tip, R_DOWN, k[0] * PERIOD)
+        return _cycle(integrate)
+
+    robot.cycle = cycle
+    gt = GuardedTouch(robot, MotionConfig(tare_time=0.2), ApproachStiffness(2000.0, 2000.0), 0.0)
+    gt.do_tare(DOWN)
+    return gt, np.array(fed).reshape(-1, 6), k[0]
+
+
+def test_the_tare_measures_the_noise_of_the_samples_not_of_the_cycles():
+    """A 2 N RMS wrench delivered in bursts (ten samples every tenth cycle, none between: a
+    loaded machine's queue): the noise is the samples' spread, not the cycles' (each
+    burst's mean, then its last sample repeated)."""
+    rng = np.random.default_rng(3)
+
+    def bursts(k):
+        return rng.normal(0.0, 2.0, (10, 6)) if k % 10 == 1 else np.zeros((0, 6))
+
+    gt, fed, cycles = _tare_fed(bursts)
+    assert len(fed) == 50 and cycles == 50  # 0.2 s of 4 ms cycles
+    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN)), rel=1e-12)
+    with pytest.raises(TouchFault, match="within the wrench's noise"):
+        gt.check_noise(0.5)
+
+
+def test_a_tare_short_of_wrench_samples_goes_on_until_it_has_them_or_faults():
+    """A best-effort wrench topic losing samples: one every fifth cycle. The tare goes on
+    until half a sample per cycle of its 0.2 s has come (25 samples: 125 cycles); a wrench
+    that never updates faults it, naming the topic's rate."""
+    rng = np.random.default_rng(4)
+
+    def lossy(k):
+        return rng.normal(0.0, 2.0, (1, 6)) if k % 5 == 0 else np.zeros((0, 6))
+
+    gt, fed, cycles = _tare_fed(lossy)
+    assert len(fed) == 25 and cycles == 125
+    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN)), rel=1e-12)
+    with pytest.raises(TouchFault, match="too rarely to measure its noise at rest: 0 samples"):
+        _tare_fed(lambda k: np.zeros((0, 6)))
+
+
 def test_stay_here_with_the_hold_correction_is_not_a_jump_at_1_kHz():
     """At 1 kHz one step is 0.3 mm (0.3 m/s): commanding the measured tip after a press
     sends it plus the hold correction (up to 0.5 mm from the arm), which is no jump; a real

@@ -34,6 +34,9 @@ from touch_localizer.executor.result import (
 from touch_localizer.executor.target import CheckedTarget, TouchTarget
 from touch_localizer.executor.touch_checks import TouchChecks
 
+#: a tare that lacks wrench samples goes on for at most this many times tare_time
+TARE_STRETCH = 4
+
 
 class GuardedTouch(TouchChecks):
     """Runs touches on one robot; not thread-safe: one request at a time.
@@ -95,17 +98,38 @@ class GuardedTouch(TouchChecks):
         for _ in range(int(round(duration / self.dt))):
             self.cycle()
 
+    def fresh_wrench_samples(self) -> np.ndarray:
+        """(k, 6) the wrench samples that arrived for the last cycle (ToolRobot)."""
+        samples = getattr(self.robot, "wrench_samples", None)
+        return samples() if samples is not None else self.robot.wrench().reshape(1, 6)
+
     def do_tare(self, a=None) -> None:
-        """Average the wrench at rest for tare_time; its spread along the approach ``a`` (if
-        given) is the wrench's noise (``noise``, N std)."""
+        """Average the wrench at rest for tare_time; the spread along the approach ``a`` (if
+        given) of the samples that arrived meanwhile is the wrench's noise (``noise``, N std).
+
+        The samples, not the cycles' wrenches: a cycle that got none repeats the last one.
+        A best-effort wrench topic on a loaded machine loses samples, and a handful of
+        close ones under-read a 2 N RMS noise as under 0.17 N (a 0.5 N threshold then passed
+        check_noise and triggered in free air). So the tare goes on until half a sample per
+        cycle has come, up to ``TARE_STRETCH`` x tare_time, and faults if they do not."""
         n = max(1, int(round(self.motion.tare_time / self.dt)))
-        samples = np.zeros((n, 6))
-        for i in range(n):
+        need = max(2, n // 2) if a is not None and n > 1 else 0
+        wrenches, fresh = [], []
+        while len(wrenches) < n or (len(fresh) < need and len(wrenches) < TARE_STRETCH * n):
             self.cycle()
-            samples[i] = self.robot.wrench()
-        self.tare = samples.mean(axis=0)
-        if a is not None:
-            self.noise = float(np.std(samples[:, :3] @ np.asarray(a))) if n > 1 else 0.0
+            wrenches.append(self.robot.wrench())
+            fresh.extend(self.fresh_wrench_samples())
+        self.tare = np.mean(wrenches, axis=0)
+        if a is None:
+            return
+        if len(fresh) < need:
+            raise TouchFault(
+                f"the wrench came too rarely to measure its noise at rest: {len(fresh)} "
+                f"samples in {len(wrenches)} control cycles (at least {need}); is the wrench "
+                f"topic publishing at feedback_rate, and is this machine keeping up?"
+            )
+        along = np.asarray(fresh)[:, :3] @ np.asarray(a, dtype=float)
+        self.noise = float(np.std(along)) if len(along) > 1 else 0.0
 
     # ---- moves ----------------------------------------------------------------------------------
     def move_to(self, p_goal, R_goal, speed: float, retracting: bool = False) -> float:

@@ -32,6 +32,10 @@ class ToolRobot(Protocol):
         """The newest external wrench (6,) in the base frame, untared, as the force the tool
         exerts on its surroundings (pressing along the approach a reads f @ a > 0)."""
 
+    # Optional: ``wrench_samples() -> (k, 6)``, the wrench samples that arrived for the last
+    # cycle (a robot whose feedback is streamed: none, one or several). Without it each
+    # cycle's ``wrench()`` is one fresh sample (GuardedTouch.fresh_wrench_samples).
+
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """The pose currently commanded (p, R)."""
 

@@ -108,8 +108,8 @@ class StreamedRobot(FixedGains):
         self._n_pose = 0
         self._n_seen = 0
         self._wrench = None  # (w, wall time): the last sample
-        self._w_sum = np.zeros(6)  # the samples since the last cycle (their sum and count)
-        self._w_count = 0
+        self._w_new: list[np.ndarray] = []  # the samples since the last cycle
+        self._cycle_samples = np.zeros((0, 6))  # those the last cycle took
         self._cycle_wrench: np.ndarray | None = None  # their mean, taken at the cycle
         self._error: str | None = None
         self._stopping = False
@@ -142,8 +142,7 @@ class StreamedRobot(FixedGains):
         with self._cond:
             self._wrench = (w, self.clock())
             self._reflex.sample(w, self._wrench[1])
-            self._w_sum += w
-            self._w_count += 1
+            self._w_new.append(w)
             self._cond.notify_all()
 
     def feedback_error(self, why: str) -> None:
@@ -211,6 +210,11 @@ class StreamedRobot(FixedGains):
                 return self._wrench[0].copy()
             return self._cycle_wrench.copy()
 
+    def wrench_samples(self) -> np.ndarray:
+        """(k >= 0, 6) the samples that came for the last cycle (``wrench()``: their mean)."""
+        with self._cond:
+            return self._cycle_samples.copy()
+
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
         if self._cmd is None:
             return self.tool_pose()
@@ -259,10 +263,9 @@ class StreamedRobot(FixedGains):
                     f"(limit {lim.watchdog * 1e3:.0f} ms); holding position"
                 )
             self._n_seen = self._n_pose
-            if self._w_count:
-                self._cycle_wrench = self._w_sum / self._w_count
-                self._w_sum = np.zeros(6)
-                self._w_count = 0
+            self._cycle_samples, self._w_new = np.array(self._w_new).reshape(-1, 6), []
+            if len(self._cycle_samples):
+                self._cycle_wrench = self._cycle_samples.mean(axis=0)
             else:  # a wrench slower than the cycles (within the watchdog): its last sample
                 self._cycle_wrench = self._wrench[0].copy()
             stamp = self._pose[2]
