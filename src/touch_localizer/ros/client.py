@@ -106,6 +106,7 @@ class LocalizeClient:
         self._lost = False  # the server left the graph while the goal ran
         self._unseen_since: float | None = None
         self._next_check = 0.0
+        self.refusal = ""  # why the last send_goal returned False
         # last: the spin thread reads every attribute above (started earlier, it could die on
         # one not yet set, and with it every goal's responses)
         self._thread = threading.Thread(target=self._spin, name=f"{node_name}-spin", daemon=True)
@@ -165,7 +166,9 @@ class LocalizeClient:
         return self._action.wait_for_server(timeout_sec=timeout)
 
     def send_goal(self, goal, timeout: float = 10.0) -> bool:
-        """Send a goal; True if accepted. False if rejected (server busy) or no answer in time."""
+        """Send a goal; True if accepted. False if rejected (server busy) or no answer in
+        time; ``refusal`` then says which."""
+        self.refusal = ""
         with self._cond:
             self._goal_handle = None
             self._result = None
@@ -177,6 +180,9 @@ class LocalizeClient:
             future = self._action.send_goal_async(goal, feedback_callback=self._on_feedback)
         handle = self._wait_future(future, timeout)
         if handle is None or not handle.accepted:
+            self.refusal = (
+                f"no answer within {timeout:g} s" if handle is None else "rejected (busy)"
+            )
             return False
         with self._cond:
             self._goal_handle = handle
