@@ -297,7 +297,7 @@ def test_second_goal_is_rejected_while_one_runs(h):
     try:
         assert other.wait_for_server(timeout=5.0)
         assert not other.send_goal(goal()), "a second goal must be rejected while one runs"
-        assert other.refusal == "rejected (busy)", other.refusal
+        assert other.refusal.startswith("rejected: the localizer runs one goal"), other.refusal
         assert h.client.cancel()
         assert (
             h.client.wait(timeout=10.0).error_code

@@ -181,7 +181,9 @@ class LocalizeClient:
         handle = self._wait_future(future, timeout)
         if handle is None or not handle.accepted:
             self.refusal = (
-                f"no answer within {timeout:g} s" if handle is None else "rejected (busy)"
+                f"no answer within {timeout:g} s"
+                if handle is None
+                else "rejected: the localizer runs one goal at a time (cancel the running one)"
             )
             return False
         with self._cond:

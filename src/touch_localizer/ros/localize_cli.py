@@ -365,8 +365,6 @@ def run(client: LocalizeClient, args, stop: StopRequest) -> tuple[int, dict]:
             raise Ended(stop.exit_code, "interrupted", f"interrupted ({stop.signal_name})")
         if not client.send_goal(goal_of(args)):
             why = f"goal not accepted: {client.refusal}"
-            if client.refusal.startswith("rejected"):
-                why += ": the localizer runs one goal at a time; cancel the running one first"
             say(why)
             raise Ended(EXIT_UNAVAILABLE, "rejected", why)
         follow(client, args, stop)
