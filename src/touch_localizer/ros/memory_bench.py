@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -25,6 +24,7 @@ from tqdm import tqdm
 
 from touch_localizer.core.share_dirs import config_dir
 from touch_localizer.processes.domain_ids import child_env, claim_domain_id
+from touch_localizer.processes.stop import stop_process
 from touch_localizer.ros.client import LocalizeClient, make_goal
 
 GUESS, BASE = (0.45, 0.0, 0.15), 0.1  # the fake robot's object (test/e2e/test_e2e_processes.py)
@@ -63,16 +63,6 @@ def _start(env: dict, *argv: str) -> subprocess.Popen:
     return subprocess.Popen(
         [str(exe), *argv[1:]], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT
     )
-
-
-def _stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        proc.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
 
 
 def run_goals(client: LocalizeClient, args, pid: int) -> list[dict]:
@@ -137,7 +127,7 @@ def main(argv=None) -> int:
     finally:
         rclpy.try_shutdown(context=context)
         for p in (robot, loc):
-            _stop(p)
+            stop_process(p)
         release()
     report(out)
     if args.json:

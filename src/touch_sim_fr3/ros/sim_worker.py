@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -39,6 +38,7 @@ from touch_localizer.core.insertion import insertion_for
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.share_dirs import config_dir
 from touch_localizer.core.trials import draw_first_touch
+from touch_localizer.processes.stop import stop_process
 from touch_localizer.ros.client import LocalizeClient, make_goal
 from touch_localizer.ros.insert_client import InsertClient, insert_summary
 from touch_localizer.ros.localizer_node import create_localizer_node
@@ -189,15 +189,6 @@ def _wait_line(path: Path, text: str, proc, timeout: float) -> bool:
     return False
 
 
-def _stop_sim(sim: subprocess.Popen) -> None:
-    sim.send_signal(signal.SIGINT)
-    try:
-        sim.wait(timeout=20)
-    except subprocess.TimeoutExpired:
-        sim.kill()
-        sim.wait()
-
-
 class SimRunner:
     """The localizer node, its executor and a client on this process's ROS domain."""
 
@@ -247,7 +238,7 @@ class SimRunner:
                 out = self._localize(task, region_map, p0, sim)
             foreign = foreign_nodes(n for n, _ns in self.node.get_node_names_and_namespaces())
         finally:
-            _stop_sim(sim)
+            stop_process(sim)
         # the run's robot time, from the targets the sim logged (touch_sim_fr3.target_log)
         out.update(run_times(log.read_text(errors="replace")) or {})
         if foreign:
