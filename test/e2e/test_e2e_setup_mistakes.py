@@ -124,9 +124,11 @@ SLOW_MISTAKES = {  # mistake: (sim settings, localizer parameters, executor rate
         RATE,
         ["wrong frame", "wrench_frame", "sensor_orientation"],
     ),
-    # a bias growing 1.5 N per mm of descent: read as a press before the face
+    # a bias growing 1.2 N per mm of descent: read as a press before the face. Not 1.5: the
+    # first move ends about 21 mm below where the sim starts, and 1.5 N/mm read 32 N there,
+    # over max_move_force (30 N): a 'collision' FAULT on the way at load 11
     "bias_drift_press": (
-        {"setup.wrench_drift": 1500.0},
+        {"setup.wrench_drift": 1200.0},
         {},
         PRESET_RATE,
         ["not a contact", "moving freely", "force_threshold"],
