@@ -1,10 +1,11 @@
 """methods.infogain.label_codes: the compiled unknown-yaw likelihood gives the floats of the
-per-shift formula bit for bit, whichever shifts leave the planes, whether the middle one
-does, and where the label distance reaches its cap."""
+per-shift formula bit for bit, whichever shifts leave the planes, along runs of
+neighbouring hypotheses and where a run length reaches its cap."""
 
 import numpy as np
 import pytest
 
+from touch_localizer.methods.infogain.label_codes import MAX_RUN, run_lengths
 from touch_localizer.methods.infogain.shifted_labels import PaddedLabels, _summed_by_code
 
 
@@ -56,18 +57,25 @@ def test_the_kernel_gives_the_per_shift_floats(case):
     assert np.array_equal(np.signbit(got), np.signbit(want))
 
 
-def test_distances_at_their_cap_and_shifts_beyond_it():
-    """A 600-cell uniform field: label distances reach the 255 cap, and shifts up to 300
-    cells from the middle one are read, not assumed."""
+def test_run_lengths_at_their_cap_and_long_runs():
+    """A 600-cell uniform field: run lengths reach the 255 cap, and runs of hypotheses
+    longer than it read their labels again where the cap ends."""
     rng = np.random.default_rng(5)
     labels = np.zeros((1, 600, 600), np.int64)
     labels[0, 290:310, 100:500] = 2
     padded = PaddedLabels(labels, outside_label=3)
-    assert padded.distance.max() == 255
+    assert padded.runs.max() == MAX_RUN
     flat = np.sort(rng.choice(labels.size, 50_000, replace=False))
-    p = padded.index(flat)
-    shifts = _line_of_shifts(rng, np.array([300.0, 10.0]), K=20, spread=0.9)
-    adds = rng.random(len(shifts))
-    for bits in (1 << 0, 1 << 2, (1 << 2) | (1 << 3)):
-        got = _summed_by_code(padded, p, shifts, adds, bits, 0.0)
-        assert np.array_equal(got, _reference(padded, p, shifts, adds, bits, 0.0)), bits
+    whole_rows = np.arange(280 * 600, 320 * 600)  # runs of 600 hypotheses
+    for cells in (flat, whole_rows):
+        p = padded.index(cells)
+        shifts = _line_of_shifts(rng, np.array([300.0, 10.0]), K=20, spread=0.9)
+        adds = rng.random(len(shifts))
+        for bits in (1 << 0, 1 << 2, (1 << 2) | (1 << 3)):
+            got = _summed_by_code(padded, p, shifts, adds, bits, 0.0)
+            assert np.array_equal(got, _reference(padded, p, shifts, adds, bits, 0.0)), bits
+
+
+def test_run_lengths_count_cells_rightwards_within_a_row():
+    rows = np.array([[1, 1, 2, 2, 2], [3, 1, 1, 1, 1]], np.uint8)
+    assert run_lengths(rows.reshape(-1), 5).tolist() == [2, 1, 3, 2, 1, 1, 4, 3, 2, 1]

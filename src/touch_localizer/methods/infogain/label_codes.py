@@ -4,10 +4,18 @@
 the padded label it reads at distinct shift k is one of the touched labels, and looks the
 likelihood up by code. With an unknown yaw a touch codes about 3 M hypotheses at 20 shifts
 (stepped_block, 36 bins); the numpy form of that (one gather and four byte passes per shift
-and hypothesis) was most of a touch's update. Here one pass over the hypotheses reads each
-hypothesis's labels, forms its code in registers and reads the code's sum, made the first
-time the code occurs with the same float operations in the same order (numba, compiled
-once per machine and cached beside this file), so the likelihood is the same bit for bit.
+and hypothesis) was most of a touch's update. Here one pass reads the labels and reads each
+code's sum, made the first time the code occurs with the same float operations in the same
+order (numba, compiled once per machine and cached beside this file), so the likelihood is
+the same bit for bit.
+
+The support is sorted, and its hypotheses lie in runs of neighbouring cells along a canvas
+row (3 M hypotheses in 27 k runs on stepped_block after the first touch): along a run,
+hypothesis t + 1 reads at every shift the cell right of the one hypothesis t read, so its
+code differs only where one of those reads crosses a label change. A plane of each cell's
+run length (how many cells from it rightwards keep its label) says where: a run's codes
+cost one read per shift at its start and one per label change its shifts cross (0.2-0.5 M
+per touch there), not a read per hypothesis and shift.
 
 numba is imported when padded planes are first built (``PaddedLabels``, while a method
 prepares), not with this package: the nodes and CLIs that never update a large belief do
@@ -22,89 +30,124 @@ import numpy as np
 
 #: Most distinct shifts of one touch (a table of 2^K sums: 8 MB at 20, the paper's N_d).
 MAX_CODE_BITS = 20
+#: Longest run length a cell stores (one byte): a longer run is read again after this many.
+MAX_RUN = 255
 
 
 @cache
-def compiled_kernel():
-    """The compiled kernel of :func:`summed_by_code` (imports numba, then compiles it or
-    loads it from the cache: about 1 s on first use in a process)."""
+def compiled_kernels():
+    """(code kernel, run-length kernel): the compiled kernels of :func:`summed_by_code` and
+    :func:`run_lengths` (imports numba, then compiles them or loads them from the cache:
+    about 1 s on first use in a process; the first call of each then loads its machine
+    code, see ``PaddedLabels``)."""
     import numba
 
+    # no helper functions: a closure over another compiled function is compiled again in
+    # every process (its cache entry never matches)
     @numba.njit(cache=True, nogil=True)
-    def kernel(planes, distance, p, base, offsets, reach, bit_of, rest, mid, bits, adds, start):
+    def codes(planes, runs, p, base, offsets, bit_of, bits, adds, start, longest):
         out = np.empty(p.size)
         value = np.empty(1 << adds.size)  # value[c] once the code c first occurs
         seen = np.zeros(1 << adds.size, np.uint8)
-        for i in range(p.size):
+        due = np.zeros(longest + 1, np.int64)  # due[t]: the shifts whose label may change at t
+        i = 0
+        while i < p.size:
+            n = 1  # the run: consecutive padded indices (one canvas row of one bin)
+            while i + n < p.size and p[i + n] == p[i] + n:
+                n += 1
             q = base + p[i]
-            d, here = np.int64(distance[q + mid]), (planes[q + mid] & bits) != 0
-            c, k = 0, 0
-            while k < offsets.size and reach[k] >= d:  # the offsets d may not cover
-                c |= np.int64((planes[q + offsets[k]] & bits) != 0) << bit_of[k]
-                k += 1
-            if here:  # the rest lie nearer than d to the middle: they read its label
-                c |= rest[k]
-            if not seen[c]:  # the whole-plane order of additions, once per code
-                v = start
-                for j in range(adds.size):
-                    v += ((c >> j) & 1) * adds[j]
-                value[c] = v
-                seen[c] = 1
-            out[i] = value[c]
+            c = 0
+            for k in range(offsets.size):
+                x = q + offsets[k]
+                c |= np.int64((planes[x] & bits) != 0) << bit_of[k]
+                if runs[x] < n:
+                    due[runs[x]] |= np.int64(1) << k
+            t, cur, changed = 0, start, True
+            while True:
+                if changed:
+                    if not seen[c]:  # the whole-plane order of additions, once per code
+                        v = start
+                        for j in range(adds.size):
+                            v += ((c >> j) & 1) * adds[j]
+                        value[c], seen[c] = v, 1
+                    cur = value[c]
+                out[i + t] = cur
+                t += 1
+                if t == n:
+                    break
+                ks = due[t]
+                changed = ks != 0
+                if changed:
+                    due[t] = 0
+                while ks:  # each shift due here: read its label, note where it may change
+                    k = 0
+                    while not (ks >> k) & 1:
+                        k += 1
+                    ks &= ks - 1
+                    x = q + offsets[k] + t
+                    b = np.int64(1) << bit_of[k]
+                    c = c | b if (planes[x] & bits) != 0 else c & ~b
+                    if t + runs[x] < n:
+                        due[t + runs[x]] |= np.int64(1) << k
+            i += n
         return out
 
-    return kernel
+    @numba.njit(cache=True, nogil=True)
+    def run_lengths(planes, width):
+        out = np.empty(planes.size, np.uint8)
+        for r in range(planes.size // width):
+            a = r * width
+            run = 1
+            out[a + width - 1] = 1
+            for x in range(a + width - 2, a - 1, -1):
+                run = min(run + 1, MAX_RUN) if planes[x] == planes[x + 1] else 1
+                out[x] = run
+        return out
+
+    return codes, run_lengths
+
+
+def run_lengths(planes: np.ndarray, width: int) -> np.ndarray:
+    """(N,) uint8: for each cell of ``planes`` (N,) (rows of ``width`` cells, flat), how many
+    cells from it rightwards along its row have its value (at least 1, at most MAX_RUN)."""
+    return compiled_kernels()[1](np.ascontiguousarray(planes), np.int64(width))
 
 
 def summed_by_code(
     planes: np.ndarray,
-    distance: np.ndarray,
+    runs: np.ndarray,
     p: np.ndarray,
     base: int,
     row: int,
     shifts: np.ndarray,
     bit_of: np.ndarray,
-    mid: np.ndarray | None,
     bits: int,
     adds: np.ndarray,
     start: float,
 ) -> np.ndarray:
     """(n,) float64: for the hypotheses at flat padded indices ``base + p`` (n,) int64,
-    ``start`` plus, for k in order, ``adds[k]`` where bit k of the hypothesis's code is set
-    (the whole-plane likelihood's float operations in its order). Bit ``bit_of[j]`` of the
-    code is set where the hypothesis's label at cell shift ``shifts[j]`` (rows of ``row``
-    cells) is one of the label ``bits``.
+    sorted, ``start`` plus, for k in order, ``adds[k]`` where bit k of the hypothesis's code
+    is set (the whole-plane likelihood's float operations in its order). Bit ``bit_of[j]``
+    of the code is set where the hypothesis's label at cell shift ``shifts[j]`` (rows of
+    ``row`` cells) is one of the label ``bits``.
 
-    ``distance`` at a cell is the chessboard radius within which every cell has its label
-    (PaddedLabels). So a hypothesis reads the label at the shift ``mid`` (one on the planes,
-    or None) at every shift nearer to ``mid`` than the distance there, and only the others
-    are read: none for most hypotheses, those farther from every label edge than the
-    shifts' spread. Every shift must stay on the planes.
+    ``runs`` (:func:`run_lengths` of ``planes``, rows of ``row`` cells): along a run of
+    consecutive indices of ``p`` the label at a shift is read again only where its run
+    length says it may change. Every shift must stay on the planes, and a run with its
+    shifts must stay within a row (true of the padded planes, ``PaddedLabels``).
     """
     if len(adds) > MAX_CODE_BITS:
         raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {len(adds)}")
     shifts = np.asarray(shifts, np.int64).reshape(-1, 2)
-    bit_of = np.asarray(bit_of, np.int64)
-    if mid is None:  # no middle label to share: every shift is read (256 > any distance)
-        reach, at_mid = np.full(len(shifts), 256), 0
-    else:
-        reach = np.abs(shifts - np.asarray(mid, np.int64)).max(axis=1)
-        at_mid = int(mid[0]) * row + int(mid[1])
-    order = np.argsort(-reach, kind="stable")  # farthest first: the loop stops early
-    masks = np.left_shift(1, bit_of[order])
-    # rest[k]: the bits of the shifts from the k-th on (farthest first)
-    rest = np.concatenate([np.cumsum(masks[::-1])[::-1], [0]]).astype(np.int64)
-    return compiled_kernel()(
+    return compiled_kernels()[0](
         planes,
-        distance,
+        runs,
         np.ascontiguousarray(p, np.int64),
         np.int64(base),
-        np.ascontiguousarray(shifts[order, 0] * row + shifts[order, 1]),
-        np.ascontiguousarray(reach[order], np.int64),
-        np.ascontiguousarray(bit_of[order]),
-        rest,
-        np.int64(at_mid),
+        np.ascontiguousarray(shifts[:, 0] * row + shifts[:, 1]),
+        np.ascontiguousarray(bit_of, np.int64),
         np.uint8(bits),
         np.ascontiguousarray(adds, np.float64),
         np.float64(start),
+        np.int64(row),
     )

@@ -8,32 +8,32 @@ the support is a few hundred thousand to a few million hypotheses. Here the labe
 are stored once per stack with a border of the outside label as wide as the plane (a shift
 that stays on the padded plane needs no range test: off the canvas it reads the outside
 label, as the whole-plane shift's untouched border does), one bit per label in a uint8 (a
-touch's answer for every label is then one bit mask), beside a plane of each cell's distance
-to the nearest label edge. A touch then reads, per hypothesis, the label at the middle shift
-and only the shifts farther from it than that distance (``label_codes``: one compiled pass,
-the same floats bit for bit).
+touch's answer for every label is then one bit mask), beside a plane of each cell's run
+length along its row (how many cells rightwards keep its label). A touch then reads, per
+run of neighbouring hypotheses along a row, the labels at its start and only where a shift
+crosses a label change (``label_codes``: one compiled pass, the same floats bit for bit).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from touch_localizer.core.grid_index import unflatten
 from touch_localizer.methods.infogain import label_codes
 
 #: Largest padded stack kept (bytes): 9 x the stack's cells, one byte each (twice: labels
-#: and distances). The unknown-yaw
-#: stacks of the paper's methods (36 bins of 488 x 482 cells on stepped_block: 76 MB) fit;
-#: a 360-bin stack (yaw x scale hypotheses) does not and keeps the other likelihood paths.
+#: and run lengths). The unknown-yaw stacks of the paper's methods (36 bins of 488 x 482
+#: cells on stepped_block: 76 MB) fit; a 360-bin stack (yaw x scale hypotheses) does not
+#: and keeps the other likelihood paths.
 MAX_PADDED_BYTES = 256 * 2**20
 
 
 class PaddedLabels:
     """(Y, 3H, 3W) uint8 planes of label bits (1 << label): bin y's labels in the middle,
-    the outside label around them. ``index`` maps stack flat indices to indices into
-    ``shifted(di, dj)``, a view whose element i is the padded cell (di, dj) away from the
-    canvas cell that index i stands for (|di| < H, |dj| < W)."""
+    the outside label around them; ``runs``, each cell's run length along its row.
+    ``index`` maps stack flat indices to indices into ``shifted(di, dj)``, a view whose
+    element i is the padded cell (di, dj) away from the canvas cell that index i stands for
+    (|di| < H, |dj| < W)."""
 
     def __init__(self, labels: np.ndarray, outside_label: int):
         Y, H, W = labels.shape
@@ -43,22 +43,22 @@ class PaddedLabels:
         planes[:, H : 2 * H, W : 2 * W] = np.left_shift(1, labels).astype(np.uint8)
         self.flat = planes.reshape(-1)
         self.origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
-        # chessboard distance (capped at 255) from each padded cell to the nearest cell with
-        # a 4-neighbour of another label: every cell within a smaller distance has its label
-        dist = np.full(self.padded_shape, 255, np.uint8)
-        for y, plane in enumerate(planes):  # one distance transform per bin
-            edge = np.zeros(plane.shape, bool)
-            rows, cols = plane[:-1] != plane[1:], plane[:, :-1] != plane[:, 1:]
-            edge[:-1] |= rows
-            edge[1:] |= rows
-            edge[:, :-1] |= cols
-            edge[:, 1:] |= cols
-            if edge.any():
-                d = ndimage.distance_transform_cdt(~edge, metric="chessboard")
-                np.minimum(d, 255, out=d)
-                dist[y] = d
-        self.distance = dist.reshape(-1)
-        label_codes.compiled_kernel()  # its ~1 s here, while the method prepares, not in a touch
+        # each cell's run length along its padded row (label_codes.run_lengths)
+        self.runs = label_codes.run_lengths(self.flat, 3 * W)
+        # the kernel's first call loads its machine code (about 1 s): here, while the method
+        # prepares, not in a touch
+        label_codes.summed_by_code(
+            self.flat,
+            self.runs,
+            np.zeros(1, np.int64),
+            self.origin,
+            3 * W,
+            np.zeros((1, 2)),
+            np.zeros(1, np.int64),
+            1,
+            np.ones(1),
+            0.0,
+        )
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:
@@ -78,10 +78,6 @@ class PaddedLabels:
         if abs(di) >= H or abs(dj) >= W:
             return None
         return self.flat[self.origin + int(di) * self.padded_shape[2] + int(dj) :]
-
-    def shifted_distance(self, di: int, dj: int) -> np.ndarray:
-        """``distance`` seen from the shift (di, dj), like :meth:`shifted` (a valid shift)."""
-        return self.distance[self.origin + int(di) * self.padded_shape[2] + int(dj) :]
 
     @staticmethod
     def mask(labels: np.ndarray) -> np.uint8:
@@ -146,25 +142,19 @@ def summed_over_shifts(
 
 def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
     """(n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
-    shift k is in ``bits``; see :func:`summed_over_shifts`.
-
-    A hypothesis farther than the shifts' chessboard radius r from every label edge (seen
-    from their middle shift: they lie within r of it) reads one label at all of them (about
-    60 % of a large support on stepped_block): its code is all or none, and only the others
-    are coded shift by shift. Each code's sum is made once, so the values are those of
-    coding every hypothesis (``label_codes.summed_by_code``, one compiled pass)."""
+    shift k is in ``bits``; see :func:`summed_over_shifts`. Each code's sum is made once,
+    and along a run of neighbouring hypotheses a label is read again only where its run
+    length ends (``label_codes.summed_by_code``, one compiled pass)."""
     # a shift off every plane reads the outside label, which never flips: its bit stays 0
     valid = [k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None]
-    mid = shifts[len(shifts) // 2]
     return label_codes.summed_by_code(
         padded.flat,
-        padded.distance,
+        padded.runs,
         p,
         padded.origin,
         padded.padded_shape[2],
         shifts[valid],
         np.array(valid, np.int64),
-        None if padded.shifted(*mid) is None else mid,
         int(bits),
         adds,
         start,
