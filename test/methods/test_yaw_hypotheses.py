@@ -97,3 +97,33 @@ def test_symmetric_map_reports_no_yaw():
     assert run_to_end(meth, oracle, 100).found
     yaw, std = meth.yaw_estimate()
     assert meth.touches == 1 or np.isnan(yaw)
+
+
+def _first_touch_reference(stack, label):
+    """The first-touch prior by its float formula: the prior times the label's indicator
+    over the whole stack, its nonzero cells, their masses (one number when equal), its sum."""
+    if label is None:
+        b = stack.prior
+    else:
+        b = stack.prior * np.isin(stack.labels, np.atleast_1d(label))
+    support = np.flatnonzero(b.reshape(-1) > 0)
+    mass = b.reshape(-1)[support]
+    return support, (mass[0] if mass.size and np.all(mass == mass[0]) else mass), b.sum()
+
+
+def test_first_touch_priors_are_the_float_formula(block):
+    """The block's prior is ones and zeros (counted, no float pass); the socket's merged
+    classes have fractions (summed). Either way the floats of the formula, and the padded
+    indices of the support are its (bin, row, col) on the padded planes."""
+    blk, sock = _stack(block, -YAW, YAW, 9), _stack(audio_socket(resolution=4e-4), -YAW, YAW, 9)
+    assert blk._unit_prior() is not None and sock._unit_prior() is None
+    for st in (blk, sock):
+        labels = [None, (0, 1), *range(st.n_labels)]
+        for label in labels:
+            support, mass, total = st.first_touch_prior(label)
+            want = _first_touch_reference(st, label)
+            assert np.array_equal(support, want[0]) and np.array_equal(mass, want[1])
+            assert np.asarray(mass).ndim == np.asarray(want[1]).ndim and total == want[2]
+        y, r, c = np.unravel_index(support, st.labels.shape)
+        _, Hp, Wp = st.padded_labels().padded_shape
+        assert np.array_equal(st.padded_labels().index(support), (y * Hp + r) * Wp + c)

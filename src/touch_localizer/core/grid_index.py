@@ -39,3 +39,19 @@ def bins_of_flat(flat, shape: tuple) -> np.ndarray:
 def plane_index_of_flat(flat, shape: tuple) -> np.ndarray:
     """(N,) flat indices into a (Y, H, W) stack -> (N,) ``row * W + col`` (bin dropped)."""
     return np.asarray(flat) % (shape[-2] * shape[-1])
+
+
+def flat_in_larger(flat, shape: tuple, larger: tuple) -> np.ndarray:
+    """(N,) flat indices into a (Y, H, W) grid -> (N,) int64 flat indices of the same
+    (bin, row, col) in a (Y', H', W') grid with H' >= H, W' >= W: ``(bin * H' + row) * W'
+    + col``, without decoding all three (two divisions instead of two divmods)."""
+    flat = np.asarray(flat, np.int64)
+    _, H, W = shape
+    _, H2, W2 = larger
+    out = flat // W
+    out *= W2 - W
+    out += flat
+    rest = flat // (H * W)
+    rest *= (H2 - H) * W2
+    out += rest
+    return out

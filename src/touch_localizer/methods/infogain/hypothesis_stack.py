@@ -91,19 +91,43 @@ class HypothesisStack:
         padded planes keep them (a 360-bin stack's supports would take GBs)."""
         if label in self._first:
             return self._first[label]
-        if label is None:
-            b = self.prior
-        elif isinstance(label, tuple):  # a reading that several labels give (``shared_goal``)
-            b = self.prior * np.isin(self.labels, label)
+        keep = PaddedLabels.fits(self.labels.shape, self.n_labels)
+        ones = self._unit_prior() if keep else None
+        if ones is not None:
+            # a prior of ones and zeros (every yaw class one bin): each hypothesis's mass is 1
+            # and their sum is their count, exactly (sums of ones are exact below 2^53): no
+            # float pass over the stack
+            support = np.flatnonzero(ones & self._has_label(label))
+            first = support, np.ones(0) if support.size == 0 else np.float64(1.0)
+            first += (np.float64(support.size),)
         else:
-            b = self.prior * (self.labels == label)
-        support = np.flatnonzero(b.reshape(-1) > 0)
-        mass = b.reshape(-1)[support]
-        if mass.size and np.all(mass == mass[0]):
-            mass = mass[0]
-        if PaddedLabels.fits(self.labels.shape, self.n_labels):
-            self._first[label] = (support, mass, b.sum())
-        return support, mass, b.sum()
+            b = self.prior if label is None else self.prior * self._has_label(label)
+            support = np.flatnonzero(b.reshape(-1) > 0)
+            mass = b.reshape(-1)[support]
+            if mass.size and np.all(mass == mass[0]):
+                mass = mass[0]
+            first = support, mass, b.sum()
+        if keep:
+            self._first[label] = first
+        return first
+
+    def _has_label(self, label) -> np.ndarray | bool:
+        """(Y, H, W) bool: the hypotheses on ``label`` (a tuple: on one of these labels, a
+        reading that several give, ``shared_goal``; None: True, any face)."""
+        if label is None:
+            return True
+        if isinstance(label, tuple):
+            return np.isin(self.labels, label)
+        return self.labels == label
+
+    def _unit_prior(self) -> np.ndarray | None:
+        """(Y, H, W) bool where the prior is 1, when it is 1 or 0 everywhere, else None
+        (made once)."""
+        if "unit" not in self._first:
+            p = self.prior
+            ones = p == 1.0
+            self._first["unit"] = ones if np.array_equal(ones, p != 0.0) else None
+        return self._first["unit"]
 
     def first_touch_index(self, label: int | None) -> np.ndarray | None:
         """The padded-plane indices (``padded_labels().index``) of

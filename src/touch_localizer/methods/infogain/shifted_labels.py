@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from touch_localizer.core.grid_index import unflatten
+from touch_localizer.core.grid_index import flat_in_larger
 from touch_localizer.methods.infogain import label_codes
 
 #: Largest padded stack kept (bytes): 9 x the stack's cells, one byte each (twice: labels
@@ -67,9 +67,7 @@ class PaddedLabels:
 
     def index(self, flat: np.ndarray) -> np.ndarray:
         """(N,) stack flat indices -> (N,) int64 indices into the shifted views."""
-        y, r, c = unflatten(np.asarray(flat, np.int64), self.shape)
-        _, Hp, Wp = self.padded_shape
-        return (y * Hp + r) * Wp + c
+        return flat_in_larger(flat, self.shape, self.padded_shape)
 
     def shifted(self, di: int, dj: int) -> np.ndarray | None:
         """The planes seen from the shift (di, dj) (see the class); None when the shift
