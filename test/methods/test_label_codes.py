@@ -5,7 +5,7 @@ neighbouring hypotheses and where a run length reaches its cap."""
 import numpy as np
 import pytest
 
-from touch_localizer.methods.infogain.label_codes import MAX_RUN, run_lengths
+from touch_localizer.methods.infogain.label_codes import MAX_RUN, normalised_above, run_lengths
 from touch_localizer.methods.infogain.shifted_labels import PaddedLabels, _summed_by_code
 
 
@@ -51,10 +51,16 @@ def test_the_kernel_gives_the_per_shift_floats(case):
     adds = rng.normal(0, 1, len(shifts))
     bits = int(rng.integers(1, 32))
     start = float(rng.choice([0.0, -0.0, 0.25]))
-    got = _summed_by_code(padded, p, shifts, adds, bits, start)
+    got, top = _summed_by_code(padded, p, shifts, adds, bits, start, None, -np.inf)
     want = _reference(padded, p, shifts, adds, bits, start)
     assert np.array_equal(got, want)
     assert np.array_equal(np.signbit(got), np.signbit(want))
+    assert top == want.max()
+    # the belief update's product in the same pass: the floats of np.maximum, np.multiply
+    mass, floor = rng.random(p.size), float(np.median(want))
+    got, top = _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor)
+    want = mass * np.maximum(want, floor)
+    assert np.array_equal(got, want) and top == want.max()
 
 
 def test_run_lengths_at_their_cap_and_long_runs():
@@ -72,10 +78,27 @@ def test_run_lengths_at_their_cap_and_long_runs():
         shifts = _line_of_shifts(rng, np.array([300.0, 10.0]), K=20, spread=0.9)
         adds = rng.random(len(shifts))
         for bits in (1 << 0, 1 << 2, (1 << 2) | (1 << 3)):
-            got = _summed_by_code(padded, p, shifts, adds, bits, 0.0)
+            got = _summed_by_code(padded, p, shifts, adds, bits, 0.0, None, -np.inf)[0]
             assert np.array_equal(got, _reference(padded, p, shifts, adds, bits, 0.0)), bits
 
 
 def test_run_lengths_count_cells_rightwards_within_a_row():
     rows = np.array([[1, 1, 2, 2, 2], [3, 1, 1, 1, 1]], np.uint8)
     assert run_lengths(rows.reshape(-1), 5).tolist() == [2, 1, 3, 2, 1, 1, 4, 3, 2, 1]
+
+
+@pytest.mark.parametrize("cut", [-1.0, 0.0, 0.5, 2.0])
+def test_normalised_above_is_numpys_divide_and_mask(cut):
+    rng = np.random.default_rng([3, int(10 * cut) + 10])
+    new = rng.random(10_000) * rng.integers(0, 2, 10_000)  # zeros among them
+    support = np.sort(rng.choice(10**6, new.size, replace=False))
+    pidx = support * 3 + 1
+    total = new.sum()
+    want = new / total
+    keep = want > cut / new.size
+    n, mass, sup, idx = normalised_above(new.copy(), total, cut / new.size, support, pidx)
+    assert n == keep.sum() and np.array_equal(mass, want[keep])
+    assert np.array_equal(sup, support[keep]) and np.array_equal(idx, pidx[keep])
+    if keep.all():  # nothing dropped: the arrays given
+        assert sup is support and idx is pidx
+    assert normalised_above(new.copy(), total, cut / new.size, support, None)[3] is None

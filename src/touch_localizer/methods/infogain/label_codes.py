@@ -17,6 +17,11 @@ run length (how many cells from it rightwards keep its label) says where: a run'
 cost one read per shift at its start and one per label change its shifts cross (0.2-0.5 M
 per touch there), not a read per hypothesis and shift.
 
+The same pass can multiply the belief's masses by the floored likelihood (the update's
+product), and one more (``normalised_above``) divides by their sum and drops the pruned
+hypotheses: the floats of numpy's passes, with one read and write of 3 M floats each
+instead of five.
+
 numba is imported when padded planes are first built (``PaddedLabels``, while a method
 prepares), not with this package: the nodes and CLIs that never update a large belief do
 not pay its import and compile time.
@@ -35,18 +40,24 @@ MAX_RUN = 255
 
 
 @cache
-def compiled_kernels():
-    """(code kernel, run-length kernel): the compiled kernels of :func:`summed_by_code` and
-    :func:`run_lengths` (imports numba, then compiles them or loads them from the cache:
-    about 1 s on first use in a process; the first call of each then loads its machine
-    code, see ``PaddedLabels``)."""
+def _numba():
+    """numba, imported on first use (about 1 s)."""
     import numba
 
-    # no helper functions: a closure over another compiled function is compiled again in
-    # every process (its cache entry never matches)
-    @numba.njit(cache=True, nogil=True)
-    def codes(planes, runs, p, base, offsets, bit_of, bits, adds, start, longest):
+    return numba
+
+
+@cache
+def codes_kernel():
+    """The compiled kernel of :func:`summed_by_code` (compiled, or loaded from the cache
+    beside this file; its first call loads its machine code, see ``PaddedLabels``).
+    No helper functions: a closure over another compiled function is compiled again in
+    every process (its cache entry never matches)."""
+
+    @_numba().njit(cache=True, nogil=True)
+    def codes(planes, runs, p, base, offsets, bit_of, bits, adds, start, longest, mass, floor):
         out = np.empty(p.size)
+        top = -np.inf
         value = np.empty(1 << adds.size)  # value[c] once the code c first occurs
         seen = np.zeros(1 << adds.size, np.uint8)
         due = np.zeros(longest + 1, np.int64)  # due[t]: the shifts whose label may change at t
@@ -70,8 +81,10 @@ def compiled_kernels():
                         for j in range(adds.size):
                             v += ((c >> j) & 1) * adds[j]
                         value[c], seen[c] = v, 1
-                    cur = value[c]
-                out[i + t] = cur
+                    cur = max(value[c], floor)
+                v = mass[i + t] * cur if mass.size else cur
+                out[i + t] = v
+                top = max(top, v)
                 t += 1
                 if t == n:
                     break
@@ -90,9 +103,16 @@ def compiled_kernels():
                     if t + runs[x] < n:
                         due[t + runs[x]] |= np.int64(1) << k
             i += n
-        return out
+        return out, top
 
-    @numba.njit(cache=True, nogil=True)
+    return codes
+
+
+@cache
+def runs_kernel():
+    """The compiled kernel of :func:`run_lengths`."""
+
+    @_numba().njit(cache=True, nogil=True)
     def run_lengths(planes, width):
         out = np.empty(planes.size, np.uint8)
         for r in range(planes.size // width):
@@ -104,13 +124,57 @@ def compiled_kernels():
                 out[x] = run
         return out
 
-    return codes, run_lengths
+    return run_lengths
+
+
+@cache
+def kept_kernel():
+    """The compiled kernel of :func:`normalised_above`."""
+
+    @_numba().njit(cache=True, nogil=True)
+    def kept(new, total, cut, support, pidx):
+        n = 0
+        for i in range(new.size):
+            v = new[i] / total
+            new[i] = v
+            n += v > cut
+        if n == new.size:
+            return n, new, support, pidx
+        mass, sup, idx = np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64)
+        k = 0
+        for i in range(new.size):
+            if new[i] > cut:
+                mass[k], sup[k] = new[i], support[i]
+                if pidx.size:
+                    idx[k] = pidx[i]
+                k += 1
+        return n, mass, sup, idx
+
+    return kept
+
+
+def normalised_above(
+    new: np.ndarray, total: float, cut: float, support: np.ndarray, pidx: np.ndarray | None
+) -> tuple:
+    """(kept, masses, support, pidx): ``new`` (N,) float64 divided by ``total`` in place
+    (the floats of ``new /= total``), and when some fall to ``cut`` or below, new arrays of
+    the masses above it with their ``support`` (N,) int64 entries and ``pidx`` (N,) int64
+    (or None) entries, in order (the floats and indices of ``new[new > cut]``); else the
+    arrays given. One pass, two with pruning, instead of numpy's five."""
+    n, mass, sup, idx = kept_kernel()(
+        new,
+        np.float64(total),
+        np.float64(cut),
+        np.ascontiguousarray(support, np.int64),
+        np.zeros(0, np.int64) if pidx is None else np.ascontiguousarray(pidx, np.int64),
+    )
+    return int(n), mass, sup, None if pidx is None else idx
 
 
 def run_lengths(planes: np.ndarray, width: int) -> np.ndarray:
     """(N,) uint8: for each cell of ``planes`` (N,) (rows of ``width`` cells, flat), how many
     cells from it rightwards along its row have its value (at least 1, at most MAX_RUN)."""
-    return compiled_kernels()[1](np.ascontiguousarray(planes), np.int64(width))
+    return runs_kernel()(np.ascontiguousarray(planes), np.int64(width))
 
 
 def summed_by_code(
@@ -124,12 +188,16 @@ def summed_by_code(
     bits: int,
     adds: np.ndarray,
     start: float,
-) -> np.ndarray:
-    """(n,) float64: for the hypotheses at flat padded indices ``base + p`` (n,) int64,
-    sorted, ``start`` plus, for k in order, ``adds[k]`` where bit k of the hypothesis's code
-    is set (the whole-plane likelihood's float operations in its order). Bit ``bit_of[j]``
-    of the code is set where the hypothesis's label at cell shift ``shifts[j]`` (rows of
-    ``row`` cells) is one of the label ``bits``.
+    mass: np.ndarray | None = None,
+    floor: float = -np.inf,
+) -> tuple[np.ndarray, float]:
+    """((n,) float64 values, their largest): for the hypotheses at flat padded indices
+    ``base + p`` (n,) int64, sorted, ``start`` plus, for k in order, ``adds[k]`` where bit
+    k of the hypothesis's code is set (the whole-plane likelihood's float operations in its
+    order). Bit ``bit_of[j]`` of the code is set where the hypothesis's label at cell shift
+    ``shifts[j]`` (rows of ``row`` cells) is one of the label ``bits``. With ``mass`` (n,):
+    ``mass * max(value, floor)`` instead (the belief update's floor and product, the floats
+    of ``np.maximum`` then ``np.multiply``), in the same pass.
 
     ``runs`` (:func:`run_lengths` of ``planes``, rows of ``row`` cells): along a run of
     consecutive indices of ``p`` the label at a shift is read again only where its run
@@ -139,7 +207,7 @@ def summed_by_code(
     if len(adds) > MAX_CODE_BITS:
         raise ValueError(f"at most {MAX_CODE_BITS} distinct shifts, got {len(adds)}")
     shifts = np.asarray(shifts, np.int64).reshape(-1, 2)
-    return compiled_kernels()[0](
+    out, top = codes_kernel()(
         planes,
         runs,
         np.ascontiguousarray(p, np.int64),
@@ -150,4 +218,7 @@ def summed_by_code(
         np.ascontiguousarray(adds, np.float64),
         np.float64(start),
         np.int64(row),
+        np.ones(0) if mass is None else np.ascontiguousarray(mass, np.float64),
+        np.float64(floor),
     )
+    return out, float(top)

@@ -45,20 +45,13 @@ class PaddedLabels:
         self.origin = H * 3 * W + W  # padded flat index of canvas cell (0, 0) of bin 0
         # each cell's run length along its padded row (label_codes.run_lengths)
         self.runs = label_codes.run_lengths(self.flat, 3 * W)
-        # the kernel's first call loads its machine code (about 1 s): here, while the method
-        # prepares, not in a touch
-        label_codes.summed_by_code(
-            self.flat,
-            self.runs,
-            np.zeros(1, np.int64),
-            self.origin,
-            3 * W,
-            np.zeros((1, 2)),
-            np.zeros(1, np.int64),
-            1,
-            np.ones(1),
-            0.0,
-        )
+        # a kernel's first call loads its machine code (about 1 s in all): here, while the
+        # method prepares, not in a touch
+        one, none = np.zeros(1, np.int64), np.zeros((1, 2))
+        for mass in (None, np.ones(1)):
+            args = (self.flat, self.runs, one, self.origin, 3 * W, none, one, 1, np.ones(1))
+            label_codes.summed_by_code(*args, 0.0, mass)
+        label_codes.normalised_above(np.ones(1), 1.0, 0.0, one, one)
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:
@@ -108,41 +101,46 @@ def summed_over_shifts(
     flips: np.ndarray,
     start: float,
     step: float,
-) -> np.ndarray:
-    """(N,) the whole-plane likelihood at the support, with its float operations in its order
-    (so bit for bit): per bin, ``start`` plus, for each distinct shift in ``np.unique``
-    order, its merged weight times ``step`` where the touched label flips (``flips``:
-    (labels,) bool, the label's answer differs from the off-canvas one), else times 0
-    (adding 0.0 leaves the never -0.0 sum as it is).
+    mass: np.ndarray | None = None,
+    floor: float = -np.inf,
+) -> tuple[np.ndarray, float]:
+    """((N,) values, their largest): the whole-plane likelihood at the support, with its
+    float operations in its order (so bit for bit): per bin, ``start`` plus, for each
+    distinct shift in ``np.unique`` order, its merged weight times ``step`` where the
+    touched label flips (``flips``: (labels,) bool, the label's answer differs from the
+    off-canvas one), else times 0 (adding 0.0 leaves the never -0.0 sum as it is). With
+    ``mass`` (N,): ``mass * max(likelihood, floor)``, the belief update's product, in the
+    same pass.
 
     The value is a function of which shifts flip: each hypothesis gets a code of one bit per
-    shift (built a byte at a time: small integer passes instead of float ones), and the
-    sums are made once per code that occurs (a few hundred), then looked up.
+    shift, and the sums are made once per code that occurs (a few hundred), then looked up
+    (``label_codes``).
 
     pidx: (N,) padded indices of the support (sorted by stack index); bounds: (Y + 1,)
     where each bin's hypotheses start in it.
     """
     bits = padded.mask(flips)
-    runs = _runs(bin_scale)
-    out = np.full(pidx.size, start) if len(runs) > 1 else None  # one run: its values
-    for a, b in runs:
+    out, top = np.empty(pidx.size), -np.inf
+    for a, b in _runs(bin_scale):
         lo, hi = int(bounds[a]), int(bounds[b])
         if lo == hi:
             continue
         uniq, inv = np.unique(scale_shifts(d, scales, bin_scale[a]), axis=0, return_inverse=True)
         wts = np.bincount(inv.reshape(-1), weights=weights, minlength=len(uniq))
-        vals = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start)
-        if out is None:
-            return vals
-        out[lo:hi] = vals
-    return np.full(pidx.size, start) if out is None else out
+        m = None if mass is None else mass[lo:hi]
+        vals, t = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start, m, floor)
+        if hi - lo == pidx.size:  # one run holds the support: its values
+            return vals, t
+        out[lo:hi], top = vals, max(top, t)
+    return out, top
 
 
-def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
-    """(n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
-    shift k is in ``bits``; see :func:`summed_over_shifts`. Each code's sum is made once,
-    and along a run of neighbouring hypotheses a label is read again only where its run
-    length ends (``label_codes.summed_by_code``, one compiled pass)."""
+def _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor) -> tuple:
+    """((n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
+    shift k is in ``bits``, times ``mass`` above ``floor`` if given; their largest): see
+    :func:`summed_over_shifts`. Each code's sum is made once, and along a run of
+    neighbouring hypotheses a label is read again only where its run length ends
+    (``label_codes.summed_by_code``, one compiled pass)."""
     # a shift off every plane reads the outside label, which never flips: its bit stays 0
     valid = [k for k, (di, dj) in enumerate(shifts) if padded.shifted(di, dj) is not None]
     return label_codes.summed_by_code(
@@ -156,6 +154,8 @@ def _summed_by_code(padded, p, shifts, adds, bits, start) -> np.ndarray:
         int(bits),
         adds,
         start,
+        mass,
+        floor,
     )
 
 

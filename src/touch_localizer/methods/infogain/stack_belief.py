@@ -25,7 +25,7 @@ from touch_localizer.core.grid_index import unflatten
 from touch_localizer.methods.hypotheses import HypothesisModel
 from touch_localizer.methods.infogain.argmax_move import argmax_move
 from touch_localizer.methods.infogain.hypothesis_stack import HypothesisStack
-from touch_localizer.methods.infogain.label_codes import MAX_CODE_BITS
+from touch_localizer.methods.infogain.label_codes import MAX_CODE_BITS, normalised_above
 from touch_localizer.methods.infogain.outcomes import OutcomeTable
 from touch_localizer.methods.infogain.plane_likelihood import (
     dense_likelihood,
@@ -175,18 +175,22 @@ class StackBelief(HypothesisModel):
         Y, H, W = self.stack.labels.shape
         return padded, self._pidx, np.searchsorted(self.support, np.arange(Y + 1) * (H * W))
 
-    def gathered_likelihood(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
-        """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, by one
-        gather per hypothesis and distinct shift (``shifted_labels.summed_over_shifts``);
-        None when the outcome depends on the first face, the stack has no padded planes or
-        there are more than MAX_CODE_BITS scales."""
+    def gathered_likelihood(
+        self, disp_cells: np.ndarray, outcome: int, mass: np.ndarray | None = None
+    ) -> np.ndarray | tuple | None:
+        """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, coded run
+        by run along the padded planes' rows (``shifted_labels.summed_over_shifts``); None
+        when the outcome depends on the first face, the stack has no padded planes or
+        there are more than MAX_CODE_BITS scales. With ``mass`` (N,): (the unnormalised
+        posterior ``mass * max(likelihood, floor)`` (the floor only for the probabilistic
+        belief), its largest value), made in the same pass."""
         oc = self.table.outcome_of
         codes = np.all(oc == oc[:1]) and len(self.scales) <= MAX_CODE_BITS
         at = self._gather_index() if codes else None
         if at is None:
             return None
         lut, off, step = label_answers(oc, self.stack, outcome)
-        return summed_over_shifts(
+        values, top = summed_over_shifts(
             *at,
             np.asarray(disp_cells, float),
             self.scales,
@@ -195,7 +199,10 @@ class StackBelief(HypothesisModel):
             lut != bool(off),
             off * self.scale_weights.sum(),
             step,
+            mass,
+            self.floor if self.probabilistic and mass is not None else -np.inf,
         )
+        return values if mass is None else (values, top)
 
     def gathered_mixture(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
         """(N,) the values of :meth:`likelihood` at the support (no goal faces), the touched
@@ -238,41 +245,72 @@ class StackBelief(HypothesisModel):
             if self.probabilistic:
                 return
             raise ValueError("a reading that matches no region cannot update a deterministic set")
+        new = self._posterior(disp_cells, outcome, goal_faces, dz, tolerance)
+        if new is None:
+            lik = self._likelihood_of(disp_cells, outcome, goal_faces, dz, tolerance)
+            # in place: with millions of hypotheses each temporary costs a pass over RAM
+            if self.probabilistic:
+                np.maximum(lik, self.floor, out=lik)
+            new = np.multiply(self.mass, lik, out=lik), None
+        self._normalise(*new)
+
+    def _posterior(self, disp_cells, outcome, goal_faces, dz, tolerance) -> tuple | None:
+        """(mass times the floored likelihood, its largest value) made in the likelihood's
+        pass (a large support with padded planes), or None."""
+        if goal_faces is not None or (dz is not None and self.stack.heights is not None):
+            return None
+        if self.support.size * 40 <= self.stack.labels.size:
+            return None
+        return self.gathered_likelihood(disp_cells, outcome, mass=self.mass)
+
+    def _likelihood_of(self, disp_cells, outcome, goal_faces, dz, tolerance) -> np.ndarray:
+        """(N,) the likelihood of the touch at the support (see :meth:`update`), a new array."""
         support = self.support
         same_rows = goal_faces is None and np.all(
             self.table.outcome_of == self.table.outcome_of[:1]
         )
         if dz is not None and self.stack.heights is not None:
-            lik = self.height_likelihood(support, disp_cells, dz, tolerance)
-        elif (
-            support.size * 40 > self.stack.labels.size
-        ):  # a large support: the whole-plane values (a gather costs ~20 x a slice op per cell)
+            return self.height_likelihood(support, disp_cells, dz, tolerance)
+        if support.size * 40 > self.stack.labels.size:
+            # a large support: the whole-plane values (a gather costs ~20 x a slice op per cell)
             lik = self.gathered_likelihood(disp_cells, outcome) if same_rows else None
             if lik is None and same_rows:
                 lik = self.support_likelihood(disp_cells, outcome)
             if lik is None:
                 lik = self.dense_likelihood(disp_cells, outcome, goal_faces).reshape(-1)[support]
-        else:
-            lik = self.gathered_mixture(disp_cells, outcome) if same_rows else None
-            if lik is None:
-                lik = self.likelihood(support, disp_cells, outcome, goal_faces)
-        # in place: with tens of millions of hypotheses each temporary costs a pass over RAM
-        if self.probabilistic:
-            np.maximum(lik, self.floor, out=lik)
-        new = np.multiply(self.mass, lik, out=lik)
+            return lik
+        lik = self.gathered_mixture(disp_cells, outcome) if same_rows else None
+        if lik is None:
+            lik = self.likelihood(support, disp_cells, outcome, goal_faces)
+        return lik
+
+    def _normalise(self, new: np.ndarray, top: float | None) -> None:
+        """The belief from ``new`` (N,), mass times likelihood at the support (changed in
+        place), and its largest value (None: not known yet): normalised, the hypotheses
+        below ``prune`` x the largest mass dropped (the probabilistic belief) or those
+        without mass (the deterministic one), normalised again. With padded planes in one
+        compiled pass (``label_codes.normalised_above``), the floats of numpy's passes."""
         total = new.sum()
         if total <= 0:
             raise ValueError(
                 "the touch eliminated every hypothesis: the map does not match the object"
             )
-        new /= total
-        keep = new > (self.prune * new.max() if self.probabilistic else 0.0)
-        if not keep.all():
-            kept = np.flatnonzero(keep)  # one scan of the mask, then gathers (not 3 scans)
-            self.support = support[kept]
-            new = new[kept]
-            if self._pidx_of is support:  # the padded indices follow the support
-                self._pidx, self._pidx_of = self._pidx[kept], self.support
+        # the largest of new / total is top / total (a correctly rounded division keeps the
+        # order): the threshold of pruning the normalised masses, without a pass for it
+        top = new.max() if top is None else top
+        cut = self.prune * (top / total) if self.probabilistic else 0.0
+        support, follows = self.support, self._pidx_of is self.support
+        if self._pidx is None:  # no padded planes (nor their compiled kernels): numpy
+            new /= total
+            keep = new > cut
+            if not keep.all():
+                kept = np.flatnonzero(keep)  # one scan of the mask, then gathers
+                self.support, new = support[kept], new[kept]
+        else:
+            pidx = self._pidx if follows else None
+            kept, new, self.support, pidx = normalised_above(new, total, cut, support, pidx)
+            if follows:  # the padded indices follow the support
+                self._pidx, self._pidx_of = pidx, self.support
         new /= new.sum()
         self.mass = new
         self._belief = None
