@@ -92,8 +92,8 @@ def codes_kernel():
                 changed = ks != 0
                 if changed:
                     due[t] = 0
+                k = 0
                 while ks:  # each shift due here: read its label, note where it may change
-                    k = 0
                     while not (ks >> k) & 1:
                         k += 1
                     ks &= ks - 1
