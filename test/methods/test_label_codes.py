@@ -61,6 +61,9 @@ def test_the_kernel_gives_the_per_shift_floats(case):
     got, top = _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor)
     want = mass * np.maximum(want, floor)
     assert np.array_equal(got, want) and top == want.max()
+    # in place of the masses
+    got, top = _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor, mass)
+    assert got is mass and np.array_equal(mass, want) and top == want.max()
 
 
 def test_run_lengths_at_their_cap_and_long_runs():

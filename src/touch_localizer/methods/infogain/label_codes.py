@@ -55,8 +55,7 @@ def codes_kernel():
     every process (its cache entry never matches)."""
 
     @_numba().njit(cache=True, nogil=True)
-    def codes(planes, runs, p, base, offsets, bit_of, bits, adds, start, longest, mass, floor):
-        out = np.empty(p.size)
+    def codes(planes, runs, p, base, offsets, bit_of, bits, adds, start, longest, mass, floor, out):
         top = -np.inf
         value = np.empty(1 << adds.size)  # value[c] once the code c first occurs
         seen = np.zeros(1 << adds.size, np.uint8)
@@ -190,6 +189,7 @@ def summed_by_code(
     start: float,
     mass: np.ndarray | None = None,
     floor: float = -np.inf,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """((n,) float64 values, their largest): for the hypotheses at flat padded indices
     ``base + p`` (n,) int64, sorted, ``start`` plus, for k in order, ``adds[k]`` where bit
@@ -197,7 +197,9 @@ def summed_by_code(
     order). Bit ``bit_of[j]`` of the code is set where the hypothesis's label at cell shift
     ``shifts[j]`` (rows of ``row`` cells) is one of the label ``bits``. With ``mass`` (n,):
     ``mass * max(value, floor)`` instead (the belief update's floor and product, the floats
-    of ``np.maximum`` then ``np.multiply``), in the same pass.
+    of ``np.maximum`` then ``np.multiply``), in the same pass. ``out`` (n,) float64: where
+    the values go (it may be ``mass``, each element read before it is written), else a new
+    array.
 
     ``runs`` (:func:`run_lengths` of ``planes``, rows of ``row`` cells): along a run of
     consecutive indices of ``p`` the label at a shift is read again only where its run
@@ -220,5 +222,6 @@ def summed_by_code(
         np.int64(row),
         np.ones(0) if mass is None else np.ascontiguousarray(mass, np.float64),
         np.float64(floor),
+        np.empty(len(p)) if out is None else out,
     )
     return out, float(top)

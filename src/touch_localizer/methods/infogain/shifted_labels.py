@@ -103,6 +103,7 @@ def summed_over_shifts(
     step: float,
     mass: np.ndarray | None = None,
     floor: float = -np.inf,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     """((N,) values, their largest): the whole-plane likelihood at the support, with its
     float operations in its order (so bit for bit): per bin, ``start`` plus, for each
@@ -110,7 +111,7 @@ def summed_over_shifts(
     touched label flips (``flips``: (labels,) bool, the label's answer differs from the
     off-canvas one), else times 0 (adding 0.0 leaves the never -0.0 sum as it is). With
     ``mass`` (N,): ``mass * max(likelihood, floor)``, the belief update's product, in the
-    same pass.
+    same pass. The values go to ``out`` (N,) when given (it may be ``mass``).
 
     The value is a function of which shifts flip: each hypothesis gets a code of one bit per
     shift, and the sums are made once per code that occurs (a few hundred), then looked up
@@ -120,7 +121,7 @@ def summed_over_shifts(
     where each bin's hypotheses start in it.
     """
     bits = padded.mask(flips)
-    out, top = np.empty(pidx.size), -np.inf
+    out, top = np.empty(pidx.size) if out is None else out, -np.inf
     for a, b in _runs(bin_scale):
         lo, hi = int(bounds[a]), int(bounds[b])
         if lo == hi:
@@ -128,14 +129,12 @@ def summed_over_shifts(
         uniq, inv = np.unique(scale_shifts(d, scales, bin_scale[a]), axis=0, return_inverse=True)
         wts = np.bincount(inv.reshape(-1), weights=weights, minlength=len(uniq))
         m = None if mass is None else mass[lo:hi]
-        vals, t = _summed_by_code(padded, pidx[lo:hi], uniq, wts * step, bits, start, m, floor)
-        if hi - lo == pidx.size:  # one run holds the support: its values
-            return vals, t
-        out[lo:hi], top = vals, max(top, t)
+        at = (padded, pidx[lo:hi], uniq, wts * step, bits, start, m, floor, out[lo:hi])
+        top = max(top, _summed_by_code(*at)[1])
     return out, top
 
 
-def _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor) -> tuple:
+def _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor, out=None) -> tuple:
     """((n,) start + sum over shifts k (in order) of adds[k] where hypothesis p's label at
     shift k is in ``bits``, times ``mass`` above ``floor`` if given; their largest): see
     :func:`summed_over_shifts`. Each code's sum is made once, and along a run of
@@ -156,6 +155,7 @@ def _summed_by_code(padded, p, shifts, adds, bits, start, mass, floor) -> tuple:
         start,
         mass,
         floor,
+        out,
     )
 
 

@@ -176,14 +176,15 @@ class StackBelief(HypothesisModel):
         return padded, self._pidx, np.searchsorted(self.support, np.arange(Y + 1) * (H * W))
 
     def gathered_likelihood(
-        self, disp_cells: np.ndarray, outcome: int, mass: np.ndarray | None = None
+        self, disp_cells: np.ndarray, outcome: int, mass: np.ndarray | None = None, out=None
     ) -> np.ndarray | tuple | None:
         """(N,) the values of :meth:`dense_likelihood` at the support, bit for bit, coded run
         by run along the padded planes' rows (``shifted_labels.summed_over_shifts``); None
         when the outcome depends on the first face, the stack has no padded planes or
         there are more than MAX_CODE_BITS scales. With ``mass`` (N,): (the unnormalised
         posterior ``mass * max(likelihood, floor)`` (the floor only for the probabilistic
-        belief), its largest value), made in the same pass."""
+        belief), its largest value), made in the same pass, in ``out`` if given (it may be
+        ``mass``)."""
         oc = self.table.outcome_of
         codes = np.all(oc == oc[:1]) and len(self.scales) <= MAX_CODE_BITS
         at = self._gather_index() if codes else None
@@ -201,6 +202,7 @@ class StackBelief(HypothesisModel):
             step,
             mass,
             self.floor if self.probabilistic and mass is not None else -np.inf,
+            out,
         )
         return values if mass is None else (values, top)
 
@@ -261,7 +263,11 @@ class StackBelief(HypothesisModel):
             return None
         if self.support.size * 40 <= self.stack.labels.size:
             return None
-        return self.gathered_likelihood(disp_cells, outcome, mass=self.mass)
+        # the probabilistic belief's posterior in place of its masses: its floor keeps the
+        # sum positive, so the update cannot fail after overwriting them (a 24 MB array
+        # less to allocate, often fresh pages)
+        out = self.mass if self.probabilistic else None
+        return self.gathered_likelihood(disp_cells, outcome, mass=self.mass, out=out)
 
     def _likelihood_of(self, disp_cells, outcome, goal_faces, dz, tolerance) -> np.ndarray:
         """(N,) the likelihood of the touch at the support (see :meth:`update`), a new array."""
