@@ -105,3 +105,8 @@ def test_normalised_above_is_numpys_divide_and_mask(cut):
     if keep.all():  # nothing dropped: the arrays given
         assert sup is support and idx is pidx
     assert normalised_above(new.copy(), total, cut / new.size, support, None)[3] is None
+    # compacted in place when the caller owns the indices
+    own_s, own_p = support.copy(), pidx.copy()
+    n, mass, sup, idx = normalised_above(new.copy(), total, cut / new.size, own_s, own_p, True)
+    assert np.array_equal(mass, want[keep]) and np.array_equal(sup, support[keep])
+    assert np.array_equal(idx, pidx[keep]) and np.shares_memory(sup, own_s)

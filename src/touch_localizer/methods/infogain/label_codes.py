@@ -127,47 +127,62 @@ def runs_kernel():
 
 
 @cache
-def kept_kernel():
-    """The compiled kernel of :func:`normalised_above`."""
+def kept_kernels():
+    """The compiled kernels of :func:`normalised_above`: (divide and count, compact)."""
 
     @_numba().njit(cache=True, nogil=True)
-    def kept(new, total, cut, support, pidx):
+    def divided(new, total, cut):
         n = 0
         for i in range(new.size):
             v = new[i] / total
             new[i] = v
             n += v > cut
-        if n == new.size:
-            return n, new, support, pidx
-        mass, sup, idx = np.empty(n), np.empty(n, np.int64), np.empty(n, np.int64)
-        k = 0
+        return n
+
+    @_numba().njit(cache=True, nogil=True)
+    def compact(new, cut, support, pidx, sup, idx):
+        k = 0  # k <= i: in place is safe
         for i in range(new.size):
             if new[i] > cut:
-                mass[k], sup[k] = new[i], support[i]
+                new[k], sup[k] = new[i], support[i]
                 if pidx.size:
                     idx[k] = pidx[i]
                 k += 1
-        return n, mass, sup, idx
 
-    return kept
+    return divided, compact
 
 
 def normalised_above(
-    new: np.ndarray, total: float, cut: float, support: np.ndarray, pidx: np.ndarray | None
+    new: np.ndarray,
+    total: float,
+    cut: float,
+    support: np.ndarray,
+    pidx: np.ndarray | None,
+    own: bool = False,
 ) -> tuple:
     """(kept, masses, support, pidx): ``new`` (N,) float64 divided by ``total`` in place
-    (the floats of ``new /= total``), and when some fall to ``cut`` or below, new arrays of
-    the masses above it with their ``support`` (N,) int64 entries and ``pidx`` (N,) int64
-    (or None) entries, in order (the floats and indices of ``new[new > cut]``); else the
-    arrays given. One pass, two with pruning, instead of numpy's five."""
-    n, mass, sup, idx = kept_kernel()(
+    (the floats of ``new /= total``), and when some fall to ``cut`` or below, the masses
+    above it with their ``support`` (N,) int64 entries and ``pidx`` (N,) int64 (or None)
+    entries, in order (the floats and indices of ``new[new > cut]``): the masses compacted
+    in ``new``, the indices in new arrays, or in ``support`` and ``pidx`` themselves when
+    ``own`` (nobody else holds them); else the arrays given. One pass, two with pruning,
+    instead of numpy's five and its three new arrays."""
+    divided, compact = kept_kernels()
+    n = int(divided(new, np.float64(total), np.float64(cut)))
+    if n == new.size:
+        return n, new, support, pidx
+    sup = support if own else np.empty(n, np.int64)
+    idx = None if pidx is None else pidx if own else np.empty(n, np.int64)
+    none = np.zeros(0, np.int64)
+    compact(
         new,
-        np.float64(total),
         np.float64(cut),
-        np.ascontiguousarray(support, np.int64),
-        np.zeros(0, np.int64) if pidx is None else np.ascontiguousarray(pidx, np.int64),
+        support,
+        none if pidx is None else pidx,
+        sup,
+        none if idx is None else idx,
     )
-    return int(n), mass, sup, None if pidx is None else idx
+    return n, new[:n], sup[:n], None if idx is None else idx[:n]
 
 
 def run_lengths(planes: np.ndarray, width: int) -> np.ndarray:

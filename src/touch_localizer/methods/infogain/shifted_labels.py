@@ -51,7 +51,7 @@ class PaddedLabels:
         for mass in (None, np.ones(1)):
             args = (self.flat, self.runs, one, self.origin, 3 * W, none, one, 1, np.ones(1))
             label_codes.summed_by_code(*args, 0.0, mass)
-        label_codes.normalised_above(np.ones(1), 1.0, 0.0, one, one)
+        label_codes.normalised_above(np.ones(2), 1.0, 0.75, np.arange(2), np.arange(2))
 
     @staticmethod
     def fits(shape: tuple, n_labels: int) -> bool:

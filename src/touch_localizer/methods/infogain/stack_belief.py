@@ -78,6 +78,7 @@ class StackBelief(HypothesisModel):
         self._belief = None  # the dense belief, built when asked for (see belief)
         self.first_class = None
         self._pidx = self._pidx_of = None  # padded indices of the support (shifted_labels)
+        self._owned = None  # a support only this belief holds, with its _pidx (_normalise)
 
     @property
     def belief(self) -> np.ndarray | None:
@@ -109,6 +110,7 @@ class StackBelief(HypothesisModel):
         self._marginal = None
         self._pidx = self.stack.first_touch_index(first_label)
         self._pidx_of = None if self._pidx is None else support
+        self._owned = None  # support and padded indices are the stack's cached ones
         self.first_class = first_label
 
     def likelihood(
@@ -191,19 +193,12 @@ class StackBelief(HypothesisModel):
         if at is None:
             return None
         lut, off, step = label_answers(oc, self.stack, outcome)
+        d, ws = np.asarray(disp_cells, float), self.scale_weights
+        floor = self.floor if self.probabilistic and mass is not None else -np.inf
         values, top = summed_over_shifts(
-            *at,
-            np.asarray(disp_cells, float),
-            self.scales,
-            self.scale_weights,
-            self.stack.bin_scale,
-            lut != bool(off),
-            off * self.scale_weights.sum(),
-            step,
-            mass,
-            self.floor if self.probabilistic and mass is not None else -np.inf,
-            out,
-        )
+            *at, d, self.scales, ws, self.stack.bin_scale, lut != bool(off), off * ws.sum(),
+            step, mass, floor, out,
+        )  # fmt: skip
         return values if mass is None else (values, top)
 
     def gathered_mixture(self, disp_cells: np.ndarray, outcome: int) -> np.ndarray | None:
@@ -263,9 +258,8 @@ class StackBelief(HypothesisModel):
             return None
         if self.support.size * 40 <= self.stack.labels.size:
             return None
-        # the probabilistic belief's posterior in place of its masses: its floor keeps the
-        # sum positive, so the update cannot fail after overwriting them (a 24 MB array
-        # less to allocate, often fresh pages)
+        # the probabilistic belief's posterior over its masses (a 24 MB array less to
+        # allocate): its floor keeps the sum positive, so the update cannot fail after it
         out = self.mass if self.probabilistic else None
         return self.gathered_likelihood(disp_cells, outcome, mass=self.mass, out=out)
 
@@ -314,7 +308,11 @@ class StackBelief(HypothesisModel):
                 self.support, new = support[kept], new[kept]
         else:
             pidx = self._pidx if follows else None
-            kept, new, self.support, pidx = normalised_above(new, total, cut, support, pidx)
+            # compacted in place once the support is the belief's own (not the first touch's,
+            # cached with the stack, nor one set from outside)
+            own = follows and self._owned is support
+            kept, new, self.support, pidx = normalised_above(new, total, cut, support, pidx, own)
+            self._owned = self.support if kept < support.size else self._owned
             if follows:  # the padded indices follow the support
                 self._pidx, self._pidx_of = pidx, self.support
         new /= new.sum()
