@@ -78,6 +78,7 @@ class CartesianImpedance:
         self.p_d = np.zeros(3)
         self.R_d = np.eye(3)
         self._av = np.zeros(6)  # [a_d; v_d] of the setpoint (linear, world)
+        self._av_a, self._av_v = self._av[:3], self._av[3:]
         self._av_zero = True
         self._zero3 = np.zeros(3)
         self.f_c = np.zeros(6)  # Lambda a_d + D v_d
@@ -92,15 +93,7 @@ class CartesianImpedance:
         self.i_mask = np.eye(6)
         self._i_held = False  # i_mask is zero: the integrator holds what it has
         self.i_limit = np.zeros(6)
-        # z = [e; J dq; int(e)] and G = [K D K_i]: F = f_c - G z (e and the integral are views)
-        self._z = np.zeros(18)
-        self.e = self._z[:6]
-        self.integral = self._z[12:]
-        self._G = np.zeros((6, 18))
-        # w = [F; q_n - q; dq] and W (20, 14): w @ W = [tau_c, the friction's tanh argument]
-        self._w = np.zeros(20)
-        self._W = np.zeros((20, 14))
-        self._W_dirty = True  # the nullspace rows of W need a rebuild
+        self._products()
         self._LD = np.zeros((6, 6))  # [Lambda[:, :3] D[:, :3]]: f_c = LD [a_d; v_d]
         self.tau_prev: np.ndarray | None = None
         self.lam = np.diag([10.0, 10.0, 10.0, 0.1, 0.1, 0.1])
@@ -118,6 +111,30 @@ class CartesianImpedance:
         self._inv_eps = 1.0 / gains.friction_eps
         self._inv_vel_eps = 1.0 / gains.friction_vel_eps
         self._desired_vel = gains.friction_vel_source == "desired"
+        self._measured_vel = gains.friction_vel_source == "measured"
+        # the constants of the law as arrays of their operands' shapes (a Python float in a
+        # ufunc call is converted first, ~1/3 of the call's time), the same products
+        self._dt6 = np.full(6, dt)
+        self._inv_eps67 = np.full((6, 7), self._inv_eps)
+        self._vel_rows = self._eye7 * self._inv_vel_eps  # the dq rows' dq / eps_v
+        self._rate = np.full(7, TORQUE_RATE_LIMIT)
+        self._lo, self._hi = np.zeros(7), np.zeros(7)  # the rate limit's bounds
+
+    def _products(self) -> None:
+        """The stacked products' arrays, kept between calls, and views of their parts (each
+        slice of an array in ``torque`` would make a new view)."""
+        # z = [e; J dq; int(e)] and G = [K D K_i]: F = f_c - G z (e and the integral are views)
+        self._z = z = np.zeros(18)
+        self.e, self.integral = z[:6], z[12:]
+        self._z_pos, self._z_rot, self._z_vel = z[:3], z[3:6], z[6:12]
+        self._G = np.zeros((6, 18))
+        # w = [F; q_n - q; dq] and W (20, 14): w @ W = [tau_c, the friction's tanh argument]
+        self._w = w = np.zeros(20)
+        self._w_force, self._w_q, self._w_dq = w[:6], w[6:13], w[13:]
+        self._W = W = np.zeros((20, 14))
+        self._W_J, self._W_J_eps = W[:6, :7], W[:6, 7:]  # J and J / eps
+        self._J_eps = np.zeros((6, 7))
+        self._W_dirty = True  # the nullspace rows of W need a rebuild
 
     # ---- model queries -------------------------------------------------------------------
     def tip_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -201,7 +218,7 @@ class CartesianImpedance:
         self.K, self.D = K, D
         self._G[:, :6], self._G[:, 6:12] = K, D
         self._LD[:, 3:] = D[:, :3]
-        self.f_c = self._LD @ self._av  # the damping changed: refresh the feed-forward
+        self.f_c = self._LD.dot(self._av)  # the damping changed: refresh the feed-forward
 
     def _design_axis(self) -> None:
         """What the design takes from the axis and Lambda: the projectors, the lateral and
@@ -252,17 +269,17 @@ class CartesianImpedance:
         if v_d is None and a_d is None:
             if self._av_zero:
                 return  # at rest, as before: f_c stays 0
-            self._av, self._av_zero = np.zeros(6), True
+            self._av[...] = 0.0
+            self._av_zero = True
         else:
-            # [a_d; v_d]; v_d's angular part is 0. One product for the feed-forward: the
-            # setpoint moves every cycle of a move.
+            # [a_d; v_d] (in place); v_d's angular part is 0. One product for the
+            # feed-forward: the setpoint moves every cycle of a move.
             zero3 = self._zero3
-            self._av = np.concatenate(
-                (zero3 if a_d is None else a_d, zero3 if v_d is None else v_d)
-            )
+            self._av_a[...] = zero3 if a_d is None else a_d
+            self._av_v[...] = zero3 if v_d is None else v_d
             self._av_zero = False
         # Inertial feed-forward Lambda a_d (without it a 1 m/s^2 move lags by mm) + D v_d.
-        self.f_c = self._LD @ self._av
+        self.f_c = self._LD.dot(self._av)
 
     def start(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Initialise the torque-rate limiter at the current gravity/bias torque."""
@@ -278,36 +295,36 @@ class CartesianImpedance:
         self.p = p = H[:3, 3]
         self.R = R = H[:3, :3]
         z = self._z  # [e; J dq; int(e)]
-        np.subtract(p, self.p_d, out=z[:3])
-        z[3:6] = pin.log3(R @ self.R_d.T)
-        np.dot(J, dq, out=z[6:12])
+        np.subtract(p, self.p_d, out=self._z_pos)
+        self._z_rot[...] = pin.log3(R.dot(self.R_d.T))
+        np.dot(J, dq, out=self._z_vel)
         if integrate and not self._i_held:
-            self.integral += (self.i_mask @ self.e) * self.dt
+            self.integral += np.multiply(self.i_mask.dot(self.e), self._dt6)
             self._clamp_integral()
         w, W = self._w, self._W
         # F = f_c - K e - D J dq - K_i int(e), f_c = Lambda a_d + D v_d (set with the target)
-        np.subtract(self.f_c, self._G @ z, out=w[:6])
+        np.subtract(self.f_c, self._G.dot(z), out=self._w_force)
         # Nullspace projector N = I - J^T (J J^T + lambda I)^-1 J (sim-facts: lambda ~ 1e-8).
         # The 6x6 solve is the costliest line of the law; J changes little in a few ms, so
         # the projector is refreshed every `null_every` cycles.
         self._null_count -= 1
         if self._null_count <= 0 or self._X is None:
-            self._X = _spd_solve(J @ J.T + self._lam_eye, J)
-            self._N = self._eye7 - J.T @ self._X
+            self._X = _spd_solve(J.dot(J.T) + self._lam_eye, J)
+            self._N = self._eye7 - J.T.dot(self._X)
             self._null_count = g.null_every
             self._W_dirty = True
         if self._W_dirty:
             self._nullspace_rows()
-        W[:6, :7] = J
-        np.multiply(J, self._inv_eps, out=W[:6, 7:])
-        np.subtract(self.q_null, q, out=w[6:13])
-        w[13:] = dq
+        self._W_J[...] = J
+        self._W_J_eps[...] = np.multiply(J, self._inv_eps67, out=self._J_eps)
+        np.subtract(self.q_null, q, out=self._w_q)
+        self._w_dq[...] = dq
         # tau_c = J^T F + N (k_n (q_n - q) - 2 sqrt(k_n) dq); the friction feed-forward's
         # argument tau_c / eps (+ dq / eps_v): in the direction of the commanded torque, plus
         # (default "measured") of the joint's motion, else a compliant axis lags by f_c / K
         # (mm at 400 N/m); the touch turns the motion term off in contact, where it chatters.
         # ("desired", J^+ v_d, keeps pushing sideways once the tip is stopped: not used.)
-        out = w @ W
+        out = w.dot(W)
         tau, arg = out[:7], out[7:]
         if self._desired_vel and self.moving:
             arg += (self._X.T @ self.v_d) * self._inv_vel_eps
@@ -316,12 +333,9 @@ class CartesianImpedance:
         tau += arg
         tau += pin.nonLinearEffects(model, data, q, dq)
         prev = self.tau_prev
-        if prev is not None:
-            np.minimum(
-                np.maximum(tau, prev - TORQUE_RATE_LIMIT, out=tau),
-                prev + TORQUE_RATE_LIMIT,
-                out=tau,
-            )
+        if prev is not None:  # within TORQUE_RATE_LIMIT of the last torque
+            np.maximum(tau, np.subtract(prev, self._rate, out=self._lo), out=tau)
+            np.minimum(tau, np.add(prev, self._rate, out=self._hi), out=tau)
         np.minimum(np.maximum(tau, _NEG_TORQUE_LIMITS, out=tau), TORQUE_LIMITS, out=tau)
         self.tau_prev = tau
         return tau
@@ -329,11 +343,11 @@ class CartesianImpedance:
     def _nullspace_rows(self) -> None:
         """W's rows of q_n - q and dq: k_n N^T and -2 sqrt(k_n) N^T, for tau_c and (/ eps)
         for the friction's argument, which also gets dq / eps_v with the velocity term."""
-        W, g = self._W, self.gains
+        W = self._W
         NT = self._N.T
-        W[6:13, :7] = g.k_null * NT
+        W[6:13, :7] = self.gains.k_null * NT
         W[13:, :7] = -self._d_null * NT
-        np.multiply(W[6:, :7], self._inv_eps, out=W[6:, 7:])
-        if g.friction_vel_source == "measured" and self._velocity_friction:
-            W[13:, 7:] += self._eye7 * self._inv_vel_eps
+        W[6:, 7:] = W[6:, :7] * self._inv_eps
+        if self._measured_vel and self._velocity_friction:
+            W[13:, 7:] += self._vel_rows
         self._W_dirty = False

@@ -19,9 +19,13 @@ class SimForceTrace(ForceTraceRecorder):
     def __init__(self, model: mujoco.MjModel, max_samples: int = 5000):
         super().__init__(max_samples)
         self._tip = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TIP_SITE)
+        self._data = self._tip_xpos = None  # the tip site's row of data.site_xpos (a view)
 
     def sample(self, robot) -> None:
         """After a physics step (cheap when no descent is running): the tared contact force,
         as the trigger reads it, and the tip site's travel."""
         if self.active:
-            self.add(robot.data.time, robot.contact_wrench()[:3], robot.data.site_xpos[self._tip])
+            d = robot.data
+            if d is not self._data:  # (each data.site_xpos makes a new view)
+                self._data, self._tip_xpos = d, d.site_xpos[self._tip]
+            self.add(d.time, robot.contact_wrench()[:3], self._tip_xpos)

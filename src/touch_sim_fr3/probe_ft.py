@@ -47,7 +47,7 @@ class ProbeFT:
         R = d.site_xmat[self.site].reshape(3, 3)
         f = d.sensordata[self._force : self._force + 3]
         t = d.sensordata[self._torque : self._torque + 3]
-        return np.concatenate([R @ f, R @ t])
+        return np.concatenate([R.dot(f), R.dot(t)])
 
     def wrench(self) -> np.ndarray:
         """(6,) robot frame: the reading at the last step (sensors on)."""
@@ -58,7 +58,7 @@ class ProbeFT:
         floats (numpy's abs + max cost ~3 us a call; this runs every step)."""
         R = self.data.site_xmat[self.site].reshape(3, 3)
         adr = self._force
-        fx, fy, fz = (R @ self.data.sensordata[adr : adr + 3] - weight).tolist()
+        fx, fy, fz = (R.dot(self.data.sensordata[adr : adr + 3]) - weight).tolist()
         return max(abs(fx), abs(fy), abs(fz))
 
     def force(self) -> np.ndarray:

@@ -186,9 +186,9 @@ class TouchRobot:
         contact wrench. (The sensor reads the probe pressing along the approach as f @ a > 0:
         the force the tool exerts, as the robot interface asks.) With the fr3 profile: the
         FR3's estimate of the external wrench instead (wrench_estimate, bias included), as
-        the force the tool exerts."""
+        the force the tool exerts: one read-only array per control step."""
         if self.fr3 is not None:
-            return -self.fr3.estimate.force
+            return self.fr3.estimate.exerted
         return self.ft.wrench()
 
     wrench = raw_wrench  # the robot interface's (untared) wrench
@@ -254,7 +254,7 @@ class TouchRobot:
             if self._reflex_hold:  # the first motion after a recovery
                 self._reflex_hold = False
                 self.ctrl.freeze_integrator_along_axis(False)
-            p = np.asarray(p, dtype=float) - fr3.delta
+            p = np.subtract(p, fr3.delta)  # (a float array as p - delta, any array-like p)
         self.ctrl.set_target(p, R, v, acc)
 
     def cycle(self, integrate: bool = True) -> tuple[np.ndarray, np.ndarray]:
@@ -280,9 +280,11 @@ class TouchRobot:
             self.force_trace.sample(self)
         if self._steps % self.hook_every == 0:
             self._pace_and_hook()
+        # (the controller's p and R are views of the pose it copied out of Pinocchio in this
+        # cycle, a new array every cycle: no copy needed)
         if fr3 is not None:
-            return self.ctrl.p + fr3.delta, self.ctrl.R.copy()
-        return self.ctrl.p.copy(), self.ctrl.R.copy()
+            return self.ctrl.p + fr3.delta, self.ctrl.R
+        return self.ctrl.p, self.ctrl.R
 
     def _stop_by_reflex(self) -> None:
         """The reflex: the arm holds where it is, stiff, integrator held, until recovered."""
@@ -349,9 +351,7 @@ class TouchRobot:
 
     # ---- pacing ---------------------------------------------------------------------------------
     def _pace_and_hook(self) -> None:
-        if not np.all(np.isfinite(self.data.qpos[:7])) or not np.all(
-            np.isfinite(self.data.qvel[:7])
-        ):
+        if not (np.isfinite(self.q).all() and np.isfinite(self.dq).all()):
             raise TouchFault("controller fault: the simulation diverged (non-finite joint state)")
         if self.real_time_factor > 0:
             now = time.perf_counter()

@@ -112,6 +112,7 @@ class EstimatedWrench:
         # on six numbers costs less in Python than numpy's ~1 us a call (the same IEEE sums).
         self._f = (X @ self._tau_bias).tolist()
         self._f_array: np.ndarray | None = None
+        self._exerted: np.ndarray | None = None
         self._noise_rows: list = []
         self.peak = 0.0  # N: the largest |force component| since reset_peak
         self.last_peak = 0.0  # N: the largest |force component| of the last update
@@ -123,6 +124,15 @@ class EstimatedWrench:
         if self._f_array is None:
             self._f_array = np.array(self._f)
         return self._f_array
+
+    @property
+    def exerted(self) -> np.ndarray:
+        """(6,) -force: the wrench the tool exerts, as the robot reports it; one read-only
+        array per step (the touch reads it several times a cycle)."""
+        if self._exerted is None:
+            self._exerted = w = np.array([-v for v in self._f])
+            w.flags.writeable = False
+        return self._exerted
 
     def reset_peak(self) -> None:
         self.peak = 0.0
@@ -144,18 +154,31 @@ class EstimatedWrench:
             self._k = 0
         if data.ncon:
             contact_joint_torque(self.model, data, self._tau)
-            x = (X @ (self._tau[:7] + self._tau_bias)).tolist()
+            x = X.dot(self._tau[:7] + self._tau_bias).tolist()
         else:  # no contact, no sensed torque: the bias's wrench, the same while X and it are
             if X is not self._X_bias or self._tau_bias is not self._bias_of:
                 self._X_bias, self._bias_of = X, self._tau_bias
-                self._x_bias = (X @ self._tau_bias).tolist()
+                self._x_bias = X.dot(self._tau_bias).tolist()
             x = self._x_bias
         n = self._noise_rows[self._k]
         self._k += 1
         g = self.gain
-        # f += gain (x + noise - f), the first-order low-pass
-        self._f = f = [fi + ((xi + ni) - fi) * g for fi, xi, ni in zip(self._f, x, n, strict=True)]
-        self._f_array = None
-        self.last_peak = peak = max(abs(f[0]), abs(f[1]), abs(f[2]))
+        # f += gain (x + noise - f), the first-order low-pass, written out per component
+        f0, f1, f2, f3, f4, f5 = self._f
+        x0, x1, x2, x3, x4, x5 = x
+        n0, n1, n2, n3, n4, n5 = n
+        f0 += ((x0 + n0) - f0) * g
+        f1 += ((x1 + n1) - f1) * g
+        f2 += ((x2 + n2) - f2) * g
+        self._f = [
+            f0,
+            f1,
+            f2,
+            f3 + ((x3 + n3) - f3) * g,
+            f4 + ((x4 + n4) - f4) * g,
+            f5 + ((x5 + n5) - f5) * g,
+        ]
+        self._f_array = self._exerted = None
+        self.last_peak = peak = max(abs(f0), abs(f1), abs(f2))
         if peak > self.peak:
             self.peak = peak

@@ -52,13 +52,15 @@ class DescentWatch:
         self._s = deque(maxlen=self.window + 1)  # the tip along the approach, per cycle
         self._reverse = self._across = 0
 
-    def observe(self, f3: np.ndarray, s_tip: float) -> None:
+    def observe(self, f3: np.ndarray, s_tip: float, f: float | None = None) -> None:
         """One cycle: the tared force the tool exerts (3,) and the tip's travel (m); raises
-        PressFault for a force against or across the approach that lasts."""
+        PressFault for a force against or across the approach that lasts. ``f``: f3 @ a,
+        if the caller has it already."""
         self._s.append(float(s_tip))
-        f = float(f3 @ self.a)
+        if f is None:
+            f = float(f3.dot(self.a))
         d = f3 - f * self.a
-        across = math.sqrt(d @ d)  # |d|, as np.linalg.norm computes it, without its ~3 us
+        across = math.sqrt(d.dot(d))  # |d|, as np.linalg.norm computes it, without its ~3 us
         limit = self.m.reverse_force_limit
         self._reverse = self._reverse + 1 if f < -limit else 0
         big = max(self.threshold, limit)

@@ -54,8 +54,8 @@ class ForceTraceRecorder:
         if not self._active:
             return
         a = self.approach
-        f = float(np.asarray(force, dtype=float) @ a)
-        travel = float((np.asarray(tip, dtype=float) - self.start) @ a)
+        f = float(np.asarray(force, dtype=float).dot(a))
+        travel = float((np.asarray(tip, dtype=float) - self.start).dot(a))
         self._samples.append((float(t), f, travel))
 
     def stop(self) -> None:

@@ -133,7 +133,7 @@ class GuardedTouch(TouchChecks):
         # The integrator rests while the setpoint moves (integrating the lag winds it up and
         # the overshoot then unwinds slowly against stiction) and restarts from zero at the goal.
         for k in range(1, n + 1):
-            R = R0 @ pin.exp3(w * sv[k - 1, 0]) if ang > 1e-9 else R_goal
+            R = R0.dot(pin.exp3(w * sv[k - 1, 0])) if ang > 1e-9 else R_goal
             self.command(ps[k - 1], R, vs[k - 1], acs[k - 1])
             self.cycle(integrate=False)
             if k % 5 == 0:
@@ -284,12 +284,17 @@ class GuardedTouch(TouchChecks):
         diag = {"lateral_at_tare": float(np.linalg.norm(lateral_P @ (p_now - c0)))}
         used_up = False
         k = waited = 0
+        tare3 = self.tare[:3]
+        s_tip = float((self._p_seen - c0).dot(a))  # the tip's travel (then after each cycle)
+        v_last = av = None  # the setpoint's speed and velocity (kept while the speed is)
         while True:
             k += 1
-            sp = setpoint.step(float((self._p_seen - c0) @ a))
+            sp = setpoint.step(s_tip)
             if sp is not None:
                 s, v, acc = sp
-                self.command(c0 + a * s, R_goal, a * v, None if acc == 0.0 else a * acc)
+                if v != v_last:
+                    v_last, av = v, a * v
+                self.command(c0 + a * s, R_goal, av, None if acc == 0.0 else a * acc)
             elif waited < n_wait:  # at the setpoint's end, for the tip to catch up
                 waited += 1
                 self.command(c0 + a * s_end, R_goal)
@@ -297,8 +302,8 @@ class GuardedTouch(TouchChecks):
                 p_tip, _ = robot.tool_pose()
                 raise watch.blocked(self.wrench()[:3], float((p_tip - c0) @ a), max_travel)
             self.cycle()
-            f3 = robot.wrench()[:3] - self.tare[:3]
-            f, f2 = float(f3 @ a), float(f3 @ f3)  # f: the tool pressing along the approach
+            f3 = robot.wrench()[:3] - tare3
+            f, f2 = float(f3.dot(a)), float(f3.dot(f3))  # f: the tool pressing along the approach
             if not onset and f2 > m.contact_onset_force**2:
                 # Contact (face, edge or a hole's wall): the controller stops treating the
                 # tip as moving freely.
@@ -306,8 +311,8 @@ class GuardedTouch(TouchChecks):
                 robot.contact_onset()
                 diag["lateral_at_onset"] = float(np.linalg.norm(lateral_P @ (self._p_seen - c0)))
             over = self.check_force_limit(f2, over)
-            s_tip = float((self._p_seen - c0) @ a)  # the tip's travel
-            watch.observe(f3, s_tip)
+            s_tip = float((self._p_seen - c0).dot(a))
+            watch.observe(f3, s_tip, f)
             above = above + 1 if f > force_threshold else 0
             if above >= watch.n:
                 watch.check_trigger(f, self.noise)

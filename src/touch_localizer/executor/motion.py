@@ -136,7 +136,8 @@ class DescentSetpoint:
         if self.s >= self.s_end:
             return None
         target = self.fast if self._room(s_tip) else self.speed
-        dv = float(np.clip(target - self.v, -self.acc * self.dt, self.acc * self.dt))
+        dv_max = self.acc * self.dt
+        dv = min(max(target - self.v, -dv_max), dv_max)  # (np.clip's value, without its ~4 us)
         self.v += dv
         self.s = min(self.s + self.v * self.dt, self.s_end)
         return self.s, self.v, dv / self.dt
