@@ -116,6 +116,9 @@ class CartesianImpedance:
         # ufunc call is converted first, ~1/3 of the call's time), the same products
         self._dt6 = np.full(6, dt)
         self._inv_eps67 = np.full((6, 7), self._inv_eps)
+        self._inv_eps147 = np.full((14, 7), self._inv_eps)
+        self._k_null77 = np.full((7, 7), gains.k_null)
+        self._d_null77 = np.full((7, 7), -self._d_null)
         self._vel_rows = self._eye7 * self._inv_vel_eps  # the dq rows' dq / eps_v
         self._rate = np.full(7, TORQUE_RATE_LIMIT)
         self._lo, self._hi = np.zeros(7), np.zeros(7)  # the rate limit's bounds
@@ -134,6 +137,9 @@ class CartesianImpedance:
         self._W = W = np.zeros((20, 14))
         self._W_J, self._W_J_eps = W[:6, :7], W[:6, 7:]  # J and J / eps
         self._J_eps = np.zeros((6, 7))
+        self._W_null, self._W_null_eps = W[6:, :7], W[6:, 7:]  # the nullspace rows
+        self._null_block = B = np.zeros((14, 7))
+        self._null_q, self._null_dq = B[:7], B[7:]
         self._W_dirty = True  # the nullspace rows of W need a rebuild
 
     # ---- model queries -------------------------------------------------------------------
@@ -343,11 +349,13 @@ class CartesianImpedance:
     def _nullspace_rows(self) -> None:
         """W's rows of q_n - q and dq: k_n N^T and -2 sqrt(k_n) N^T, for tau_c and (/ eps)
         for the friction's argument, which also gets dq / eps_v with the velocity term."""
-        W = self._W
-        NT = self._N.T
-        W[6:13, :7] = self.gains.k_null * NT
-        W[13:, :7] = -self._d_null * NT
-        W[6:, 7:] = W[6:, :7] * self._inv_eps
+        # (built in a contiguous array, then copied: strided outputs cost ~3 x)
+        B, NT = self._null_block, self._N.T
+        np.multiply(NT, self._k_null77, out=self._null_q)
+        np.multiply(NT, self._d_null77, out=self._null_dq)
+        self._W_null[...] = B
+        np.multiply(B, self._inv_eps147, out=B)
         if self._measured_vel and self._velocity_friction:
-            W[13:, 7:] += self._vel_rows
+            self._null_dq += self._vel_rows
+        self._W_null_eps[...] = B
         self._W_dirty = False

@@ -262,7 +262,7 @@ class TouchRobot:
         the controller acted on (the sensors of that step read the same instant)."""
         d = self.data
         t0 = time.perf_counter()
-        self._ctrl7[:] = self.ctrl.torque(self.q, self.dq, integrate)
+        self._ctrl7[...] = self.ctrl.torque(self.q, self.dq, integrate)
         t1 = time.perf_counter()
         mujoco.mj_step(self.model, d)
         t2 = time.perf_counter()
