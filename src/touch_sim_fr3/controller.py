@@ -69,7 +69,10 @@ class CartesianImpedance:
     ):
         self.pm = pmodel
         self.model, self.data, self.fid = pmodel.model, pmodel.data, pmodel.tip_frame
-        self._oMf = self.data.oMf  # (each data.oMf makes a new Python proxy: ~1 us)
+        # the tip's placement in data.oMf: a reference into Pinocchio's vector (a proxy that
+        # reads the element each time), which the Jacobian call updates; made once, as each
+        # data.oMf and each [fid] make a new proxy (~1/3 of reading the placement)
+        self._oMf_tip = self.data.oMf[self.fid]
         self.gains = gains
         self.dt = dt
         self.friction = np.asarray(friction, dtype=float)
@@ -297,7 +300,7 @@ class CartesianImpedance:
         holds the integrator (while a setpoint moves)."""
         model, data, g = self.model, self.data, self.gains
         J = pin.computeFrameJacobian(model, data, q, self.fid, _LWA)  # (sets oMf[fid])
-        H = self._oMf[self.fid].homogeneous  # one copy out of Pinocchio: p and R are views
+        H = self._oMf_tip.homogeneous  # one copy out of Pinocchio: p and R are views
         self.p = p = H[:3, 3]
         self.R = R = H[:3, :3]
         z = self._z  # [e; J dq; int(e)]

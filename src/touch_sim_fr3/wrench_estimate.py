@@ -51,7 +51,7 @@ def contact_joint_torque(model: mujoco.MjModel, data: mujoco.MjData, out: np.nda
     rows = data.efc_type[:n] >= _FIRST_CONTACT
     if rows.any():
         J = data.efc_J[: n * model.nv].reshape(n, model.nv)
-        out += J[rows].T @ data.efc_force[:n][rows]
+        out += J[rows].T.dot(data.efc_force[:n][rows])
 
 
 class ModelError:

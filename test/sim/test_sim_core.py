@@ -331,6 +331,27 @@ def test_controller_model_matches_the_plant():
         assert np.allclose(pm.data.oMf[pm.tip_frame].translation, data.site_xpos[site], atol=1e-9)
 
 
+def test_the_law_acts_on_the_tip_pose_at_the_q_it_is_given(sim):
+    """torque() reads the tip's pose through a proxy into Pinocchio's data made once: it is
+    the pose at each call's q (as a fresh forward kinematics gives it), and the pose the
+    previous call returned is not overwritten by the next."""
+    from touch_sim_fr3.controller import CartesianImpedance
+
+    robot = sim.robot
+    ctrl = CartesianImpedance(robot.pm, robot.ctrl.gains, robot.ctrl.friction, robot.dt)
+    rng = np.random.default_rng(1)
+    q0, dq = robot.q.copy(), np.zeros(7)
+    ctrl.start(q0, dq)
+    seen = []
+    for _ in range(3):
+        q = q0 + rng.uniform(-0.01, 0.01, 7)
+        ctrl.torque(q, dq, integrate=False)
+        seen.append((q, ctrl.p, ctrl.R))
+    for q, p, R in seen:
+        p_fk, R_fk = ctrl.tip_pose(q)
+        assert np.array_equal(p, p_fk) and np.array_equal(R, R_fk)
+
+
 def test_shipped_params_file_names_only_known_settings():
     from pathlib import Path
 
