@@ -26,6 +26,13 @@ def test_without_free_travel_the_setpoint_is_k_dt_speed():
     assert np.all(s[:, 1] == 0.01) and np.all(s[:, 2] == 0.0)
 
 
+def test_travels_are_the_steps_floats_without_free_travel_and_none_with_it():
+    for s_end, speed in ((0.0105, 0.01), (0.0371, 0.0073), (0.002, 0.02)):
+        stepped = _run(DescentSetpoint(s_end, speed, (), 0.25, 2.0, DT))[:, 0]
+        assert np.array_equal(DescentSetpoint(s_end, speed, (), 0.25, 2.0, DT).travels(), stepped)
+    assert DescentSetpoint(0.012, 0.01, [(0.002, 0.006)], 0.25, 2.0, DT).travels() is None
+
+
 @pytest.mark.parametrize("lag", [0.0, 0.0015])
 def test_across_free_travel_faster_and_every_face_met_at_the_approach_speed(lag):
     free = [(0.002, 0.006), (0.010, 0.012)]

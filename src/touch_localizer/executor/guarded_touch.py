@@ -287,6 +287,8 @@ class GuardedTouch(TouchChecks):
         tare3 = self.tare[:3]
         s_tip = float((self._p_seen - c0).dot(a))  # the tip's travel (then after each cycle)
         v_last = av = None  # the setpoint's speed and velocity (kept while the speed is)
+        travels = setpoint.travels()  # without free travel the points at once, same floats
+        points = None if travels is None else c0 + np.multiply.outer(travels, a)
         while True:
             k += 1
             sp = setpoint.step(s_tip)
@@ -294,7 +296,8 @@ class GuardedTouch(TouchChecks):
                 s, v, acc = sp
                 if v != v_last:
                     v_last, av = v, a * v
-                self.command(c0 + a * s, R_goal, av, None if acc == 0.0 else a * acc)
+                p = c0 + a * s if points is None else points[k - 1]
+                self.command(p, R_goal, av, None if acc == 0.0 else a * acc)
             elif waited < n_wait:  # at the setpoint's end, for the tip to catch up
                 waited += 1
                 self.command(c0 + a * s_end, R_goal)

@@ -125,6 +125,13 @@ class DescentSetpoint:
         # without spans: k dt speed, the floats of the descent before spans existed
         self.n = int(np.ceil(self.s_end / self.speed / self.dt)) if not self.free else None
 
+    def travels(self) -> np.ndarray | None:
+        """Without spans: the travel (m) of every step's setpoint at once, the floats ``step``
+        returns (k dt speed up to s_end); None with spans (they follow the tip)."""
+        if self.n is None:
+            return None
+        return np.minimum(np.arange(1, self.n + 1) * self.dt * self.speed, self.s_end)
+
     def step(self, s_tip: float) -> tuple[float, float, float] | None:
         """(travel m, speed m/s, acceleration m/s^2) of the next step's setpoint, given the
         tip's travel now; None once the setpoint has reached s_end."""
