@@ -44,3 +44,12 @@ def test_the_setpoint_is_back_at_the_approach_speed_settle_before_a_span_ends():
     s = _run(DescentSetpoint(0.012, 0.01, [(0.002, 0.008)], 0.25, 2.0, DT, settle))
     assert s[:, 1].max() > 0.03  # it did speed up
     assert np.all(s[s[:, 0] >= 0.008 - settle, 1] <= 0.01 + 1e-9)
+
+
+def test_late_cycles_advance_the_setpoint_by_the_periods_they_took():
+    sp = DescentSetpoint(0.0105, 0.01, (), 0.25, 2.0, DT)
+    steps = [sp.step(0.0, p)[0] for p in (1.0, 2.0, 1.0, 1.5)]
+    assert steps == pytest.approx(np.array([1.0, 3.0, 4.0, 5.5]) * DT * 0.01)
+    # across free travel one period a step (the fast setpoint stays within the speed limit)
+    free = DescentSetpoint(0.0105, 0.01, [(0.002, 0.006)], 0.25, 2.0, DT)
+    assert free.step(0.0, 2.0)[0] == pytest.approx(DT * 0.01 + 0.0)

@@ -21,6 +21,7 @@ from touch_localizer.executor.motion import (
     DescentSetpoint,
     MotionConfig,
     min_jerk,
+    move_progress,
     tool_rotation,
 )
 from touch_localizer.executor.result import (
@@ -67,6 +68,10 @@ class GuardedTouch(TouchChecks):
         self._p_seen = np.zeros(3)  # the tool position the last control cycle acted on
         self._cmd = np.zeros(3)  # the position commanded in that cycle
         self._cmd_now = np.zeros(3)
+        self._t_prev = self._t_seen = 0.0  # robot time of the last two cycles' samples
+        # (a streamed robot's now() is its newest sample, which its feedback thread may have
+        # moved past the one the cycle acted on: StreamedRobot.sample_time)
+        self._sample_time = getattr(robot, "sample_time", robot.now)
 
     # ---- one control cycle ----------------------------------------------------------------------
     def command(self, p, R, v=None, acc=None) -> None:
@@ -76,6 +81,13 @@ class GuardedTouch(TouchChecks):
     def cycle(self, integrate: bool = True) -> None:
         self._cmd = self._cmd_now
         self._p_seen, _ = self.robot.cycle(integrate)
+        self._t_prev, self._t_seen = self._t_seen, self._sample_time()
+
+    def periods_elapsed(self) -> float:
+        """Control periods of robot time the last cycle took: 1, up to 2 after a late one (a
+        streamed robot's cycle in a busy process); exactly 1 on the sim (its floats kept)."""
+        periods = (self._t_seen - self._t_prev) / self.dt
+        return 1.0 if periods < 1.0 + 1e-6 else min(periods, 2.0)
 
     @property
     def tracking_error(self) -> np.ndarray:
@@ -91,8 +103,10 @@ class GuardedTouch(TouchChecks):
         return self.robot.wrench() - self.tare
 
     def idle(self, duration: float) -> None:
-        """Hold the current setpoint for ``duration`` s."""
-        for _ in range(int(round(duration / self.dt))):
+        """Hold the current setpoint for ``duration`` s of robot time (round(duration / dt)
+        cycles on the sim, fewer when a streamed robot's cycles run late)."""
+        t_end = self.robot.now() + duration - 0.5 * self.dt
+        while self.robot.now() < t_end:
             self.cycle()
 
     def do_tare(self, a=None) -> None:
@@ -132,9 +146,19 @@ class GuardedTouch(TouchChecks):
         acs = dp * sv[:, 2:] / (T * T)
         # The integrator rests while the setpoint moves (integrating the lag winds it up and
         # the overshoot then unwinds slowly against stiction) and restarts from zero at the goal.
-        for k in range(1, n + 1):
-            R = R0 @ pin.exp3(w * sv[k - 1, 0]) if ang > 1e-9 else R_goal
-            self.command(ps[k - 1], R, vs[k - 1], acs[k - 1])
+        # x: the profile's progress in periods, k the cycles (motion.move_progress)
+        x = k = 0
+        while x < n:
+            k += 1
+            x = move_progress(x, n, self.periods_elapsed() if k > 1 else 1.0)
+            if x == int(x):
+                i = int(x) - 1
+                s_k, p_k, v_k, a_k = sv[i, 0], ps[i], vs[i], acs[i]
+            else:
+                s_k, v_f, a_f = min_jerk(x / n)
+                p_k, v_k, a_k = p0 + s_k * dp, dp * v_f / T, dp * a_f / (T * T)
+            R = R0 @ pin.exp3(w * s_k) if ang > 1e-9 else R_goal
+            self.command(p_k, R, v_k, a_k)
             self.cycle(integrate=False)
             if k % 5 == 0:
                 self._check_collision(retracting)
@@ -286,7 +310,7 @@ class GuardedTouch(TouchChecks):
         k = waited = 0
         while True:
             k += 1
-            sp = setpoint.step(float((self._p_seen - c0) @ a))
+            sp = setpoint.step(float((self._p_seen - c0) @ a), self.periods_elapsed())
             if sp is not None:
                 s, v, acc = sp
                 self.command(c0 + a * s, R_goal, a * v, None if acc == 0.0 else a * acc)
@@ -346,8 +370,10 @@ class GuardedTouch(TouchChecks):
         p_tip, _ = robot.tool_pose()
         self.command(p_tip, R_goal)
         c_out = p_tip + a * float((c0 - p_tip) @ a)
-        n = max(1, int(round(m.stiffen_time / self.dt)))
         k_lo, k_hi = self.stiffness.touching, self.stiffness.moving
+        # the ramp only where the stiffness changes: a fixed-gain controller's (touching ==
+        # moving) would hold the tip stiffen_time for nothing (0.05 s of every touch)
+        n = max(1, int(round(m.stiffen_time / self.dt))) if k_lo != k_hi else 0
         for i in range(1, n + 1):
             robot.set_axis_stiffness(a, k_lo + (k_hi - k_lo) * i / n)
             self.cycle(integrate=False)

@@ -89,6 +89,16 @@ def min_jerk(s: float) -> tuple[float, float, float]:
     )
 
 
+def move_progress(x: float, n: int, periods: float) -> float:
+    """A min-jerk move's progress (in periods of its n) one cycle on from x: by the periods
+    the last cycle took (GuardedTouch.periods_elapsed: a late cycle made up on the robot's
+    clock, as the descent's), but by one where that step would be longer than the profile's
+    peak step (1.875 / n of the move): never faster than planned."""
+    if periods > 1.0 and min_jerk(min(x + periods, n) / n)[0] - min_jerk(x / n)[0] > 1.875 / n:
+        periods = 1.0
+    return min(float(n), x + periods)
+
+
 def tool_rotation(approach: np.ndarray) -> np.ndarray:
     """Probe orientation whose z axis is the approach direction.
 
@@ -125,14 +135,20 @@ class DescentSetpoint:
         # without spans: k dt speed, the floats of the descent before spans existed
         self.n = int(np.ceil(self.s_end / self.speed / self.dt)) if not self.free else None
 
-    def step(self, s_tip: float) -> tuple[float, float, float] | None:
+    def step(self, s_tip: float, periods: float = 1.0) -> tuple[float, float, float] | None:
         """(travel m, speed m/s, acceleration m/s^2) of the next step's setpoint, given the
-        tip's travel now; None once the setpoint has reached s_end."""
-        self.k += 1
+        tip's travel now; None once the setpoint has reached s_end. ``periods``: the control
+        periods of robot time the last cycle took (GuardedTouch.periods_elapsed, 1 to 2): a
+        late cycle of a streamed robot is made up, so that the descent runs at ``speed`` on
+        the robot's clock (at 1 kHz feedback under load the cycles took 2.2 ms, not 2: the
+        descent ran at 9 mm/s, docs/time-to-hole.md). Across free travel a step is always
+        one period (its fast setpoint would outrun the command checks' speed limit)."""
         if self.n is not None:
+            self.k += periods
             if self.k > self.n:
                 return None
             return min(self.k * self.dt * self.speed, self.s_end), self.speed, 0.0
+        self.k += 1
         if self.s >= self.s_end:
             return None
         target = self.fast if self._room(s_tip) else self.speed

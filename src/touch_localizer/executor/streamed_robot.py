@@ -105,11 +105,9 @@ class StreamedRobot(FixedGains):
         self.clock = clock
         self._cond = threading.Condition()
         self._pose = None  # (p_tip, R, stamp, wall time)
-        self._n_pose = 0
-        self._n_seen = 0
+        self._n_pose = self._n_seen = 0
         self._wrench = None  # (w, wall time): the last sample
-        self._w_sum = np.zeros(6)  # the samples since the last cycle (their sum and count)
-        self._w_count = 0
+        self._w_sum, self._w_count = np.zeros(6), 0  # the samples since the last cycle
         self._cycle_wrench: np.ndarray | None = None  # their mean, taken at the cycle
         self._error: str | None = None
         self._stopping = False
@@ -196,6 +194,11 @@ class StreamedRobot(FixedGains):
     def now(self) -> float:
         with self._cond:
             return self._pose[2] if self._pose is not None else 0.0
+
+    def sample_time(self) -> float:
+        """Robot time of the sample the last control cycle acted on (``now()`` before any)."""
+        stamp = self._last_stamp  # (written by the cycles, on the caller's thread)
+        return self.now() if stamp is None else stamp
 
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         with self._cond:

@@ -24,10 +24,12 @@ import time
 
 import numpy as np
 import rclpy
+import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 
 from touch_localizer.core.region_map import load_map
+from touch_localizer.executor.preset import RobotPreset
 from touch_localizer.executor.target import TouchTarget
 from touch_localizer.processes.domain_ids import NoFreeDomainId, claim_domain_id, mark_held
 from touch_localizer.ros.probe_reply import seconds_of
@@ -69,6 +71,12 @@ def _parser():
         help="the executor also with config/sim.yaml's retract_lift and move_acceleration "
         "(the built-in touch's; a real robot's preset keeps 0 for both)",
     )
+    p.add_argument(
+        "--in-process",
+        action="store_true",
+        help="the executor's state machine on the low-level robot in this process, in "
+        "lock-step (touch_sim_fr3.stand_in_sync): no ROS, no load, no latency",
+    )
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--logs", metavar="DIR", help="write sim_node.log and touch_executor.log here")
     p.add_argument(
@@ -102,6 +110,31 @@ def _target(tid, start, a, max_travel, args) -> ProbeTarget:
     return t
 
 
+def _executor_overrides(args) -> list[str]:
+    """touch_executor's parameters over the preset's (``name:=value``)."""
+    return [
+        f"feedback_rate:={args.feedback_rate}",
+        "max_step:=0.003",
+        *BUILT_IN_MOTION,
+        *(SIM_MOTION if args.sim_motions else []),
+        *([f"command_rate:={args.command_rate}"] if args.command_rate > 0 else []),
+    ]
+
+
+def _in_process(args, jobs) -> list[dict]:
+    """The executor's rows from the lock-stepped stand-in (``--in-process``)."""
+    from touch_sim_fr3.stand_in_sync import run_touches
+
+    values = RobotPreset.from_file(args.robot).as_dict()
+    for o in _executor_overrides(args):
+        key, value = o.split(":=")
+        values[key] = yaml.safe_load(value)
+    preset = RobotPreset.from_values(values, f"{args.robot} + executor_bench's settings")
+    return run_touches(
+        _sim_config(args), preset, args.feedback_rate, jobs, args.speed, args.threshold
+    )
+
+
 def _node_commands(args) -> dict[str, list[str]]:
     """The command lines of sim_node (the preset's low-level mode, paced) and touch_executor
     (the preset, with the built-in touch's motion settings)."""
@@ -116,14 +149,8 @@ def _node_commands(args) -> dict[str, list[str]]:
     ):
         sim += ["-p", value]
     ex = [os.path.join(BIN, "touch_executor"), "--ros-args"]
-    for value in (
-        f"preset:={args.robot}",  # found by name, in a checkout as in an install
-        f"feedback_rate:={args.feedback_rate}",
-        "max_step:=0.003",
-        *BUILT_IN_MOTION,
-        *(SIM_MOTION if args.sim_motions else []),
-        *([f"command_rate:={args.command_rate}"] if args.command_rate > 0 else []),
-    ):
+    # the preset found by name, in a checkout as in an install
+    for value in (f"preset:={args.robot}", *_executor_overrides(args)):
         ex += ["-p", value]
     return {"sim_node": sim, "touch_executor": ex}
 
@@ -221,7 +248,7 @@ def _figures(rows, jobs, heights, n, datum) -> dict:
 
 def _phase_means(rows) -> dict:
     """s per touch in each phase (approach, descend, retract), where the rows have them (the
-    built-in touch's results; the executor's are in its log: --logs)."""
+    built-in touch's results, the executor's with --in-process; else in its log: --logs)."""
     phases: dict[str, list[float]] = {}
     for r in rows:
         for k, v in r.get("phases", {}).items():
@@ -232,13 +259,13 @@ def _phase_means(rows) -> dict:
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    if args.domain_id is None:
+    if args.domain_id is None and not args.in_process:  # (no ROS in process)
         try:  # held until this process exits; the sim and the executor run on it as children
             args.domain_id, _release = claim_domain_id()
         except NoFreeDomainId as exc:
             parser.error(str(exc))
         mark_held(os.environ, args.domain_id)
-    if not 0 <= args.domain_id <= 232:
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         parser.error(f"--domain-id must be in 0..232, got {args.domain_id}")
     if args.logs:
         os.makedirs(args.logs, exist_ok=True)  # (it was opened unchecked: a traceback)
@@ -259,9 +286,13 @@ def main(argv=None) -> int:
         )
         for (x, y), h in zip(pts, heights, strict=True)
     ]
-    os.environ.update(ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
-    through = _through_executor(args, jobs, env)
+    if args.in_process:
+        through = _in_process(args, jobs)
+    else:
+        os.environ.update(
+            ROS_DOMAIN_ID=str(args.domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST"
+        )
+        through = _through_executor(args, jobs, dict(os.environ, PYTHONUNBUFFERED="1"))
     built_in = []
     for start, a, travel in jobs:
         res = sim.execute(TouchTarget(start, a, travel, args.speed, args.threshold))
@@ -283,6 +314,7 @@ def main(argv=None) -> int:
         "robot_profile": args.profile,
         "feedback_rate_hz": args.feedback_rate,
         "real_time_factor": args.rtf,
+        "in_process": args.in_process,
         "executor": _figures(through, jobs, heights, n, datum),
         "built_in": _figures(built_in, jobs, heights, n, datum),
     }
