@@ -27,7 +27,7 @@ from touch_sim_fr3.config import SimConfig, controller_gains
 from touch_sim_fr3.setup_errors import PublishedWrench
 
 
-class _LockStep(StreamedRobot):
+class LockStep(StreamedRobot):
     """A StreamedRobot fed by the sim in its own thread: each cycle first steps the sim by
     one control period, publishing a sample every ``every`` steps."""
 
@@ -68,7 +68,7 @@ def run_touches(cfg: SimConfig, preset: RobotPreset, feedback_rate: float, jobs,
     cfg.gains = controller_gains(preset.as_dict(), cfg.gains)
     sim = Simulation(cfg)
     sim.robot.ctrl.velocity_friction = False  # as ros.low_level
-    robot = _LockStep(sim.robot, preset, feedback_rate, cfg.setup)
+    robot = LockStep(sim.robot, preset, feedback_rate, cfg.setup)
     k = preset.approach_stiffness
     gt = GuardedTouch(
         robot,
