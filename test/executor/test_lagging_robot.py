@@ -62,6 +62,13 @@ def test_late_cycles_are_made_up_on_the_robots_clock():
     assert abs(late.point[2] - on_time.point[2]) < 2e-6  # the same contact
 
 
+def test_the_settle_is_its_cycles_on_a_robot_whose_clock_does_not_move():
+    robot = SpringArmRobot(SpringArm())
+    robot.now = lambda: 0.0  # feedback without stamps
+    _touching(robot).idle(0.1)
+    assert robot.t == pytest.approx(0.1)  # 100 cycles of 1 ms, then done
+
+
 def test_a_late_cycle_counts_at_most_two_periods():
     robot = SpringArmRobot(SpringArm())
     gt = _touching(robot)

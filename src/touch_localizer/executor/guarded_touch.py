@@ -69,8 +69,7 @@ class GuardedTouch(TouchChecks):
         self._cmd = np.zeros(3)  # the position commanded in that cycle
         self._cmd_now = np.zeros(3)
         self._t_prev = self._t_seen = 0.0  # robot time of the last two cycles' samples
-        # (a streamed robot's now() is its newest sample, which its feedback thread may have
-        # moved past the one the cycle acted on: StreamedRobot.sample_time)
+        # (a streamed robot's now() may be a newer sample: StreamedRobot.sample_time)
         self._sample_time = getattr(robot, "sample_time", robot.now)
 
     # ---- one control cycle ----------------------------------------------------------------------
@@ -103,10 +102,12 @@ class GuardedTouch(TouchChecks):
         return self.robot.wrench() - self.tare
 
     def idle(self, duration: float) -> None:
-        """Hold the current setpoint for ``duration`` s of robot time (round(duration / dt)
-        cycles on the sim, fewer when a streamed robot's cycles run late)."""
-        t_end = self.robot.now() + duration - 0.5 * self.dt
-        while self.robot.now() < t_end:
+        """Hold the current setpoint for ``duration`` s of robot time: round(duration / dt)
+        cycles (the sim; unstamped feedback), fewer when a streamed robot's run late."""
+        t_end = self._sample_time() + duration - 0.5 * self.dt
+        for _ in range(int(round(duration / self.dt))):
+            if self._sample_time() >= t_end:
+                break
             self.cycle()
 
     def do_tare(self, a=None) -> None:
