@@ -21,8 +21,10 @@ from touch_localizer.executor.motion import (
     DescentSetpoint,
     MotionConfig,
     min_jerk,
+    move_progress,
     tool_rotation,
 )
+from touch_localizer.executor.rest import AtRest
 from touch_localizer.executor.result import (
     CONTACT,
     FAULT,
@@ -34,11 +36,8 @@ from touch_localizer.executor.result import (
 from touch_localizer.executor.target import CheckedTarget, TouchTarget
 from touch_localizer.executor.touch_checks import TouchChecks
 
-#: a tare that lacks wrench samples goes on for at most this many times tare_time
-TARE_STRETCH = 4
 
-
-class GuardedTouch(TouchChecks):
+class GuardedTouch(TouchChecks, AtRest):
     """Runs touches on one robot; not thread-safe: one request at a time.
 
     ``workspace`` ((3,), (3,)) is a box the tip centre must stay in (checked on the whole
@@ -70,6 +69,9 @@ class GuardedTouch(TouchChecks):
         self._p_seen = np.zeros(3)  # the tool position the last control cycle acted on
         self._cmd = np.zeros(3)  # the position commanded in that cycle
         self._cmd_now = np.zeros(3)
+        self._t_prev = self._t_seen = 0.0  # robot time of the last two cycles' samples
+        # (a streamed robot's now() may be a newer sample: StreamedRobot.sample_time)
+        self._sample_time = getattr(robot, "sample_time", robot.now)
 
     # ---- one control cycle ----------------------------------------------------------------------
     def command(self, p, R, v=None, acc=None) -> None:
@@ -79,6 +81,13 @@ class GuardedTouch(TouchChecks):
     def cycle(self, integrate: bool = True) -> None:
         self._cmd = self._cmd_now
         self._p_seen, _ = self.robot.cycle(integrate)
+        self._t_prev, self._t_seen = self._t_seen, self._sample_time()
+
+    def periods_elapsed(self) -> float:
+        """Control periods of robot time the last cycle took: 1, up to 2 after a late one (a
+        streamed robot's cycle in a busy process); exactly 1 on the sim (its floats kept)."""
+        periods = (self._t_seen - self._t_prev) / self.dt
+        return 1.0 if periods < 1.0 + 1e-6 else min(periods, 2.0)
 
     @property
     def tracking_error(self) -> np.ndarray:
@@ -92,44 +101,6 @@ class GuardedTouch(TouchChecks):
     def wrench(self) -> np.ndarray:
         """Tared wrench (6,): the contact wrench on the probe."""
         return self.robot.wrench() - self.tare
-
-    def idle(self, duration: float) -> None:
-        """Hold the current setpoint for ``duration`` s."""
-        for _ in range(int(round(duration / self.dt))):
-            self.cycle()
-
-    def fresh_wrench_samples(self) -> np.ndarray:
-        """(k, 6) the wrench samples that arrived for the last cycle (ToolRobot)."""
-        samples = getattr(self.robot, "wrench_samples", None)
-        return samples() if samples is not None else self.robot.wrench().reshape(1, 6)
-
-    def do_tare(self, a=None) -> None:
-        """Average the wrench at rest for tare_time; the spread along the approach ``a`` (if
-        given) of the samples that arrived meanwhile is the wrench's noise (``noise``, N std).
-
-        The samples, not the cycles' wrenches: a cycle that got none repeats the last one.
-        A best-effort wrench topic on a loaded machine loses samples, and a handful of
-        close ones under-read a 2 N RMS noise as under 0.17 N (a 0.5 N threshold then passed
-        check_noise and triggered in free air). So the tare goes on until half a sample per
-        cycle has come, up to ``TARE_STRETCH`` x tare_time, and faults if they do not."""
-        n = max(1, int(round(self.motion.tare_time / self.dt)))
-        need = max(2, n // 2) if a is not None and n > 1 else 0
-        wrenches, fresh = [], []
-        while len(wrenches) < n or (len(fresh) < need and len(wrenches) < TARE_STRETCH * n):
-            self.cycle()
-            wrenches.append(self.robot.wrench())
-            fresh.extend(self.fresh_wrench_samples())
-        self.tare = np.mean(wrenches, axis=0)
-        if a is None:
-            return
-        if len(fresh) < need:
-            raise TouchFault(
-                f"the wrench came too rarely to measure its noise at rest: {len(fresh)} "
-                f"samples in {len(wrenches)} control cycles (at least {need}); is the wrench "
-                f"topic publishing at feedback_rate, and is this machine keeping up?"
-            )
-        along = np.asarray(fresh)[:, :3] @ np.asarray(a, dtype=float)
-        self.noise = float(np.std(along)) if len(along) > 1 else 0.0
 
     # ---- moves ----------------------------------------------------------------------------------
     def move_to(self, p_goal, R_goal, speed: float, retracting: bool = False) -> float:
@@ -156,9 +127,19 @@ class GuardedTouch(TouchChecks):
         acs = dp * sv[:, 2:] / (T * T)
         # The integrator rests while the setpoint moves (integrating the lag winds it up and
         # the overshoot then unwinds slowly against stiction) and restarts from zero at the goal.
-        for k in range(1, n + 1):
-            R = R0.dot(pin.exp3(w * sv[k - 1, 0])) if ang > 1e-9 else R_goal
-            self.command(ps[k - 1], R, vs[k - 1], acs[k - 1])
+        # x: the profile's progress in periods, k the cycles (motion.move_progress)
+        x = k = 0
+        while x < n:
+            k += 1
+            x = move_progress(x, n, self.periods_elapsed() if k > 1 else 1.0)
+            if x == int(x):
+                i = int(x) - 1
+                s_k, p_k, v_k, a_k = sv[i, 0], ps[i], vs[i], acs[i]
+            else:
+                s_k, v_f, a_f = min_jerk(x / n)
+                p_k, v_k, a_k = p0 + s_k * dp, dp * v_f / T, dp * a_f / (T * T)
+            R = R0.dot(pin.exp3(w * s_k)) if ang > 1e-9 else R_goal
+            self.command(p_k, R, v_k, a_k)
             self.cycle(integrate=False)
             if k % 5 == 0:
                 self._check_collision(retracting)
@@ -315,12 +296,13 @@ class GuardedTouch(TouchChecks):
         points = None if travels is None else c0 + np.multiply.outer(travels, a)
         while True:
             k += 1
-            sp = setpoint.step(s_tip)
+            sp = setpoint.step(s_tip, self.periods_elapsed())
             if sp is not None:
                 s, v, acc = sp
                 if v != v_last:
                     v_last, av = v, a * v
-                p = c0 + a * s if points is None else points[k - 1]
+                i = setpoint.k - 1  # a whole period: the precomputed point (the same floats)
+                p = points[int(i)] if points is not None and i == int(i) else c0 + a * s
                 self.command(p, R_goal, av, None if acc == 0.0 else a * acc)
             elif waited < n_wait:  # at the setpoint's end, for the tip to catch up
                 waited += 1
@@ -378,8 +360,10 @@ class GuardedTouch(TouchChecks):
         p_tip, _ = robot.tool_pose()
         self.command(p_tip, R_goal)
         c_out = p_tip + a * float((c0 - p_tip) @ a)
-        n = max(1, int(round(m.stiffen_time / self.dt)))
         k_lo, k_hi = self.stiffness.touching, self.stiffness.moving
+        # the ramp only where the stiffness changes: a fixed-gain controller's (touching ==
+        # moving) would hold the tip stiffen_time for nothing (0.05 s of every touch)
+        n = max(1, int(round(m.stiffen_time / self.dt))) if k_lo != k_hi else 0
         for i in range(1, n + 1):
             robot.set_axis_stiffness(a, k_lo + (k_hi - k_lo) * i / n)
             self.cycle(integrate=False)

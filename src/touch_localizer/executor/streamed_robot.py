@@ -100,18 +100,16 @@ class StreamedRobot(FixedGains):
         self._last_stamp: float | None = None
         self._due: float | None = None  # robot time the last cycle was due
         self.tip_offset = np.asarray(tip_offset, dtype=float).reshape(3)
-        self.limits = limits
+        self.limits, self.clock = limits, clock
         self.pose_source, self.wrench_source = pose_source, wrench_source
-        self.clock = clock
         self._cond = threading.Condition()
         self._pose = None  # (p_tip, R, stamp, wall time)
-        self._n_pose = 0
-        self._n_seen = 0
+        self._n_pose = self._n_seen = 0
         self._wrench = None  # (w, wall time): the last sample
         self._w_new: list[np.ndarray] = []  # the samples since the last cycle
         self._cycle_samples = np.zeros((0, 6))  # those the last cycle took
         self._cycle_wrench: np.ndarray | None = None  # their mean, taken at the cycle
-        self._error: str | None = None
+        self._error: str | None = None  # a feedback error, raised at the next cycle
         self._stopping = False
         self._cmd: tuple[np.ndarray, np.ndarray] | None = None  # tip centre, R
         self._sent: np.ndarray | None = None  # the tip centre last sent (correction included)
@@ -125,8 +123,7 @@ class StreamedRobot(FixedGains):
         self._reflex = ReflexWatch(limits.reflex_threshold)
         # robot time the control cycles spanned: more than cycles * dt when this process
         # cannot keep up (the touch then runs slower than planned, never faster)
-        self.cycles = 0
-        self.cycle_time = 0.0
+        self.cycles, self.cycle_time = 0, 0.0
 
     # ---- feedback (any thread) ------------------------------------------------------------------
     def on_pose(self, p, R, stamp: float) -> None:
@@ -196,6 +193,11 @@ class StreamedRobot(FixedGains):
         with self._cond:
             return self._pose[2] if self._pose is not None else 0.0
 
+    def sample_time(self) -> float:
+        """Robot time of the sample the last control cycle acted on (``now()`` before any)."""
+        stamp = self._last_stamp  # (written by the cycles, on the caller's thread)
+        return self.now() if stamp is None else stamp
+
     def tool_pose(self) -> tuple[np.ndarray, np.ndarray]:
         with self._cond:
             if self._pose is None:
@@ -206,9 +208,8 @@ class StreamedRobot(FixedGains):
         with self._cond:
             if self._wrench is None:
                 raise TouchFault(f"no wrench received on {self.wrench_source}")
-            if self._cycle_wrench is None:  # before the first cycle: the last sample
-                return self._wrench[0].copy()
-            return self._cycle_wrench.copy()
+            w = self._cycle_wrench  # before the first cycle: the last sample
+            return (self._wrench[0] if w is None else w).copy()
 
     def wrench_samples(self) -> np.ndarray:
         """(k >= 0, 6) the samples that came for the last cycle (``wrench()``: their mean)."""
@@ -216,9 +217,8 @@ class StreamedRobot(FixedGains):
             return self._cycle_samples.copy()
 
     def commanded_pose(self) -> tuple[np.ndarray, np.ndarray]:
-        if self._cmd is None:
-            return self.tool_pose()
-        return self._cmd[0].copy(), self._cmd[1].copy()
+        cmd = self._cmd
+        return self.tool_pose() if cmd is None else (cmd[0].copy(), cmd[1].copy())
 
     def command(self, p, R, v=None, acc=None) -> None:
         p = np.asarray(p, dtype=float)

@@ -1,6 +1,7 @@
 """The checks of the guarded touch: what the robot must reach for a request before anything
 moves (the request's own values: ``target.TouchTarget.check``), and during the motion the
-workspace box, the absolute force limit, collisions and the tracking error.
+workspace box, the absolute force limit, collisions and the tracking error (the wrench's noise
+at rest: ``rest.AtRest``).
 
 ``TouchChecks`` is mixed into ``guarded_touch.GuardedTouch`` and uses its robot, motion
 limits, stiffness, tip radius, workspace and tool orientation, its tared ``wrench()`` and its
@@ -16,11 +17,6 @@ import numpy as np
 
 from touch_localizer.executor.result import ForceLimit, TouchFault
 from touch_localizer.executor.target import CheckedTarget
-
-#: a force threshold must be this many times the wrench's noise (std at rest): with
-#: Gaussian noise a debounced trigger on noise alone then needs several samples in a row
-#: past 3 standard deviations (p = 0.0013 each)
-NOISE_FACTOR = 3.0
 
 
 class TouchChecks:
@@ -99,17 +95,6 @@ class TouchChecks:
             raise TouchFault(
                 f"outside the workspace: {what} {p} not in the box "
                 f"{np.round(lo, 4).tolist()} .. {np.round(hi, 4).tolist()}"
-            )
-
-    def check_noise(self, force_threshold: float) -> None:
-        """A threshold within the wrench's noise at rest (``NOISE_FACTOR`` x its std at the
-        tare) would trigger on the noise in free air: FAULT before the descent."""
-        floor = NOISE_FACTOR * self.noise
-        if force_threshold < floor:
-            raise TouchFault(
-                f"force_threshold {force_threshold:g} N is within the wrench's noise at rest "
-                f"(std {self.noise:.2f} N along the approach over the tare): raise "
-                f"force_threshold to at least {floor:.2f} N ({NOISE_FACTOR:g} x the noise)"
             )
 
     def overshoot(self, force_threshold: float) -> float:
