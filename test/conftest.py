@@ -20,14 +20,14 @@
 """
 
 import os
-import signal
 import time
 from pathlib import Path
 
 import pytest
+from helpers import end_leaks
 from hypothesis import settings
 
-from touch_localizer.processes.domain_ids import HELD_ENV, claim_domain_id, held_ids, mark_held
+from touch_localizer.processes.domain_ids import claim_domain_id, mark_held
 
 # Reproducible: the same examples on every run and machine (a test's own max_examples stays).
 settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
@@ -108,50 +108,6 @@ def pytest_configure(config):
         settings.load_profile("explore" if explore else "ci")
 
 
-#: s a test's processes get to exit after it ends (a node's ROS shutdown under load)
-LEAK_GRACE_S = 15.0
-
-
-def _started_on(environ: bytes, domain: int) -> bool:
-    """Whether a /proc environ is a test's child's on ``domain``: ROS_DOMAIN_ID and the held
-    list name it (a shell's ROS_DOMAIN_ID alone, pytest's own, does not count)."""
-    env = dict(v.split(b"=", 1) for v in environ.split(b"\0") if b"=" in v)
-    held = env.get(HELD_ENV.encode(), b"").decode(errors="replace")
-    return env.get(b"ROS_DOMAIN_ID") == str(domain).encode() and domain in held_ids(
-        {HELD_ENV: held}
-    )
-
-
-def _on_domain(domain: int) -> list[tuple[int, str]]:
-    """(pid, command line) of this user's live processes that a test started on ``domain``,
-    other than this one (a zombie's environ reads empty)."""
-    found = []
-    for d in Path("/proc").iterdir():
-        if not d.name.isdigit() or int(d.name) == os.getpid():
-            continue
-        try:
-            if _started_on((d / "environ").read_bytes(), domain):
-                found.append((int(d.name), (d / "cmdline").read_bytes().replace(b"\0", b" ")))
-        except OSError:  # gone meanwhile, or another user's
-            continue
-    return [(pid, cmd.decode(errors="replace").strip()) for pid, cmd in found]
-
-
-def _end_leaks(domain: int, grace: float = LEAK_GRACE_S) -> list[str]:
-    """Wait ``grace`` s for the processes a test left on its domain, kill the rest; return
-    their command lines. A survivor would serve the next holder of the domain: a stray
-    localizer answers its goals (seen: 'goal not accepted' where no server was started)."""
-    deadline = time.monotonic() + grace
-    while (left := _on_domain(domain)) and time.monotonic() < deadline:
-        time.sleep(0.1)  # polling /proc: no event tells that another process exited
-    for pid, _cmd in left:
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except OSError:
-            pass
-    return [cmd for _pid, cmd in left]
-
-
 def _held_domain():
     """Reserve a domain; list it as held for this process's children until released. A test
     that leaves processes on it fails (they are killed before the domain is released)."""
@@ -161,7 +117,7 @@ def _held_domain():
         yield domain
     finally:
         mark_held(os.environ, domain, held=False)
-        leaks = _end_leaks(domain)
+        leaks = end_leaks(domain)
         release()
     if leaks:
         pytest.fail(f"left processes on ROS domain {domain} (killed): {leaks}")

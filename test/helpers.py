@@ -13,6 +13,8 @@ test/executor/spring_arm.py are found by the tests beside them.
 - ``popen(argv, env)``: a child process whose output (stdout and stderr) is one text pipe.
 - ``child(argv, env)``: ``popen`` for a with block, killed if it still runs at the block's end.
 - ``stop_process(proc, sig, timeout)``: signal a child, wait (kill it if it hangs), its output.
+- ``on_domain(domain)``, ``end_leaks(domain)``: the processes a test started on its ROS domain
+  that still run; ending them (test/conftest.py does when a test releases its domain).
 
 A child process's environment is the ``ros_env`` fixture (test/conftest.py): this test's own
 ROS domain, discovery on this machine.
@@ -29,6 +31,7 @@ import sys
 import time
 from pathlib import Path
 
+from touch_localizer.processes.domain_ids import HELD_ENV, held_ids
 from touch_localizer.replay.recording import RecordingError, read_recording
 
 BIN = Path(sys.executable).parent
@@ -168,3 +171,47 @@ def stop_process(proc: subprocess.Popen, sig=signal.SIGINT, timeout: float = 20.
         proc.kill()
         out, _ = proc.communicate()
     return out or ""
+
+
+#: s a test's processes get to exit after it ends (a node's ROS shutdown under load)
+LEAK_GRACE_S = 15.0
+
+
+def started_on(environ: bytes, domain: int) -> bool:
+    """Whether a /proc environ is a test's child's on ``domain``: ROS_DOMAIN_ID and the held
+    list name it (a shell's ROS_DOMAIN_ID alone, pytest's own, does not count)."""
+    env = dict(v.split(b"=", 1) for v in environ.split(b"\0") if b"=" in v)
+    held = env.get(HELD_ENV.encode(), b"").decode(errors="replace")
+    return env.get(b"ROS_DOMAIN_ID") == str(domain).encode() and domain in held_ids(
+        {HELD_ENV: held}
+    )
+
+
+def on_domain(domain: int) -> list[tuple[int, str]]:
+    """(pid, command line) of this user's live processes that a test started on ``domain``,
+    other than this one (a zombie's environ reads empty)."""
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit() or int(d.name) == os.getpid():
+            continue
+        try:
+            if started_on((d / "environ").read_bytes(), domain):
+                found.append((int(d.name), (d / "cmdline").read_bytes().replace(b"\0", b" ")))
+        except OSError:  # gone meanwhile, or another user's
+            continue
+    return [(pid, cmd.decode(errors="replace").strip()) for pid, cmd in found]
+
+
+def end_leaks(domain: int, grace: float = LEAK_GRACE_S) -> list[str]:
+    """Wait ``grace`` s for the processes a test left on its domain, kill the rest; return
+    their command lines. A survivor would serve the next holder of the domain: a stray
+    localizer answers its goals (seen: 'goal not accepted' where no server was started)."""
+    deadline = time.monotonic() + grace
+    while (left := on_domain(domain)) and time.monotonic() < deadline:
+        time.sleep(0.1)  # polling /proc: no event tells that another process exited
+    for pid, _cmd in left:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+    return [cmd for _pid, cmd in left]

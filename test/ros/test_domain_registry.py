@@ -17,7 +17,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from helpers import localize_argv
+from helpers import end_leaks, localize_argv, on_domain
 
 from touch_localizer.processes.domain_ids import (
     DOMAIN_MIN,
@@ -132,16 +132,14 @@ def test_a_process_a_test_leaves_on_its_domain_is_found_and_ended(ros_domain_id)
     """test/conftest.py's leak check: a test's child still running on the test's domain is
     found (and killed, failing the test) before the domain goes to the next holder; a process
     that only has the same ROS_DOMAIN_ID (a user's shell) is not."""
-    from conftest import _end_leaks, _on_domain
-
     env = {**os.environ, "ROS_DOMAIN_ID": str(ros_domain_id)}  # the test's held list
     outsider = {k: v for k, v in env.items() if k != HELD_ENV}
     sleeper = [sys.executable, "-c", "import sys; sys.stdin.read()"]
     ours = subprocess.Popen(sleeper, env=env, stdin=subprocess.PIPE)
     theirs = subprocess.Popen(sleeper, env=outsider, stdin=subprocess.PIPE)
     try:
-        assert [pid for pid, _cmd in _on_domain(ros_domain_id)] == [ours.pid]
-        assert _end_leaks(ros_domain_id, grace=0.0) == [" ".join(sleeper)]
+        assert [pid for pid, _cmd in on_domain(ros_domain_id)] == [ours.pid]
+        assert end_leaks(ros_domain_id, grace=0.0) == [" ".join(sleeper)]
         assert ours.wait(timeout=10) == -9  # killed
         assert theirs.poll() is None  # left alone
     finally:

@@ -295,9 +295,10 @@ def test_second_goal_is_rejected_while_one_runs(h):
     wait_until(lambda: len(h.robot.targets) > n, NODE, "a target")
     other = LocalizeClient(node_name="second_client", context=h.context)
     try:
-        assert other.wait_for_server(timeout=5.0)
+        assert other.wait_for_server(timeout=5.0)  # its handshake cancels nothing
         assert not other.send_goal(goal()), "a second goal must be rejected while one runs"
         assert other.refusal.startswith("rejected: the localizer runs one goal"), other.refusal
+        assert not h.client.is_done(), "the running goal must survive another client's handshake"
         assert h.client.cancel()
         assert (
             h.client.wait(timeout=10.0).error_code

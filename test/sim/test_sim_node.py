@@ -208,7 +208,8 @@ def test_node_bad_settings_exit_2_with_message(ros_env, param, words):
 
 def test_sim_bench_s_sim_runs_with_its_displacement_error_and_says_so(ros_env, tmp_path):
     from touch_localizer.core.region_map import load_map
-    from touch_sim_fr3.ros.sim_worker import _stop_sim, _wait_line, sim_argv
+    from touch_localizer.processes.stop import stop_process
+    from touch_sim_fr3.ros.sim_worker import _wait_line, sim_argv
 
     p0 = load_map("audio_pin").goal_centroid() + [0.005, 0.0]
     log = tmp_path / "sim.log"
@@ -218,7 +219,7 @@ def test_sim_bench_s_sim_runs_with_its_displacement_error_and_says_so(ros_env, t
     try:
         ready = _wait_line(log, "sim ready", sim, START_TIMEOUT)
     finally:
-        _stop_sim(sim)
+        stop_process(sim)
     text = log.read_text()
     assert ready, text[-2000:]
     line = next(x for x in text.splitlines() if "sim ready" in x)

@@ -29,8 +29,10 @@ import json
 import math
 import threading
 import time
+import uuid
 from collections.abc import Sequence
 
+from action_msgs.srv import CancelGoal
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -42,6 +44,7 @@ CANCEL_ACK_TIMEOUT = 3.0  # s to wait for the server to acknowledge a cancel on 
 # Discovery can miss a live server for a moment: it counts as gone after this long unseen.
 SERVER_GONE_S = 0.5
 GRAPH_CHECK_S = 0.1  # s between looks at the graph while a goal runs
+HANDSHAKE_TRY_S = 1.0  # s for the server to answer one handshake request (wait_for_server)
 
 
 def make_goal(
@@ -88,6 +91,8 @@ class LocalizeClient:
     ):
         self.node = Node(node_name, context=context)
         self._action = ActionClient(self.node, Localize, server)
+        # the handshake of wait_for_server: a cancel of a goal id that exists nowhere
+        self._probe = self.node.create_client(CancelGoal, f"{server}/_action/cancel_goal")
         self._executor = SingleThreadedExecutor(context=context)
         self._executor.add_node(self.node)
         # Held while spinning and while a request is sent: rclpy's ActionClient sends a
@@ -162,8 +167,25 @@ class LocalizeClient:
 
     # ---------------- public API ----------------
     def wait_for_server(self, timeout: float = 10.0) -> bool:
-        """True once the /localize server is available (False after timeout s)."""
-        return self._action.wait_for_server(timeout_sec=timeout)
+        """True once the /localize server is available and has answered this client (False
+        after timeout s).
+
+        Seeing the server is one direction of discovery; the server seeing this client is
+        the other, and a goal sent in between went unanswered (a default-tier run: "no
+        answer within 10 s", the server never called back). So the server must first answer
+        a request that changes nothing: a cancel of a random goal id (with a zero stamp it
+        cancels that id only: action_msgs/srv/CancelGoal), repeated until one is answered."""
+        deadline = time.monotonic() + timeout
+        if not self._action.wait_for_server(timeout_sec=timeout):
+            return False
+        while (left := deadline - time.monotonic()) > 0:
+            request = CancelGoal.Request()
+            request.goal_info.goal_id.uuid = list(uuid.uuid4().bytes)
+            with self._requests:
+                future = self._probe.call_async(request)
+            if self._wait_future(future, min(HANDSHAKE_TRY_S, left)) is not None:
+                return True
+        return False
 
     def send_goal(self, goal, timeout: float = 10.0) -> bool:
         """Send a goal; True if accepted. False if rejected (server busy) or no answer in
