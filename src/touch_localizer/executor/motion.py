@@ -67,7 +67,7 @@ class MotionConfig:
     sweep_climb_lag: float = 0.0004  # m: a tip held back this far by a step lifts over it
     sweep_climb_done_lag: float = 0.0001  # m: ... until it is back this close to the path
     sweep_climb_speed: float = 0.01  # m/s of the lift
-    sweep_climb_time_max: float = 5.0  # s of climbing allowed per sweep
+    sweep_climb_time_max: float = 5.0  # s of climbing (and landing after it) allowed per sweep
 
 
 @dataclass

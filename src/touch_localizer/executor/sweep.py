@@ -73,7 +73,15 @@ def _slide(gt, target: CheckedTarget, c0, R_goal, path, down, phases) -> TouchRe
     robot, r, a, spec = gt.robot, gt.tip_radius, target.approach, target.sweep
     t = robot.now()
     slide = PressedSlide(
-        gt, a, c0, R_goal, target.max_travel, path, spec.press_force, spec.sample_spacing
+        gt,
+        a,
+        c0,
+        R_goal,
+        target.max_travel,
+        path,
+        spec.press_force,
+        spec.sample_spacing,
+        landing_speed=target.speed,
     )
     slide.run(spec.drop_depth)
     phases["sweep"] = robot.now() - t
@@ -104,9 +112,23 @@ class PressedSlide:
     spring pushes with K * offset; an integral loop on the measured force trims the offset
     (joint stiction otherwise carries part of the press force). A virtual floor at
     max_travel from the start caps the setpoint. Held back by a step up, the tip climbs: stiff
-    along the approach, the setpoint rising at climb speed while the lateral one waits."""
+    along the approach, the setpoint rising at climb speed while the lateral one waits.
 
-    def __init__(self, gt, a, c0, R_goal, max_travel, path, press_force, sample_spacing):
+    Both changes of stiffness keep the press a press, not an impact (docs/fr3-profile.md,
+    "Sweeps over steps": with the FR3's compliant contact and estimated wrench the impact
+    lasts longer than the force limit's 5 ms). A climb stiffens only once the rising
+    setpoint is within ``press_force`` / K_moving of the tip (stiffened at once, with the
+    setpoint up to max_travel below the tip, it pressed with 25.7 N). After a climb the tip
+    lands on the face above the step as a touch meets a face: the setpoint, once level with
+    the tip, descends at ``landing_speed`` (the target's approach speed) until the tip
+    presses again (``contact_onset_force``), the press force's trim held meanwhile (the free
+    fall on a wound-up offset it replaces met the face at about 20 mm/s: 30-37 N, a FAULT).
+    The lateral setpoint waits while the tip lands, as it does while it climbs, and no
+    sample is taken of a tip that is not on a face yet."""
+
+    def __init__(
+        self, gt, a, c0, R_goal, max_travel, path, press_force, sample_spacing, landing_speed=None
+    ):
         m = gt.motion
         self.gt, self.m, self.a, self.c0, self.R_goal = gt, m, a, c0, R_goal
         self.max_travel, self.press_force, self.sample_spacing = (
@@ -115,6 +137,7 @@ class PressedSlide:
             sample_spacing,
         )
         self.k_press = gt.stiffness.touching
+        self.k_climb = gt.stiffness.moving
         self.offset = press_force / self.k_press
         self.offset_max = 3.0 * press_force / self.k_press
         self.k_force = m.sweep_force_gain / self.k_press  # m of offset per N error per second
@@ -135,6 +158,10 @@ class PressedSlide:
         self.climbing = False
         self.climb_from = 0.0  # depth where a step stopped the tip (set when climbing starts)
         self.lift = 0.0
+        self.stiff = False  # a climb's stiffness is on (once its setpoint reached the tip)
+        self.landing = False  # after a climb, until the tip presses on the face again
+        # m/s: a landing's descent (run_sweep: the target's approach speed)
+        self.landing_speed = m.max_speed if landing_speed is None else float(landing_speed)
         # the descent's setpoint
         self.last_depth = float((self.p_tip - c0) @ a) - float(gt.tracking_error @ a)
 
@@ -150,7 +177,7 @@ class PressedSlide:
                 break
             if k % 50 == 0:
                 gt.check_tracking_touch(a)
-        if self.climbing:
+        if self.stiff:
             gt.robot.set_axis_stiffness(a, self.k_press)
 
     def step(self, drop_depth: float) -> bool:
@@ -165,7 +192,9 @@ class PressedSlide:
         f = float(f3 @ a)
         self.over = gt.check_force_limit(float(f3 @ f3), self.over)
         lag = float(np.linalg.norm(self.P @ (self.p_tip - p_d)))
-        if not self.climbing:
+        if self.landing and f >= self.m.contact_onset_force:
+            self.landing = False  # pressed on the face again: the press's trim resumes
+        if not self.climbing and not self.landing:
             self.forces.append(f)
             k_f, dt = self.k_force, gt.dt
             self.offset = min(
@@ -173,30 +202,37 @@ class PressedSlide:
             )
         if self._sample(low, drop_depth) or self._climb(lag, low):
             return True
-        return self.s >= self.cum[-1] and not self.climbing
+        return self.s >= self.cum[-1] and not self.climbing and not self.landing
 
     def _setpoint(self) -> tuple:
         """(position, velocity) of this cycle's setpoint: the lateral one along the path, the
         one along the approach pressing (or climbing)."""
         m, a, dt = self.m, self.a, self.gt.dt
         v, total = m.sweep_speed, self.cum[-1]
-        if not self.climbing:
+        if not self.climbing and not self.landing:
             self.s = min(self.s + v * dt, total)
         i = min(int(np.searchsorted(self.cum, self.s, side="right") - 1), len(self.seg) - 1)
         u = self.seg[i] / self.seg_len[i] if self.seg_len[i] > 0 else np.zeros(3)
         lat = self.path[i] + u * (self.s - self.cum[i])
+        tip = float((self.p_tip - self.c0) @ a)
         if self.climbing:
             self.lift += m.sweep_climb_speed * dt
             depth = self.climb_from - self.lift
         else:
-            depth = min(float((self.p_tip - self.c0) @ a) + self.offset, self.max_travel)
+            depth = min(tip + self.offset, self.max_travel)
         # the setpoint moves along the approach at most at the approach speed limit: no step
         # when the press starts (from the descent's lead, about threshold / K, to
         # press_force / K) or a climb begins or ends (a real robot's command checks refuse
         # a step of mm in one cycle, streamed_robot)
         rate = m.max_speed * dt
-        depth = min(max(depth, self.last_depth - rate), self.last_depth + rate)
+        down = rate
+        if self.landing and self.last_depth >= tip:  # landing: below the tip at its speed
+            down = self.landing_speed * dt
+        depth = min(max(depth, self.last_depth - rate), self.last_depth + down)
         self.last_depth = depth
+        if self.climbing and not self.stiff and depth <= tip + self.press_force / self.k_climb:
+            self.stiff = True  # the rising setpoint is at the tip: stiff, it lifts it
+            self.gt.robot.set_axis_stiffness(a, self.k_climb)
         p_d = self.P @ lat + a * (a @ self.c0) + a * depth
         return p_d, -a * m.sweep_climb_speed if self.climbing else u * v
 
@@ -208,6 +244,8 @@ class PressedSlide:
             self.samples.append(low)
             self.dropped = True
             return True
+        if self.landing:  # the tip is coming down onto the face: not on it yet
+            return False
         if np.linalg.norm(self.P @ self.p_tip - self.last_lat) >= self.sample_spacing:
             self.samples.append(low)
             self.last_lat = self.P @ self.p_tip
@@ -218,9 +256,11 @@ class PressedSlide:
         stops the tip (the slide gives up there)."""
         m, a, robot = self.m, self.a, self.gt.robot
         if self.climbing:
-            if lag < m.sweep_climb_done_lag:  # over the edge: press and slide again
-                self.climbing = False
-                robot.set_axis_stiffness(a, self.k_press)
+            if lag < m.sweep_climb_done_lag:  # over the edge: land, press and slide again
+                self.climbing, self.landing = False, True
+                if self.stiff:
+                    robot.set_axis_stiffness(a, self.k_press)
+                self.stiff = False
                 self.offset = self.press_force / self.k_press
             elif float((self.p_tip - self.c0) @ a) < 0.0:  # a step higher than the start
                 self.samples.append(low)
@@ -228,8 +268,8 @@ class PressedSlide:
         elif lag > m.sweep_climb_lag:
             # Held back by a step up: lift over it (a pressed sphere cannot climb a step
             # higher than its radius) instead of dragging the arm against it.
-            self.climbing = True
+            # (stiff once the setpoint has risen to the tip: _setpoint)
+            self.climbing, self.landing = True, False
             self.climb_from = float((self.p_tip - self.c0) @ a)
             self.lift = 0.0
-            robot.set_axis_stiffness(a, self.gt.stiffness.moving)
         return False
