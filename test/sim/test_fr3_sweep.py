@@ -44,9 +44,10 @@ def test_a_sweep_climbs_the_collar_lands_on_it_and_falls_into_the_socket(seed):
     assert np.sum(np.abs(h) < 0.1e-3) >= 5  # slid on the panel
     on_collar = np.flatnonzero(np.abs(h - COLLAR) < TOLERANCE)
     assert len(on_collar) >= 5  # climbed the collar and slid on it
-    # no sample of the tip in the air above the collar (it lands before sliding on): from
-    # its first reading on the collar to where it fell into the socket, every sample reads it
+    # no sample of the tip on no face (up the collar's wall, or in the air above it before
+    # it lands): every sample but the fall into the socket reads the panel or the collar
     tail = h[on_collar[0] :]
-    falling = np.flatnonzero(tail < COLLAR - TOLERANCE)
-    assert len(falling) and np.all(np.abs(tail[: falling[0]] - COLLAR) < TOLERANCE), h
+    falling = on_collar[0] + np.flatnonzero(tail < COLLAR - TOLERANCE)[0]
+    faces = np.minimum(np.abs(h[:falling]), np.abs(h[:falling] - COLLAR))
+    assert np.all(faces < TOLERANCE), h
     assert res.dropped and h[-1] < COLLAR - 0.0018  # into the (grown) socket

@@ -124,7 +124,9 @@ class PressedSlide:
     presses again (``contact_onset_force``), the press force's trim held meanwhile (the free
     fall on a wound-up offset it replaces met the face at about 20 mm/s: 30-37 N, a FAULT).
     The lateral setpoint waits while the tip lands, as it does while it climbs, and no
-    sample is taken of a tip that is not on a face yet."""
+    sample is taken of a tip that is on no face: climbing (against the step's wall, whose
+    heights read as other faces' or none: 1.26-1.4 mm up the collar's read as the strip's)
+    or landing."""
 
     def __init__(
         self, gt, a, c0, R_goal, max_travel, path, press_force, sample_spacing, landing_speed=None
@@ -244,7 +246,7 @@ class PressedSlide:
             self.samples.append(low)
             self.dropped = True
             return True
-        if self.landing:  # the tip is coming down onto the face: not on it yet
+        if self.climbing or self.landing:  # against a step's wall, or above the face: on none
             return False
         if np.linalg.norm(self.P @ self.p_tip - self.last_lat) >= self.sample_spacing:
             self.samples.append(low)
