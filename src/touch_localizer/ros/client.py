@@ -178,6 +178,10 @@ class LocalizeClient:
         deadline = time.monotonic() + timeout
         if not self._action.wait_for_server(timeout_sec=timeout):
             return False
+        # the probe is an endpoint of its own: a request sent before it sees the server's
+        # cancel service would be dropped, and cost a whole try
+        if not self._probe.wait_for_service(timeout_sec=max(0.0, deadline - time.monotonic())):
+            return False
         while (left := deadline - time.monotonic()) > 0:
             request = CancelGoal.Request()
             request.goal_info.goal_id.uuid = list(uuid.uuid4().bytes)
