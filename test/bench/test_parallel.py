@@ -37,7 +37,8 @@ def test_two_workers_give_the_results_of_one(tmp_path):
     one = _bench(tmp_path, "one", "--workers", "1")
     two = _bench(tmp_path, "two", "--workers", "2")
     assert two["execution"]["workers"] == 2 and one["execution"]["workers"] == 1
-    assert len(two["execution"]["cpu_s"]["workers"]) == 2  # each worker's CPU, accounted
+    # the driver runs batches beside one pool process, whose CPU is accounted apart
+    assert len(two["execution"]["cpu_s"]["workers"]) == 1
     assert one["execution"]["cpu_s"]["workers"] == [] and one["execution"]["cpu_s"]["driver"] > 0
     for row in ("alg1", "infogain"):
         assert two["results"][row]["per_trial"] == one["results"][row]["per_trial"]

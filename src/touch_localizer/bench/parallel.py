@@ -8,18 +8,23 @@ columns are measured inside :func:`run_trial`, that is inside the workers.
 The plan (map, rows, knobs) goes to each worker ONCE: the pool's initializer receives it, and
 on Ray it is put in the object store and handed to one actor per CPU. A worker thus keeps one
 map object for all its trials, so the methods' per-map caches (the infogain stack and its
-planner statics) are built once per worker, not per trial.
+planner statics) are built once per worker, not per trial. With the process backend the
+driver is one of the ``workers``: it runs batches beside ``workers`` - 1 pool processes
+(``_run_pool``).
 """
 
 from __future__ import annotations
 
 import os
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from multiprocessing import get_context
+
+from threadpoolctl import threadpool_limits
 
 from touch_localizer.bench.runner import OracleKnobs, TrialResult, run_trial
 from touch_localizer.core.goal import MAX_TOUCHES_LIMIT, check_touch_budget
@@ -127,7 +132,7 @@ def run_plan(
 def cpu_accounting(driver_before_trials: float, worker_cpu: dict) -> dict:
     """The JSON's CPU accounting of a run (a shared machine's wall clock says little):
     ``cpu_s``, this process's CPU seconds before the trials (``driver_before_trials``) and up
-    to now, each pool worker's start-up (its interpreter, imports and the plan) and its whole
+    to now (its own batches included), each pool process's start-up (its interpreter, imports and the plan) and its whole
     CPU up to its last batch; ``workers_done_s``, when (wall seconds from the pool's start)
     each worker's last batch came back: how evenly the workers ended (``run_plan``'s
     ``worker_cpu``)."""
@@ -197,27 +202,48 @@ def worker_environment():
             os.environ.pop(k, None)
 
 
+#: Batches queued for each pool worker beyond the one it runs: the driver runs batches too,
+#: and a worker must not run dry while the driver is inside one (``batches`` shrink by about
+#: 1 / (4 workers) each, so two queued outlast the driver's next).
+QUEUED_PER_WORKER = 2
+
+
 def _run_pool(plan, jobs, workers, progress, worker_cpu) -> list:
+    """``workers`` - 1 pool processes and this one share the batches. The driver has its
+    imports, the map and the methods' first builds (the parameter checks) behind it when
+    the trials start, so it runs batches at once while the pool's workers start (about 2 s
+    each: the interpreter, the imports, numba's kernels; docs/benchmarks.md). Its BLAS runs
+    one thread meanwhile, as the workers' do (WORKER_BLAS_THREADS)."""
     # spawn, not fork: the caller may hold threads (tqdm's monitor), which fork does not copy
     ctx = get_context("spawn")
-    done, t0 = [], time.perf_counter()
+    todo, done, pending, t0 = deque(batches(jobs, workers)), [], set(), time.perf_counter()
+
+    def collect(finished) -> None:
+        for f in finished:
+            pid, (start_cpu, cpu_s), out = f.result()
+            worker_cpu[pid] = (start_cpu, cpu_s, time.perf_counter() - t0)
+            done.extend(out)
+            progress(len(out))
+
     with (
         worker_environment(),
+        threadpool_limits(limits=1),
         ProcessPoolExecutor(
-            max_workers=min(workers, len(jobs)),
+            max_workers=min(workers - 1, len(jobs)),
             mp_context=ctx,
             initializer=_init_worker,
             initargs=(plan,),
         ) as pool,
     ):
-        pending = {pool.submit(_run_in_worker, b) for b in batches(jobs, workers)}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in finished:
-                pid, (start_cpu, cpu_s), out = f.result()
-                worker_cpu[pid] = (start_cpu, cpu_s, time.perf_counter() - t0)
+        while todo or pending:
+            while todo and len(pending) < QUEUED_PER_WORKER * (workers - 1):
+                pending.add(pool.submit(_run_in_worker, todo.popleft()))
+            if todo:  # the driver's own batch, then whatever the workers have returned
+                out = plan.run_batch(todo.popleft())
                 done.extend(out)
                 progress(len(out))
+            finished, pending = wait(pending, 0 if todo else None, FIRST_COMPLETED)
+            collect(finished)
     return done
 
 
