@@ -269,16 +269,25 @@ class LocalizerNode(Node):
             pending = f"after {len(run.touches)} touches (target {target.target_id} pending)"
             self._check_stop(goal_handle, pending)
 
-        contact = self.link.wait_for_answer(timeout, check)
-        if contact is None:
+        waited = self.link.wait_for_answer(timeout, check, self._robot_time)
+        if waited.contact is None:
             p = point_array(target.start)
+            clock = (
+                f"within touch_timeout {timeout:g} s"
+                if waited.robot_s >= timeout
+                else f"and its clock (/clock under use_sim_time) stood still for "
+                f"{waited.stalled_s:.3g} s, touch_timeout {timeout:g} s"
+            )
             raise _Stop(
                 Result.ERROR_TIMEOUT,
                 f"the robot did not answer target {target.target_id} (touch "
-                f"{len(run.touches) + 1} at [{p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}] m) "
-                f"within touch_timeout {timeout:g} s",
+                f"{len(run.touches) + 1} at [{p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}] m) {clock}",
             )
-        return contact
+        return waited.contact
+
+    def _robot_time(self) -> float:
+        """s on the node's clock: the robot's (the sim's /clock under use_sim_time)."""
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def _outcome(self, run: LocalizationRun, request, target, contact):
         try:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
+from typing import NamedTuple
 
 import numpy as np
 from rclpy.event_handler import PublisherEventCallbacks
@@ -20,6 +21,17 @@ from touch_msgs.msg import Contact, ProbeTarget
 
 TARGET_TOPIC = "/touch/probe_target"
 CONTACT_TOPIC = "/touch/contact"
+
+
+class Wait(NamedTuple):
+    """How a wait for an answer ended: the Contact (None: not answered), the seconds waited
+    on the robot's clock and on the wall clock, and the wall seconds since that robot clock
+    last moved."""
+
+    contact: Contact | None
+    robot_s: float
+    wall_s: float
+    stalled_s: float
 
 
 class TargetLink:
@@ -77,22 +89,34 @@ class TargetLink:
             self.latencies.append(time.monotonic() - arrival)
         return msg
 
-    def wait_for_answer(self, timeout: float, check):
-        """The Contact answering the pending target, or None after ``timeout`` s; ``check()``
-        runs at least every 50 ms (it raises to end the wait: a cancel, a shutdown)."""
-        deadline = time.monotonic() + timeout
+    def wait_for_answer(self, timeout: float, check, robot_time) -> Wait:
+        """The Contact answering the pending target, or the end of the wait without one:
+        ``timeout`` s on the robot's clock (``robot_time()``, s: the node's clock, the sim's
+        /clock under use_sim_time, so a sim slower than real time is not taken for a dead
+        robot), or ``timeout`` s of wall time in which that clock did not advance (a robot
+        whose clock stopped; counted from its first reading, as a sim clock reads 0 until
+        its first /clock). ``check()`` runs at least every 50 ms (it raises to end the
+        wait: a cancel, a shutdown)."""
+        wall0 = time.monotonic()
+        robot0, last, last_wall = None, None, wall0
         while True:
             with self._lock:
                 contact = self._pending_contact
+            now, wall = robot_time(), time.monotonic()
+            if now != last:
+                last, last_wall = now, wall
+            robot0 = now if robot0 is None and now > 0 else robot0
+            waited = Wait(
+                contact, 0.0 if robot0 is None else now - robot0, wall - wall0, wall - last_wall
+            )
             if contact is not None:
-                return contact
+                return waited
             check()
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                return None
+            if waited.robot_s >= timeout or waited.stalled_s >= timeout:
+                return waited
             # woken by a contact or a cancel request; the timeout bounds the check for
-            # cancels that race the wait
-            self.wake.wait(min(remaining, 0.05))
+            # cancels that race the wait, and the robot clock's reading
+            self.wake.wait(0.05)
 
     def clear(self):
         """No target pending (a goal ended; its last contact has no next target)."""
