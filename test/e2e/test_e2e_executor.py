@@ -10,6 +10,7 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 from helpers import node_argv, popen, stop_process
 from one_clock import check_one_clock
@@ -130,12 +131,14 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         c = ask(_target(3, y=0.012))  # and the next touch works
         assert c.status == Contact.CONTACT, c.reason
 
-        node.create_subscription(
-            PoseStamped, COMMAND, lambda m: commands.append(time.monotonic()), 100
-        )
-        spin_until(executor, lambda: False, 0.5)  # (a hold after the retract)
+        # From here: the commands of target 3's retract (answered at its trigger, so its
+        # retract follows the Contact and the next targets wait for it), then none.
+        moves = []
 
-        n = len(commands)
+        def on_command(m):
+            moves.append((m.pose.position.x, m.pose.position.z))
+
+        node.create_subscription(PoseStamped, COMMAND, on_command, 100)
         c = ask(_target(4, y=0.012, threshold=45.0, travel=0.02))  # above the 30 N limit
         assert c.status == Contact.FAULT, c.reason
         assert "force_threshold 45 N is not below the force limit 30 N" in c.reason, c.reason
@@ -143,7 +146,12 @@ def test_executor_on_the_sim_touches_and_faults_safely(ros_env, rclpy_context, s
         c = ask(_target(5, x=0.9))  # outside the preset's workspace box
         assert c.status == Contact.FAULT and "outside the workspace" in c.reason
         spin_until(executor, lambda: False, 0.3)
-        assert len(commands) == n  # both refused before any motion
+        # both refused before any motion: the commands only rose (the retract) over target 3,
+        # no descent for target 4 (it would press 20 mm down), no move to x = 0.9 m
+        if moves:
+            x, z = np.array(moves).T
+            assert np.max(np.abs(x - x[0])) < 1e-3
+            assert np.max(np.maximum.accumulate(z) - z) < 1e-3
     finally:
         node.destroy_node()
         sim.send_signal(signal.SIGCONT)  # if a failure left it stopped

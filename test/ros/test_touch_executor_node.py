@@ -38,6 +38,7 @@ class StandInArm:
     def __init__(self, node, frame="fr3_link0", reliability=ReliabilityPolicy.BEST_EFFORT):
         self.arm = SpringArm(floor_z=FLOOR, p0=(0.5, 0.0, 0.15), dt=PERIOD)
         self.frame, self.node, self.commands = frame, node, 0
+        self.commanded_z: list[float] = []  # m: each command's tip height
         qos = QoSProfile(depth=10, reliability=reliability)
         self.pub_pose = node.create_publisher(PoseStamped, POSE, qos)
         self.pub_wrench = node.create_publisher(WrenchStamped, WRENCH, qos)
@@ -48,6 +49,7 @@ class StandInArm:
         self.commands += 1
         p = msg.pose.position
         self.arm.cmd = np.array([p.x, p.y, p.z]) + R_DOWN @ OFFSET
+        self.commanded_z.append(float(self.arm.cmd[2]))
 
     def _tick(self):
         self.arm.step()
@@ -132,10 +134,12 @@ def test_touch_answered_once_per_target_id(rig):
     n_commands = arm.commands
     again = ask(_target(7))  # re-sent: the stored answer, no second touch
     assert again.target_id == 7 and again.point.z == c.point.z
-    # The last commands of the first touch may still be in flight when its Contact arrives
-    # (another topic: DDS orders nothing between them) and land after it; a second touch
-    # would be hundreds (settle, tare, descent and retract at 250 Hz).
-    assert arm.commands - n_commands < 5
+    # The Contact goes out at the trigger, so the retract's commands (rising) follow it, and
+    # the re-sent target waits for the retract's end. A second touch would descend again
+    # (10 mm from its start); the descent's last commands may still be in flight when its
+    # Contact arrives (another topic: DDS orders nothing between them), 0.04 mm apart.
+    after = np.array(arm.commanded_z[n_commands:])
+    assert after.size and np.max(np.maximum.accumulate(after) - after) < 1e-3
     c8 = ask(_target(8))
     assert c8.target_id == 8 and c8.status == Contact.CONTACT
 

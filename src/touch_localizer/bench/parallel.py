@@ -132,10 +132,10 @@ def run_plan(
 def cpu_accounting(driver_before_trials: float, worker_cpu: dict) -> dict:
     """The JSON's CPU accounting of a run (a shared machine's wall clock says little):
     ``cpu_s``, this process's CPU seconds before the trials (``driver_before_trials``) and up
-    to now (its own batches included), each pool process's start-up (its interpreter, imports and the plan) and its whole
-    CPU up to its last batch; ``workers_done_s``, when (wall seconds from the pool's start)
-    each worker's last batch came back: how evenly the workers ended (``run_plan``'s
-    ``worker_cpu``)."""
+    to now (its own batches included), each pool process's start-up (its interpreter,
+    imports and the plan) and its whole CPU up to its last batch; ``workers_done_s``, when
+    (wall seconds from the pool's start) each worker's last batch came back: how evenly
+    the workers ended (``run_plan``'s ``worker_cpu``)."""
     per_worker = sorted(worker_cpu.values())
     return {
         "cpu_s": {

@@ -80,6 +80,8 @@ class ContactReplies:
         self.node, self.frame = node, frame
         self.publisher = node.create_publisher(Contact, "/touch/contact", 10)
         self.answered = AnsweredTargets()
+        # a retract's FAULT after its touch was answered at the trigger: the next answer
+        self._stuck: TouchResult | None = None
 
     def resent(self, msg: ProbeTarget) -> bool:
         """True when ``msg`` is the last target again: its stored Contact was re-sent (a
@@ -93,8 +95,24 @@ class ContactReplies:
         return True
 
     def begin(self, msg: ProbeTarget) -> bool:
-        """Start serving ``msg``; True if its id went down (a new localizer run)."""
-        return self.answered.begin(msg)
+        """Start serving ``msg``; True if its id went down (a new localizer run, which
+        forgets a failed retract of the last one)."""
+        restarted = self.answered.begin(msg)
+        if restarted:
+            self._stuck = None
+        return restarted
+
+    def stuck(self) -> TouchResult | None:
+        """The FAULT of a retract that failed after its touch was answered at the trigger
+        (``retract_failed``), once: it answers the next target, so no fault goes unseen
+        although the localizer had its Contact before the arm backed out."""
+        res, self._stuck = self._stuck, None
+        return res
+
+    def retract_failed(self, msg: ProbeTarget, res: TouchResult) -> None:
+        """``res``, a FAULT after ``msg`` was answered at its trigger, for ``stuck``."""
+        res.reason = f"after target {msg.target_id}: {res.reason}"
+        self._stuck = res
 
     def answer(self, msg: ProbeTarget, res: TouchResult, stamp: float | None = None) -> None:
         """Publish the Contact of ``res``; ``stamp`` (s): its header stamp, when the node's

@@ -11,7 +11,8 @@ The node only translates: the touch is ``touch_localizer.executor.guarded_touch`
 run on a ``StreamedRobot`` (command checks, feedback watchdog, hold). Topics, QoS, frames,
 the probe tip offset, the wrench's frame and sign and the limits come from a robot preset
 (config/robots/*.yaml; docs/real-robot.md), as the parameters of ``touch_executor_params``.
-Requests run one at a time on a worker thread; ``probe_reply.ContactReplies`` answers them.
+Requests run one at a time on a worker thread; ``probe_reply.ContactReplies`` answers them,
+a touch at its trigger (before the retract: the localizer decides while the arm backs out).
 One clock: what the node publishes is stamped with its node clock (sim time under
 ``use_sim_time``, as every node of a sim run), while the feedback watchdog and the control
 cycles stay on the steady clock and the robot's feedback stamps (``StreamedRobot``).
@@ -172,13 +173,32 @@ class TouchExecutorNode(Node):
         if self.replies.resent(msg):
             return
         self.replies.begin(msg)
+        stuck = self.replies.stuck()  # the last touch's retract failed after its answer
+        if stuck is not None:
+            self._answer(msg, stuck)
+            return
         n0, t0 = self.robot.cycles, self.robot.cycle_time
-        res = self._execute(msg)
+        # a touch is answered at its trigger, before the retract (GuardedTouch.on_contact):
+        # the localizer decides while the arm backs out
+        early: list[TouchResult] = []
+
+        def answer_at_trigger(r: TouchResult) -> None:
+            self._answer(msg, r)
+            early.append(r)
+
+        self.touching.on_contact = answer_at_trigger
+        try:
+            res = self._execute(msg)
+        finally:
+            self.touching.on_contact = None
         n = self.robot.cycles - n0
         period = (self.robot.cycle_time - t0) / n * 1e3 if n else float("nan")
         if self._stop.is_set():
             return
-        self._answer(msg, res)
+        if not early:
+            self._answer(msg, res)
+        elif res.status == FAULT:  # the retract failed: the next target learns it
+            self.replies.retract_failed(msg, res)
         level = self.get_logger().warning if res.status == FAULT else self.get_logger().info
         phases = " ".join(f"{k}={v:.3f}" for k, v in (res.phases or {}).items())
         level(

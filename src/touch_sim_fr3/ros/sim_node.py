@@ -88,7 +88,6 @@ class SimNode(Node):
         self._n_requests = 0
         self._arrivals: dict[int, float] = {}  # target id -> monotonic s of its arrival
         self._free_at: float | None = None  # monotonic s the arm was free after the last target
-        self._stuck: TouchResult | None = None  # a retract's fault after the touch's answer
         latched = QoSProfile(
             depth=1,
             durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -295,12 +294,12 @@ class SimNode(Node):
             return
         if self.replies.begin(msg):
             self.sim.new_run()  # ids restart: a new localizer run (re-anchors the error knob)
-            self._free_at, self._stuck = None, None
+            self._free_at = None
         idle = self._idle_before(msg)
         self._n_requests += 1
-        if self._stuck is not None:  # the last touch's retract failed after its answer
-            res, self._stuck = self._stuck, None
-            self._answer(msg, res)
+        stuck = self.replies.stuck()  # the last touch's retract failed after its answer
+        if stuck is not None:
+            self._answer(msg, stuck)
             return
         early: list[float] = []
         res = self._execute(msg, lambda r: early.append(self._answer(msg, r)))
@@ -310,8 +309,7 @@ class SimNode(Node):
             # answered at the trigger: the arm was free once its retract was done
             self._free_at = early[0] + res.phases.get("retract", 0.0)
             if res.status == FAULT:  # the retract failed: the next target learns it
-                res.reason = f"after target {msg.target_id}: {res.reason}"
-                self._stuck = res
+                self.replies.retract_failed(msg, res)
         else:
             self._answer(msg, res)
             self._free_at = time.monotonic()
