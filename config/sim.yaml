@@ -40,17 +40,23 @@ sim_node:
     motion:
       move_speed: 0.25
       min_move_time: 0.15
-      move_acceleration: 2.0     # (the executor's defaults are a real robot's: MotionConfig)
+      # (the executor's defaults are a real robot's: MotionConfig; the sim's moves and their
+      # sources: docs/fr3-profile.md, "Moves")
+      move_acceleration: 5.0
+      move_jerk: 400.0
       settle_time: 0.1
+      settle_tolerance: 5.0e-05
+      settle_hold: 0.01
       tare_time: 0.01
       debounce_time: 0.01
       contact_onset_force: 1.0
-      stiffen_time: 0.05
+      stiffen_time: 0.01
       retract_speed: 0.15
       retract_lift: 0.001
       end_of_travel_wait: 0.2
       free_travel_acceleration: 2.0
       free_travel_settle: 0.001
+      free_travel_stiff: true
       travel_overshoot: 0.002
       max_tracking_error: 0.02
       max_move_force: 30.0

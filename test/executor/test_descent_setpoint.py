@@ -60,3 +60,26 @@ def test_late_cycles_advance_the_setpoint_by_the_periods_they_took():
     # across free travel one period a step (the fast setpoint stays within the speed limit)
     free = DescentSetpoint(0.0105, 0.01, [(0.002, 0.006)], 0.25, 2.0, DT)
     assert free.step(0.0, 2.0)[0] == pytest.approx(DT * 0.01 + 0.0)
+
+
+def test_speeding_only_across_free_travel_faster_than_the_approach_speed():
+    assert not DescentSetpoint(0.012, 0.01, (), 0.25, 2.0, DT).speeding
+    sp = DescentSetpoint(0.012, 0.01, [(0.002, 0.008)], 0.25, 2.0, DT)
+    seen = []
+    tip = 0.0
+    while (step := sp.step(tip)) is not None:
+        seen.append((step[1] > 0.01, sp.speeding))
+        tip = step[0]
+    assert any(fast for fast, _ in seen) and all(fast == speeding for fast, speeding in seen)
+
+
+def test_stiffen_and_soften_scale_the_lead_and_restore_the_compliant_one():
+    sp = DescentSetpoint(0.012, 0.01, [(0.002, 0.008)], 0.25, 2.0, DT)
+    sp.s = 0.0031
+    sp.stiffen(0.002, 400.0 / 6000.0)  # a lead of 1.1 mm at 400 N/m: the same force at 6000
+    assert sp.s == pytest.approx(0.002 + 0.0011 / 15.0)
+    sp.s = 0.0049  # braking on the stiff axis: the tip ahead of its setpoint
+    sp.soften(0.005)
+    assert sp.s == pytest.approx(0.005 + 0.0011)  # led by the compliant lead again
+    sp.soften(0.0119)
+    assert sp.s == 0.012  # never beyond the setpoint's end

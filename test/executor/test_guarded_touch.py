@@ -164,3 +164,52 @@ def test_sweep_slides_pressed_and_samples_the_floor():
     assert len(res.samples) >= 8 and not res.dropped
     assert np.all(np.abs(res.samples[:, 2]) < 50e-6)
     assert res.samples[-1, 0] > 0.504
+
+
+def test_move_floor_bounds_a_short_move_by_acceleration_and_jerk():
+    from touch_localizer.executor.motion import move_floor
+
+    m = MotionConfig(move_acceleration=5.0)
+    assert move_floor(0.01, MotionConfig()) == 0.15  # a real robot's preset: min_move_time
+    assert move_floor(0.01, m) == pytest.approx(np.sqrt(5.774 * 0.01 / 5.0))
+    jerk = MotionConfig(move_acceleration=5.0, move_jerk=400.0)
+    assert move_floor(0.01, jerk) == pytest.approx(np.cbrt(60.0 * 0.01 / 400.0))  # 0.114 s
+    assert move_floor(0.1, jerk) == 0.15  # a long move: min_move_time, as before
+
+
+def test_a_settle_tolerance_ends_the_settle_once_the_tip_rests_with_the_same_height():
+    heights, approach = [], []
+    for tol in (0.0, 5e-5):
+        robot, gt = _touching(settle_time=0.2, settle_tolerance=tol)
+        res = gt.touch(TouchTarget([0.5, 0.0, 0.01], DOWN, 0.02, 0.02, 4.0))
+        assert res.status == CONTACT, res.reason
+        heights.append(res.point[2])
+        approach.append(res.phases["approach"])
+    assert approach[1] < approach[0] - 0.1  # the arm's 5 ms lag settles in tens of ms
+    assert heights[1] == pytest.approx(heights[0], abs=5e-6)
+
+
+class _StiffnessLog(SpringArmRobot):
+    def __init__(self, arm):
+        super().__init__(arm)
+        self.stiffness = []
+
+    def set_axis_stiffness(self, axis, k):
+        self.stiffness.append(k)
+
+
+def test_free_travel_stiff_stiffens_across_the_span_and_softens_before_the_face():
+    heights = []
+    for stiff in (False, True):
+        robot = _StiffnessLog(SpringArm())
+        motion = MotionConfig(free_travel_acceleration=2.0, free_travel_stiff=stiff)
+        gt = GuardedTouch(robot, motion, ApproachStiffness(6000.0, 400.0), 0.0, BOX)
+        spans = (0.002, 0.008)
+        res = gt.touch(TouchTarget([0.5, 0.0, 0.01], DOWN, 0.02, 0.01, 4.0, free_travel=spans))
+        assert res.status == CONTACT, res.reason
+        heights.append(res.point[2])
+        descent = robot.stiffness[: len(robot.stiffness) - round(motion.stiffen_time / gt.dt)]
+        # the descent: stiff for the span, compliant again before it ends (the retract's ramp
+        # follows)
+        assert descent == ([6000.0, 400.0] if stiff else [])
+    assert heights[1] == pytest.approx(heights[0], abs=5e-6)

@@ -20,7 +20,9 @@ from touch_localizer.executor.motion import (
     ApproachStiffness,
     DescentSetpoint,
     MotionConfig,
+    SpanStiffness,
     min_jerk,
+    move_floor,
     move_progress,
     tool_rotation,
 )
@@ -109,12 +111,9 @@ class GuardedTouch(TouchChecks, AtRest):
         p0, R0 = self.robot.commanded_pose()
         dist = float(np.linalg.norm(p_goal - p0))
         ang = float(np.linalg.norm(pin.log3(R0.T @ R_goal)))
-        # min-jerk peak speed = 1.875 x distance / T, for the position and for the angle;
-        # peak acceleration 5.774 x distance / T^2, which may shorten the floor
-        floor = m.min_move_time
-        if m.move_acceleration > 0:
-            floor = min(floor, float(np.sqrt(5.774 * dist / m.move_acceleration)))
-        T = max(floor, 1.875 * dist / speed, 1.875 * ang / m.move_angular_speed, self.dt)
+        # min-jerk peak speed = 1.875 x distance / T, for the position and for the angle
+        T = max(move_floor(dist, m), 1.875 * dist / speed, 1.875 * ang / m.move_angular_speed)
+        T = max(T, self.dt)
         n = int(np.ceil(T / self.dt))
         dp = p_goal - p0
         w = pin.log3(R0.T @ R_goal)
@@ -240,7 +239,7 @@ class GuardedTouch(TouchChecks, AtRest):
         robot.refresh_dynamics()
         c_lead = c0 - lead * a  # the compliant descent starts here (MotionConfig.descent_lead)
         self.approach_path(c_lead, a, R_goal, max(0.0, target.move_clearance - lead))
-        self.idle(self.motion.settle_time)
+        self.settle(self.motion.settle_time)
         self.do_tare(a)
         self.check_noise(target.force_threshold)
         phases["approach"] = robot.now() - t
@@ -274,15 +273,8 @@ class GuardedTouch(TouchChecks, AtRest):
         onset = False
         # max_travel limits the TIP; the compliant setpoint may run beyond it (overshoot)
         s_end = max_travel + self.overshoot(force_threshold)
-        setpoint = DescentSetpoint(
-            s_end,
-            speed,
-            free,
-            m.move_speed,
-            m.free_travel_acceleration,
-            self.dt,
-            m.free_travel_settle,
-        )
+        setpoint = DescentSetpoint.of_motion(s_end, speed, free, m, self.dt)
+        span = SpanStiffness(m.free_travel_stiff, self.stiffness)
         n_wait = int(np.ceil(m.end_of_travel_wait / self.dt))
         lateral_P = np.eye(3) - np.outer(a, a)
         p_now, _ = robot.tool_pose()
@@ -296,6 +288,8 @@ class GuardedTouch(TouchChecks, AtRest):
         points = None if travels is None else c0 + np.multiply.outer(travels, a)
         while True:
             k += 1
+            if (k_axis := span.update(setpoint, s_tip, watch.tip_speed(10))) is not None:
+                robot.set_axis_stiffness(a, k_axis)
             sp = setpoint.step(s_tip, self.periods_elapsed())
             if sp is not None:
                 s, v, acc = sp

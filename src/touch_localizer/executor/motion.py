@@ -16,10 +16,20 @@ class MotionConfig:
     # m/s^2: a move shorter than min_move_time allows at this peak acceleration (min-jerk:
     # 5.774 distance / T^2) takes only as long as that: a 1 mm rise 0.054 s at 2 m/s^2,
     # not 0.15 s; longer moves as before. 0: min_move_time for every move (a real robot's
-    # preset, whose controller lags its setpoint). config/sim.yaml: 2 m/s^2 (5 m/s^2 made
-    # the stiff moves of touch-sim-bench --map taskboard_connector collide: 2 reflexes in 20)
+    # preset, whose controller lags its setpoint). config/sim.yaml: 5 m/s^2 with move_jerk
+    # (5 m/s^2 without a jerk bound made the stiff moves of touch-sim-bench --map
+    # taskboard_connector collide: 2 reflexes in 20)
     move_acceleration: float = 0.0
+    # m/s^3: ... and at this peak jerk (min-jerk: 60 distance / T^3), which a short move at a
+    # higher move_acceleration exceeds first: the controller's torque rate bounds it (the
+    # sim's 1 Nm/ms, docs/fr3-profile.md "Moves"). 0: no jerk bound (a real robot's preset)
+    move_jerk: float = 0.0
     settle_time: float = 0.1  # s after each approach move (the integrator pulls in)
+    # m: the settle ends early once the tip has stayed this close to its setpoint for
+    # settle_hold (at rest: the tare needs it so), on the robot's clock, at most settle_time
+    # after the move; 0: the whole settle_time (a real robot's preset)
+    settle_tolerance: float = 0.0
+    settle_hold: float = 0.01  # s
     # m: the stiff approach stops this far above the target's start and the compliant descent
     # covers the rest, for a robot whose stiff moves overshoot by more than the localizer's
     # clearance (a fixed-gain controller without feed-forward); 0 for the sim's own controller
@@ -45,6 +55,10 @@ class MotionConfig:
     # lag behind it to settle: without it the tip met taskboard_connector's socket 1 mm
     # after a span at 26.6 N peak (18.9 N at the approach speed all the way; 19.4 N with it)
     free_travel_settle: float = 0.001
+    # the approach axis stiff (ApproachStiffness.moving) while the descent's setpoint is
+    # faster than the approach speed across free travel, compliant again before each face
+    # band (SpanStiffness); False: compliant all the way (a real robot's preset)
+    free_travel_stiff: bool = False
     travel_overshoot: float = 0.002  # m: setpoint run beyond max_travel + 1.5 threshold / K
     max_tracking_error: float = 0.02  # m: a larger error is a controller FAULT
     max_move_force: float = 30.0  # N: a larger force during a free move is a collision FAULT
@@ -87,6 +101,19 @@ def min_jerk(s: float) -> tuple[float, float, float]:
         30 * s * s * (1 - s) ** 2,
         60 * s * (1 - s) * (1 - 2 * s),
     )
+
+
+def move_floor(dist: float, m: MotionConfig) -> float:
+    """s: the shortest time of a min-jerk move of ``dist`` m: ``min_move_time``, or less
+    where the move's peak acceleration (5.774 dist / T^2) at ``move_acceleration`` and its
+    peak jerk (60 dist / T^3) at ``move_jerk`` (if set) allow less."""
+    floor = m.min_move_time
+    if m.move_acceleration > 0:
+        bound = float(np.sqrt(5.774 * dist / m.move_acceleration))
+        if m.move_jerk > 0:
+            bound = max(bound, float(np.cbrt(60.0 * dist / m.move_jerk)))
+        floor = min(floor, bound)
+    return floor
 
 
 def move_progress(x: float, n: int, periods: float) -> float:
@@ -132,8 +159,16 @@ class DescentSetpoint:
         self.free = [(float(lo), float(hi)) for lo, hi in free if hi > lo] if acc > 0 else []
         self.fast, self.acc = max(float(fast), self.speed), float(acc)
         self.k, self.s, self.v = 0, 0.0, self.speed
+        self.soft_lead = 0.0  # m: the setpoint's lead on the tip when the axis stiffened
+        self.soft_span = None  # the span the axis softened in last (stiff_allowed)
         # without spans: k dt speed, the floats of the descent before spans existed
         self.n = int(np.ceil(self.s_end / self.speed / self.dt)) if not self.free else None
+
+    @classmethod
+    def of_motion(cls, s_end, speed, free, m: MotionConfig, dt: float) -> DescentSetpoint:
+        """The setpoint of a descent with ``m``'s free-travel settings."""
+        acc, settle = m.free_travel_acceleration, m.free_travel_settle
+        return cls(s_end, speed, free, m.move_speed, acc, dt, settle)
 
     def travels(self) -> np.ndarray | None:
         """Without spans: the travel (m) of every step's setpoint at once, the floats ``step``
@@ -165,6 +200,34 @@ class DescentSetpoint:
         self.s = min(self.s + self.v * self.dt, self.s_end)
         return self.s, self.v, dv / self.dt
 
+    @property
+    def speeding(self) -> bool:
+        """The setpoint runs faster than the approach speed (across free travel)."""
+        return self.n is None and self.v > self.speed
+
+    def stiffen(self, s_tip: float, ratio: float) -> None:
+        """The axis turns ``1 / ratio`` x as stiff (SpanStiffness): the setpoint's lead on
+        the tip (travel ``s_tip``) becomes ``ratio`` x what it was, the lead of the same
+        force; the compliant lead is kept for ``soften``."""
+        self.soft_lead = max(0.0, self.s - s_tip)
+        self.s = min(s_tip + self.soft_lead * ratio, self.s_end)
+
+    def soften(self, s_tip: float) -> None:
+        """The axis turns compliant again: the setpoint leads the tip by the compliant lead
+        it had at the approach speed before the span (the force that moves the tip at that
+        speed against friction), whatever the stiff axis' braking left. The span it softens
+        in is not stiffened again (``stiff_allowed``): the setpoint may speed up once more
+        near its end, which would switch the stiffness back and forth."""
+        self.s = min(s_tip + self.soft_lead, self.s_end)
+        self.soft_span = self.span_of(s_tip)
+
+    def stiff_allowed(self, s_tip: float) -> bool:
+        """The tip is not in the span the axis softened in last."""
+        return self.soft_span is None or self.span_of(s_tip) != self.soft_span
+
+    def span_of(self, s_tip: float) -> int | None:
+        return next((i for i, (lo, hi) in enumerate(self.free) if lo <= s_tip < hi), None)
+
     def _room(self, s_tip: float) -> bool:
         """The tip is inside a span with room to slow down to the approach speed before
         its end, and so is the setpoint: it leads the tip, whose lag closes as it slows
@@ -173,3 +236,39 @@ class DescentSetpoint:
         brake = (v**2 - self.speed**2) / (2 * self.acc) + 2 * v * self.dt
         ahead = max(s_tip, self.s) + brake + self.settle
         return any(lo <= s_tip and ahead < hi for lo, hi in self.free)
+
+
+class SpanStiffness:
+    """With ``free_travel_stiff``, the approach axis of a descent is stiff
+    (``ApproachStiffness.moving``) while its setpoint runs faster than the approach speed
+    across free travel (where no face can be met), and compliant again once it is back at it
+    and so is the tip, or at the latest where the tip leaves the span. On the stiff axis the
+    tip follows the fast setpoint within a tenth of the lag it has on the compliant one
+    (about 1 mm against friction at 400 N/m), so the brake before a face band ends nearer it,
+    and the stiff axis brakes the tip itself (softened as soon as the setpoint had braked, a
+    tip still at 40 mm/s met taskboard_connector's socket at 25 mm/s, 34 N;
+    docs/time-to-hole.md). At each switch the setpoint is moved so that the spring pulls the
+    tip as it did at the approach speed (``DescentSetpoint.stiffen``, ``soften``): no jolt."""
+
+    #: the tip counts as back at the approach speed within this factor of it
+    SLOW = 1.2
+
+    def __init__(self, on: bool, stiffness: ApproachStiffness):
+        self.on, self.k = bool(on), stiffness
+        self.stiff = False
+
+    def update(self, setpoint: DescentSetpoint, s_tip: float, v_tip) -> float | None:
+        """The approach axis' stiffness (N/m) to set now, or None to keep it; ``s_tip`` the
+        tip's travel (m), ``v_tip`` its speed (m/s; None: not known yet)."""
+        fast = self.on and setpoint.speeding
+        if fast == self.stiff or (fast and not setpoint.stiff_allowed(s_tip)):
+            return None
+        slow = v_tip is not None and v_tip <= self.SLOW * setpoint.speed
+        if self.stiff and not (slow or setpoint.span_of(s_tip) is None):
+            return None  # braked, but the tip is not yet: stiff until it is
+        if fast:
+            setpoint.stiffen(s_tip, self.k.touching / self.k.moving)
+        else:
+            setpoint.soften(s_tip)
+        self.stiff = fast
+        return self.k.moving if fast else self.k.touching

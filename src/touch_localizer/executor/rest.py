@@ -30,6 +30,26 @@ class AtRest:
                 break
             self.cycle()
 
+    def settle(self, duration: float) -> None:
+        """Hold the setpoint after a move until the tip has stayed within
+        ``settle_tolerance`` of it for ``settle_hold`` (at rest: the tare needs it so), at
+        most ``duration`` s of robot time; without a tolerance the whole ``duration``."""
+        m = self.motion
+        if m.settle_tolerance <= 0:
+            self.idle(duration)
+            return
+        t_end = self._sample_time() + duration - 0.5 * self.dt
+        n_hold = max(1, int(round(m.settle_hold / self.dt)))
+        held = 0
+        for _ in range(int(round(duration / self.dt))):
+            if self._sample_time() >= t_end:
+                break
+            self.cycle()
+            ok = float(np.linalg.norm(self.tracking_error)) < m.settle_tolerance
+            held = held + 1 if ok else 0
+            if held >= n_hold:
+                break
+
     def fresh_wrench_samples(self) -> np.ndarray:
         """(k, 6) the wrench samples that arrived for the last cycle (ToolRobot)."""
         samples = getattr(self.robot, "wrench_samples", None)
