@@ -11,7 +11,13 @@ from multiprocessing import get_context
 import pytest
 
 import touch_localizer.cli.bench as bench_cli
-from touch_localizer.bench.parallel import batches, start_local_ray, worker_environment
+from touch_localizer.bench.parallel import (
+    WORKER_BLAS_THREADS,
+    batches,
+    one_blas_thread,
+    start_local_ray,
+    worker_environment,
+)
 
 SMALL = ["--map", "audio_socket", "--methods", "alg1,infogain", "--trials", "6", "--seed", "4"]
 
@@ -162,3 +168,24 @@ def test_parallel_and_sweep_user_errors(extra, needle, capsys):
     assert bench_cli.main(SMALL + ["--no-progress", *extra]) == 2
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err
+
+
+def test_trials_in_this_process_run_one_blas_thread_unless_the_caller_chose(monkeypatch):
+    """OpenBLAS's thread per core only spins on the trials' small products (docs/benchmarks.md):
+    run_plan's in-process trials and the driver's batches get one, unless the caller set a
+    count; outside, the count is as it was."""
+    import numpy  # noqa: F401 (loads OpenBLAS, whose threads threadpoolctl reports)
+    from threadpoolctl import threadpool_info
+
+    def blas_threads():
+        return [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    before = blas_threads()
+    for k in WORKER_BLAS_THREADS:
+        monkeypatch.delenv(k, raising=False)
+    with one_blas_thread():
+        assert blas_threads() and set(blas_threads()) == {1}
+    assert blas_threads() == before
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    with one_blas_thread():
+        assert blas_threads() == before

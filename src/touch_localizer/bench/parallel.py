@@ -20,7 +20,7 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 
@@ -118,9 +118,10 @@ def run_plan(
         done = _run_ray(plan, jobs, workers, address, progress)
     elif workers == 1:
         done = []
-        for label, k in jobs:
-            done.append((label, k, plan.run(label, k)))
-            progress(1)
+        with one_blas_thread():
+            for label, k in jobs:
+                done.append((label, k, plan.run(label, k)))
+                progress(1)
     else:
         done = _run_pool(plan, jobs, workers, progress, {} if worker_cpu is None else worker_cpu)
     results = {label: [None] * plan.trials for label in plan.rows}
@@ -189,6 +190,17 @@ def _run_in_worker(batch: list) -> tuple:
 WORKER_BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
+def one_blas_thread():
+    """This process's BLAS at one thread while the trials run, unless the caller's environment
+    chose (WORKER_BLAS_THREADS' variables): the trials' small products gain nothing from
+    OpenBLAS's thread per core, which only spins. 200 audio_socket trials of alg1,
+    probabilistic and infogain in one process on 2 idle cores: 19.1-20.2 s wall (19 s CPU)
+    with one thread, 22.8-26.1 s (42-47 s CPU) with two (docs/benchmarks.md)."""
+    if any(k in os.environ for k in WORKER_BLAS_THREADS):
+        return nullcontext()
+    return threadpool_limits(limits=1)
+
+
 @contextmanager
 def worker_environment():
     """The environment the pool's workers are spawned with (WORKER_BLAS_THREADS added
@@ -226,8 +238,8 @@ def _run_pool(plan, jobs, workers, progress, worker_cpu) -> list:
             progress(len(out))
 
     with (
+        one_blas_thread(),  # (before worker_environment sets the variables it looks for)
         worker_environment(),
-        threadpool_limits(limits=1),
         ProcessPoolExecutor(
             max_workers=min(workers - 1, len(jobs)),
             mp_context=ctx,
