@@ -50,13 +50,13 @@ sim_node:
       tare_time: 0.01
       debounce_time: 0.01
       contact_onset_force: 1.0
-      stiffen_time: 0.01
+      stiffen_time: 0.05
       retract_speed: 0.15
       retract_lift: 0.001
       end_of_travel_wait: 0.2
       free_travel_acceleration: 2.0
       free_travel_settle: 0.001
-      free_travel_stiff: true
+      free_travel_stiff: false
       travel_overshoot: 0.002
       max_tracking_error: 0.02
       max_move_force: 30.0
