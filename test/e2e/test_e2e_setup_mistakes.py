@@ -141,7 +141,9 @@ SLOW_MISTAKES = {  # mistake: (sim settings, localizer parameters, executor rate
         ["drifts as the arm moves", "reverse_force_limit"],
     ),
     # the localizer's force threshold within a noisy wrench's noise (2 N RMS per axis: the
-    # std over a tare, 0.2 s of a 30 Hz low-passed noise, measured 0.37-1.21 N at 1 N RMS)
+    # executor's std at rest, pooled until it has 20 degrees of freedom, read 1.91-2.53 N;
+    # from a 10 ms tare's 2 samples alone it read under 0.17 N in about 1 run of 8, and the
+    # run ended 'inconsistent' after a trigger in free air)
     "threshold_in_noise": (
         {"fr3.wrench_noise": 2.0},
         {"force_threshold": 0.5},

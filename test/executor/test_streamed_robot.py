@@ -15,6 +15,7 @@ from spring_arm import DOWN, R_DOWN, SpringArm
 
 from touch_localizer.executor.guarded_touch import GuardedTouch
 from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
+from touch_localizer.executor.rest import NOISE_DOF, RestNoise
 from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
 from touch_localizer.executor.streamed_robot import HOLD_LIMIT, SafetyLimits, StreamedRobot
 from touch_localizer.executor.target import TouchTarget
@@ -246,7 +247,7 @@ def test_a_cycles_wrench_is_the_mean_of_the_samples_since_the_last_cycle():
     assert robot.wrench()[2] == 0.0
 
 
-def _tare_fed(wrench_at) -> tuple[GuardedTouch, np.ndarray, int]:
+def _tare_fed(wrench_at, tare_time=0.2) -> tuple[GuardedTouch, np.ndarray, int]:
     """A tare at rest on a streamed robot whose cycle k gets the samples ``wrench_at(k)``
     (k, 6), fed in the control thread itself (no feeder thread, a frozen clock: no
     watchdog, nothing timed). Returns the guarded touch after ``do_tare(DOWN)``, every
@@ -267,7 +268,8 @@ def _tare_fed(wrench_at) -> tuple[GuardedTouch, np.ndarray, int]:
         return _cycle(integrate)
 
     robot.cycle = cycle
-    gt = GuardedTouch(robot, MotionConfig(tare_time=0.2), ApproachStiffness(2000.0, 2000.0), 0.0)
+    motion = MotionConfig(tare_time=tare_time)
+    gt = GuardedTouch(robot, motion, ApproachStiffness(2000.0, 2000.0), 0.0)
     gt.do_tare(DOWN)
     return gt, np.array(fed).reshape(-1, 6), k[0]
 
@@ -283,7 +285,7 @@ def test_the_tare_measures_the_noise_of_the_samples_not_of_the_cycles():
 
     gt, fed, cycles = _tare_fed(bursts)
     assert len(fed) == 50 and cycles == 50  # 0.2 s of 4 ms cycles
-    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN)), rel=1e-12)
+    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN, ddof=1)), rel=1e-12)
     with pytest.raises(TouchFault, match="within the wrench's noise"):
         gt.check_noise(0.5)
 
@@ -299,9 +301,51 @@ def test_a_tare_short_of_wrench_samples_goes_on_until_it_has_them_or_faults():
 
     gt, fed, cycles = _tare_fed(lossy)
     assert len(fed) == 25 and cycles == 125
-    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN)), rel=1e-12)
+    assert gt.noise == pytest.approx(float(np.std(fed[:, :3] @ DOWN, ddof=1)), rel=1e-12)
     with pytest.raises(TouchFault, match="too rarely to measure its noise at rest: 0 samples"):
         _tare_fed(lambda k: np.zeros((0, 6)))
+
+
+def test_a_short_tare_waits_for_enough_samples_to_tell_the_noise():
+    """A 10 ms tare at 250 Hz is 2 cycles: its two samples, here 0.01 N apart, read a 2 N RMS
+    noise as 0.007 N, and a 0.5 N threshold passed the check. The first tare goes on until
+    the noise has NOISE_DOF degrees of freedom (21 samples: a sample a cycle), and the
+    threshold faults; the next tare is its own 2 cycles, pooled with the first."""
+    rng = np.random.default_rng(5)
+    fed = []
+
+    def noisy(k):
+        w = np.zeros((1, 6))
+        w[0, 2] = (0.0, 0.01)[k - 1] if k <= 2 else rng.normal(0.0, 2.0)
+        fed.append(w[0, 2])
+        return w
+
+    gt, _, cycles = _tare_fed(noisy, tare_time=0.01)
+    assert cycles == NOISE_DOF + 1 and gt.rest_noise.dof == NOISE_DOF
+    assert gt.noise == pytest.approx(float(np.std(fed, ddof=1)), rel=1e-12)
+    assert 1.0 < gt.noise < 4.0
+    with pytest.raises(TouchFault, match="within the wrench's noise"):
+        gt.check_noise(0.5)
+    first = len(fed)
+    gt.do_tare(DOWN)
+    assert len(fed) - first == 2 and gt.rest_noise.dof == NOISE_DOF + 1
+    with pytest.raises(TouchFault, match="within the wrench's noise"):
+        gt.check_noise(0.5)
+
+
+def test_the_pooled_noise_follows_the_latest_tares():
+    """A quiet wrench after a noisy one: the oldest tares drop out once the newer ones hold
+    NOISE_DOF degrees of freedom, so the pool reads the quiet noise (and a threshold the
+    noisy one refused passes)."""
+    noise = RestNoise()
+    rng = np.random.default_rng(6)
+    noise.add(rng.normal(0.0, 2.0, 21))
+    assert 1.0 < noise.std < 4.0
+    for _ in range(10):
+        noise.add(rng.normal(0.0, 0.05, 3))
+    assert noise.dof == NOISE_DOF and noise.std < 0.1
+    noise.add(np.array([1.0]))  # one sample: no spread to pool
+    assert noise.dof == NOISE_DOF
 
 
 def test_stay_here_with_the_hold_correction_is_not_a_jump_at_1_kHz():

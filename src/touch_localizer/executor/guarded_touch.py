@@ -26,7 +26,7 @@ from touch_localizer.executor.motion import (
     move_progress,
     tool_rotation,
 )
-from touch_localizer.executor.rest import AtRest
+from touch_localizer.executor.rest import AtRest, RestNoise
 from touch_localizer.executor.result import (
     CONTACT,
     FAULT,
@@ -62,7 +62,8 @@ class GuardedTouch(TouchChecks, AtRest):
         self.orientation = orientation
         self.dt = float(robot.dt)
         self.tare = np.zeros(6)
-        self.noise = 0.0  # N std along the approach at the last tare
+        self.rest_noise = RestNoise()  # the wrench's noise at rest, pooled over the tares
+        self.noise = 0.0  # N std along the approach: rest_noise's at the last tare
         self.on_trigger = None  # called at each touch's trigger / end of travel
         # called with a touch's result once it is known, before the retract: a robot that
         # answers then lets the localizer decide the next target while the arm backs out

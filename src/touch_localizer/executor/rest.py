@@ -6,6 +6,8 @@ control period and ``cycle``. The noise check raises ``TouchFault`` with a one-l
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from touch_localizer.executor.result import TouchFault
@@ -14,8 +16,41 @@ from touch_localizer.executor.result import TouchFault
 #: Gaussian noise a debounced trigger on noise alone then needs several samples in a row
 #: past 3 standard deviations (p = 0.0013 each)
 NOISE_FACTOR = 3.0
-#: a tare that lacks wrench samples goes on for at most this many times tare_time
+#: a tare that lacks wrench samples goes on for at most this many times the cycles it needs
 TARE_STRETCH = 4
+#: degrees of freedom the noise estimate needs (samples at rest less one a tare). One 10 ms
+#: tare at 250 Hz gives 2 samples: their spread under-read a 2 N RMS noise as under 0.17 N
+#: in about 1 tare of 8, and a 0.5 N threshold passed the check. With 20 the std is within
+#: a factor 2 of the noise's for any correlation the wrench's low-pass leaves.
+NOISE_DOF = 20
+
+
+class RestNoise:
+    """The wrench's noise along the approach at rest, pooled over the latest tares: each
+    tare adds its samples' squared deviations from their own mean (its tare), so a bias
+    that differs between poses does not count as noise; the oldest tares drop out while
+    the rest still hold ``NOISE_DOF`` degrees of freedom (the noise of the recent poses)."""
+
+    def __init__(self):
+        self._tares: deque[tuple[float, int]] = deque()  # (sum of squared deviations, dof)
+
+    @property
+    def dof(self) -> int:
+        return sum(d for _, d in self._tares)
+
+    @property
+    def std(self) -> float:
+        """N: the pooled standard deviation (0 before any tare with two samples)."""
+        dof = self.dof
+        return float(np.sqrt(sum(ss for ss, _ in self._tares) / dof)) if dof else 0.0
+
+    def add(self, along: np.ndarray) -> None:
+        """One tare's samples along the approach (N)."""
+        if len(along) < 2:
+            return
+        self._tares.append((float(np.sum((along - along.mean()) ** 2)), len(along) - 1))
+        while len(self._tares) > 1 and self.dof - self._tares[0][1] >= NOISE_DOF:
+            self._tares.popleft()
 
 
 class AtRest:
@@ -57,17 +92,21 @@ class AtRest:
 
     def do_tare(self, a=None) -> None:
         """Average the wrench at rest for tare_time; the spread along the approach ``a`` (if
-        given) of the samples that arrived meanwhile is the wrench's noise (``noise``, N std).
+        given) of the samples that arrived meanwhile adds to the wrench's noise (``noise``,
+        N std, pooled over the latest tares: ``RestNoise``).
 
         The samples, not the cycles' wrenches: a cycle that got none repeats the last one.
         A best-effort wrench topic on a loaded machine loses samples, and a handful of
         close ones under-read a 2 N RMS noise as under 0.17 N (a 0.5 N threshold then passed
         check_noise and triggered in free air). So the tare goes on until half a sample per
-        cycle has come, up to ``TARE_STRETCH`` x tare_time, and faults if they do not."""
+        cycle has come and the pooled noise has ``NOISE_DOF`` degrees of freedom (the first
+        touch's tare is the longer one), up to ``TARE_STRETCH`` x the cycles that takes at a
+        sample a cycle, and faults if they do not come."""
         n = max(1, int(round(self.motion.tare_time / self.dt)))
-        need = max(2, n // 2) if a is not None and n > 1 else 0
+        need = self._samples_needed(n) if a is not None else 0
         wrenches, fresh = [], []
-        while len(wrenches) < n or (len(fresh) < need and len(wrenches) < TARE_STRETCH * n):
+        cap = TARE_STRETCH * max(n, need)
+        while len(wrenches) < n or (len(fresh) < need and len(wrenches) < cap):
             self.cycle()
             wrenches.append(self.robot.wrench())
             fresh.extend(self.fresh_wrench_samples())
@@ -80,8 +119,15 @@ class AtRest:
                 f"samples in {len(wrenches)} control cycles (at least {need}); is the wrench "
                 f"topic publishing at feedback_rate, and is this machine keeping up?"
             )
-        along = np.asarray(fresh)[:, :3] @ np.asarray(a, dtype=float)
-        self.noise = float(np.std(along)) if len(along) > 1 else 0.0
+        self.rest_noise.add(np.asarray(fresh)[:, :3] @ np.asarray(a, dtype=float))
+        self.noise = self.rest_noise.std
+
+    def _samples_needed(self, n: int) -> int:
+        """Samples a tare of n cycles waits for: half a sample a cycle (a topic that loses
+        samples), and as many as the pooled noise lacks of NOISE_DOF (plus the tare's own
+        mean)."""
+        rate = max(2, n // 2) if n > 1 else 0
+        return max(rate, NOISE_DOF - self.rest_noise.dof + 1)
 
     def check_noise(self, force_threshold: float) -> None:
         """A threshold within the wrench's noise at rest (``NOISE_FACTOR`` x its std at the
@@ -90,6 +136,6 @@ class AtRest:
         if force_threshold < floor:
             raise TouchFault(
                 f"force_threshold {force_threshold:g} N is within the wrench's noise at rest "
-                f"(std {self.noise:.2f} N along the approach over the tare): raise "
+                f"(std {self.noise:.2f} N along the approach over the latest tares): raise "
                 f"force_threshold to at least {floor:.2f} N ({NOISE_FACTOR:g} x the noise)"
             )
