@@ -110,7 +110,13 @@ def test_a_real_robot_preset_keeps_its_motions_unless_it_sets_the_faster_ones(tm
     for name in ("cartesian_controllers", "franka_ros2"):
         m = RobotPreset.from_file(name).motion_config()
         assert m.retract_lift == 0.0 and m.move_acceleration == 0.0, name
-    faster = RobotPreset.from_file(
-        str(_preset_file(tmp_path, retract_lift=0.001, move_acceleration=2.0))
-    ).motion_config()
-    assert faster.retract_lift == 0.001 and faster.move_acceleration == 2.0
+        assert m.move_jerk == 0.0 and m.settle_tolerance == 0.0, name
+    sim_moves = {
+        "retract_lift": 0.001,
+        "move_acceleration": 5.0,
+        "move_jerk": 400.0,
+        "settle_tolerance": 5e-5,
+        "settle_hold": 0.02,
+    }
+    faster = RobotPreset.from_file(str(_preset_file(tmp_path, **sim_moves))).motion_config()
+    assert {k: getattr(faster, k) for k in sim_moves} == sim_moves

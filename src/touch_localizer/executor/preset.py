@@ -115,6 +115,9 @@ class RobotPreset:
     settle_time: float
     retract_lift: float
     move_acceleration: float
+    move_jerk: float
+    settle_tolerance: float
+    settle_hold: float
     descent_lead: float
     debounce_time: float
     retract_tolerance: float
@@ -215,6 +218,9 @@ class RobotPreset:
             settle_time=self.settle_time,
             retract_lift=self.retract_lift,
             move_acceleration=self.move_acceleration,
+            move_jerk=self.move_jerk,
+            settle_tolerance=self.settle_tolerance,
+            settle_hold=self.settle_hold,
             descent_lead=self.descent_lead,
             debounce_time=self.debounce_time,
             max_contact_force=self.force_limit,

@@ -195,6 +195,29 @@ FIELDS: dict[str, Field] = {
         "m/s^2",
         True,
     ),
+    "move_jerk": _number(
+        0.0,
+        "m/s^3: ... and at this peak jerk, which a short move at a higher move_acceleration "
+        "exceeds first (the controller's torque-rate limit bounds it); 0: no jerk bound "
+        "(MotionConfig.move_jerk)",
+        0.0,
+        10000.0,
+        "m/s^3",
+        True,
+    ),
+    "settle_tolerance": _number(
+        0.0,
+        "m: the settle after a move ends once the tip has stayed this close to its setpoint "
+        "for settle_hold, at most settle_time; 0: the whole settle_time "
+        "(MotionConfig.settle_tolerance)",
+        0.0,
+        0.01,
+        "m",
+        True,
+    ),
+    "settle_hold": _number(
+        0.01, "s the tip must stay within settle_tolerance to end the settle", 0.0, 1.0, "s"
+    ),
     "descent_lead": _number(
         0.004,
         "m: the stiff approach stops this far above the target's start, the compliant descent "

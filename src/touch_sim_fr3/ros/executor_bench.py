@@ -47,9 +47,15 @@ BUILT_IN_MOTION = [
     "settle_time:=0.1",
     "descent_lead:=0.0",
 ]
-#: ... and config/sim.yaml's faster ones (``--sim-motions``): the 1 mm retract and the
-#: acceleration-bounded short moves
-SIM_MOTION = ["retract_lift:=0.001", "move_acceleration:=2.0"]
+#: ... and config/sim.yaml's faster ones (``--sim-motions``, preset fields that default to
+#: off): the short retract, the acceleration- and jerk-bounded short moves, the early settle
+SIM_MOTION_KEYS = (
+    "retract_lift",
+    "move_acceleration",
+    "move_jerk",
+    "settle_tolerance",
+    "settle_hold",
+)
 
 
 def _parser():
@@ -68,8 +74,8 @@ def _parser():
     p.add_argument(
         "--sim-motions",
         action="store_true",
-        help="the executor also with config/sim.yaml's retract_lift and move_acceleration "
-        "(the built-in touch's; a real robot's preset keeps 0 for both)",
+        help="the executor also with config/sim.yaml's " + ", ".join(SIM_MOTION_KEYS) + " "
+        "(the built-in touch's; a real robot's preset keeps them off)",
     )
     p.add_argument(
         "--in-process",
@@ -110,13 +116,24 @@ def _target(tid, start, a, max_travel, args) -> ProbeTarget:
     return t
 
 
+def sim_motion() -> list[str]:
+    """config/sim.yaml's SIM_MOTION_KEYS as touch_executor parameters (``name:=value``)."""
+    path = default_config_path()
+    values = load_params_file(path) if path else {}
+    motion = SimConfig().motion
+    # with a mantissa point: YAML (ROS's -p, yaml.safe_load) reads 5e-05 as a string
+    return [
+        f"{k}:={float(values.get(f'motion.{k}', getattr(motion, k))):.9e}" for k in SIM_MOTION_KEYS
+    ]
+
+
 def _executor_overrides(args) -> list[str]:
     """touch_executor's parameters over the preset's (``name:=value``)."""
     return [
         f"feedback_rate:={args.feedback_rate}",
         "max_step:=0.003",
         *BUILT_IN_MOTION,
-        *(SIM_MOTION if args.sim_motions else []),
+        *(sim_motion() if args.sim_motions else []),
         *([f"command_rate:={args.command_rate}"] if args.command_rate > 0 else []),
     ]
 
