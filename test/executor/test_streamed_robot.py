@@ -333,6 +333,19 @@ def test_a_short_tare_waits_for_enough_samples_to_tell_the_noise():
         gt.check_noise(0.5)
 
 
+def test_the_first_tare_waits_for_a_sparse_wrench_topic_as_long_as_the_later_ones_would():
+    """A wrench at a sixth of the cycles' rate, 10 ms tares at 250 Hz: the first tare's 21
+    samples take 126 cycles (within its 4 x 2 x 21), a later one needs only 2."""
+    rng = np.random.default_rng(7)
+
+    def sparse(k):
+        return rng.normal(0.0, 2.0, (1, 6)) if k % 6 == 0 else np.zeros((0, 6))
+
+    gt, fed, cycles = _tare_fed(sparse, tare_time=0.01)
+    assert len(fed) == NOISE_DOF + 1 and cycles == 6 * (NOISE_DOF + 1)
+    assert 1.0 < gt.noise < 4.0
+
+
 def test_the_pooled_noise_follows_the_latest_tares():
     """A quiet wrench after a noisy one: the oldest tares drop out once the newer ones hold
     NOISE_DOF degrees of freedom, so the pool reads the quiet noise (and a threshold the

@@ -100,12 +100,12 @@ class AtRest:
         close ones under-read a 2 N RMS noise as under 0.17 N (a 0.5 N threshold then passed
         check_noise and triggered in free air). So the tare goes on until half a sample per
         cycle has come and the pooled noise has ``NOISE_DOF`` degrees of freedom (the first
-        touch's tare is the longer one), up to ``TARE_STRETCH`` x the cycles that takes at a
-        sample a cycle, and faults if they do not come."""
+        touch's tare is the longer one), up to ``TARE_STRETCH`` x the cycles that takes at
+        half a sample a cycle, and faults if they do not come."""
         n = max(1, int(round(self.motion.tare_time / self.dt)))
         need = self._samples_needed(n) if a is not None else 0
         wrenches, fresh = [], []
-        cap = TARE_STRETCH * max(n, need)
+        cap = TARE_STRETCH * max(n, 2 * need)  # a topic at 1/8 of the cycles' rate still fits
         while len(wrenches) < n or (len(fresh) < need and len(wrenches) < cap):
             self.cycle()
             wrenches.append(self.robot.wrench())
