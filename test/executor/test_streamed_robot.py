@@ -15,7 +15,7 @@ from spring_arm import DOWN, R_DOWN, SpringArm
 
 from touch_localizer.executor.guarded_touch import GuardedTouch
 from touch_localizer.executor.motion import ApproachStiffness, MotionConfig
-from touch_localizer.executor.rest import NOISE_DOF, RestNoise
+from touch_localizer.executor.rest import NOISE_DOF, NOISE_POOL_DOF, RestNoise
 from touch_localizer.executor.result import CONTACT, FAULT, TouchFault
 from touch_localizer.executor.streamed_robot import HOLD_LIMIT, SafetyLimits, StreamedRobot
 from touch_localizer.executor.target import TouchTarget
@@ -348,17 +348,19 @@ def test_the_first_tare_waits_for_a_sparse_wrench_topic_as_long_as_the_later_one
 
 def test_the_pooled_noise_follows_the_latest_tares():
     """A quiet wrench after a noisy one: the oldest tares drop out once the newer ones hold
-    NOISE_DOF degrees of freedom, so the pool reads the quiet noise (and a threshold the
-    noisy one refused passes)."""
+    NOISE_POOL_DOF degrees of freedom, so the pool reads the quiet noise."""
     noise = RestNoise()
     rng = np.random.default_rng(6)
     noise.add(rng.normal(0.0, 2.0, 21))
     assert 1.0 < noise.std < 4.0
-    for _ in range(10):
+    quiet = NOISE_POOL_DOF // 2
+    for _ in range(quiet - 1):
         noise.add(rng.normal(0.0, 0.05, 3))
-    assert noise.dof == NOISE_DOF and noise.std < 0.1
+    assert noise.dof == NOISE_DOF + 2 * (quiet - 1) and noise.std > 0.2  # the noisy one in
+    noise.add(rng.normal(0.0, 0.05, 3))
+    assert noise.dof == NOISE_POOL_DOF and noise.std < 0.1
     noise.add(np.array([1.0]))  # one sample: no spread to pool
-    assert noise.dof == NOISE_DOF
+    assert noise.dof == NOISE_POOL_DOF
 
 
 def test_stay_here_with_the_hold_correction_is_not_a_jump_at_1_kHz():

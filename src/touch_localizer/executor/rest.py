@@ -18,18 +18,23 @@ from touch_localizer.executor.result import TouchFault
 NOISE_FACTOR = 3.0
 #: a tare that lacks wrench samples goes on for at most this many times the cycles it needs
 TARE_STRETCH = 4
-#: degrees of freedom the noise estimate needs (samples at rest less one a tare). One 10 ms
-#: tare at 250 Hz gives 2 samples: their spread under-read a 2 N RMS noise as under 0.17 N
-#: in about 1 tare of 8, and a 0.5 N threshold passed the check. With 20 the std is within
-#: a factor 2 of the noise's for any correlation the wrench's low-pass leaves.
+#: degrees of freedom the noise estimate waits for (samples at rest less one a tare). One
+#: 10 ms tare at 250 Hz gives 2 samples: their spread under-read a 2 N RMS noise as under
+#: 0.17 N in about 1 tare of 8, and a 0.5 N threshold passed the check. 21 samples a
+#: correlation time apart (a 30 Hz low-pass's 5.3 ms: 250 Hz) read it within a factor 2;
+#: at 1 kHz they span only 4 correlation times, and the later tares' samples make it up
 NOISE_DOF = 20
+#: degrees of freedom the pool keeps: the latest tares' (about 20 of 10 ms at 1 kHz)
+NOISE_POOL_DOF = 200
 
 
 class RestNoise:
     """The wrench's noise along the approach at rest, pooled over the latest tares: each
     tare adds its samples' squared deviations from their own mean (its tare), so a bias
     that differs between poses does not count as noise; the oldest tares drop out while
-    the rest still hold ``NOISE_DOF`` degrees of freedom (the noise of the recent poses)."""
+    the rest still hold ``NOISE_POOL_DOF`` degrees of freedom (the noise of the recent
+    poses). Separate tares' samples are independent of each other's, so the pool gains
+    what one short tare of a low-passed wrench cannot have."""
 
     def __init__(self):
         self._tares: deque[tuple[float, int]] = deque()  # (sum of squared deviations, dof)
@@ -49,7 +54,7 @@ class RestNoise:
         if len(along) < 2:
             return
         self._tares.append((float(np.sum((along - along.mean()) ** 2)), len(along) - 1))
-        while len(self._tares) > 1 and self.dof - self._tares[0][1] >= NOISE_DOF:
+        while len(self._tares) > 1 and self.dof - self._tares[0][1] >= NOISE_POOL_DOF:
             self._tares.popleft()
 
 
