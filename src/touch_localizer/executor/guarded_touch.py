@@ -62,8 +62,7 @@ class GuardedTouch(TouchChecks, AtRest):
         self.orientation = orientation
         self.dt = float(robot.dt)
         self.tare = np.zeros(6)
-        self.rest_noise = RestNoise()  # the wrench's noise at rest, pooled over the tares
-        self.noise = 0.0  # N std along the approach: rest_noise's at the last tare
+        self.rest_noise = RestNoise()  # the wrench's noise at rest (AtRest.noise)
         self.on_trigger = None  # called at each touch's trigger / end of travel
         # called with a touch's result once it is known, before the retract: a robot that
         # answers then lets the localizer decide the next target while the arm backs out

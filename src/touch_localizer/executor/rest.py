@@ -125,7 +125,11 @@ class AtRest:
                 f"topic publishing at feedback_rate, and is this machine keeping up?"
             )
         self.rest_noise.add(np.asarray(fresh)[:, :3] @ np.asarray(a, dtype=float))
-        self.noise = self.rest_noise.std
+
+    @property
+    def noise(self) -> float:
+        """N std of the wrench along the approach at rest (``rest_noise``, pooled)."""
+        return self.rest_noise.std
 
     def _samples_needed(self, n: int) -> int:
         """Samples a tare of n cycles waits for: half a sample a cycle (a topic that loses

@@ -96,9 +96,14 @@ def _parser():
     return p
 
 
-def _sim_config(args) -> SimConfig:
+def _file_config() -> SimConfig:
+    """config/sim.yaml's settings (the defaults in code without it)."""
     path = default_config_path()
-    cfg = from_flat(load_params_file(path)) if path else SimConfig()
+    return from_flat(load_params_file(path)) if path else SimConfig()
+
+
+def _sim_config(args) -> SimConfig:
+    cfg = _file_config()
     cfg.map_name, cfg.seed, cfg.robot_profile = args.map, args.seed, args.profile
     return cfg
 
@@ -118,13 +123,9 @@ def _target(tid, start, a, max_travel, args) -> ProbeTarget:
 
 def sim_motion() -> list[str]:
     """config/sim.yaml's SIM_MOTION_KEYS as touch_executor parameters (``name:=value``)."""
-    path = default_config_path()
-    values = load_params_file(path) if path else {}
-    motion = SimConfig().motion
+    motion = _file_config().motion
     # with a mantissa point: YAML (ROS's -p, yaml.safe_load) reads 5e-05 as a string
-    return [
-        f"{k}:={float(values.get(f'motion.{k}', getattr(motion, k))):.9e}" for k in SIM_MOTION_KEYS
-    ]
+    return [f"{k}:={float(getattr(motion, k)):.9e}" for k in SIM_MOTION_KEYS]
 
 
 def _executor_overrides(args) -> list[str]:
