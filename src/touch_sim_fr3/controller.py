@@ -18,12 +18,13 @@ The law runs once per simulated millisecond, so its cost is mostly numpy's per-c
 (about 1 us a call on these small arrays), not arithmetic: ``torque`` stacks its terms into
 two products, F = f_c - [K D K_i] [e; J dq; int(e)] and
 [tau_c, tau_c / eps + dq / eps_v] = [F; q_n - q; dq]^T [J | J / eps; k_n N^T | ...], and keeps
-its arrays between calls. The gains are read once, at construction.
+its arrays between calls. The gains are read once, at construction (the lateral stiffness
+again by ``set_lateral_stiffness``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -189,6 +190,13 @@ class CartesianImpedance:
         """Stiffness k_normal along ``axis`` (unit, world), k_lateral across it."""
         self.axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
         self.k_normal = float(k_normal)
+        self._design()
+
+    def set_lateral_stiffness(self, k_lateral: float) -> None:
+        """Stiffness across the axis (N/m) from now on: the gains' k_lateral, with the
+        lateral damping designed again for it (the insertion softens it at contact)."""
+        self.gains = replace(self.gains, k_lateral=float(k_lateral))
+        self._axis_key = None  # the lateral parts are designed with the axis (_design_axis)
         self._design()
 
     def freeze_integrator_along_axis(self, frozen: bool) -> None:

@@ -2,12 +2,15 @@
 
 ROS-free. After a successful localization the robot moves the tool above the hole (stiffly,
 rising before it traverses: ``GuardedTouch.approach_path``), settles, tares the F/T sensor,
-then pushes the setpoint along the insertion axis with a soft axis (``K_AXIAL``) and a soft
-lateral stiffness (``K_LATERAL``, the paper's lateral compliance, Sec. 4) so that an inclined
-contact can push the tool sideways into the bore. It succeeds when the tool's end reaches
-``depth`` past the entry within ``time_limit`` of descent, with the sustained contact force
-(the lowest reading of the last ``FORCE_WINDOW`` s, so the ~200 N impact spike of 1-2 ms does
-not count) never above ``max_force``. Then the tool is pulled straight out.
+then pushes the setpoint along the insertion axis with a soft axis (``K_AXIAL``), stiff
+across it until the tool meets the object and with a soft lateral stiffness from then on
+(``K_LATERAL``, the paper's lateral compliance, Sec. 4) so that an inclined contact can push
+the tool sideways into the bore. (Soft all the way, the arm's joint friction let the tool's
+axis drift 0.2-0.35 mm across the free descent: at the capture region's edge it then landed
+beside it; docs/benchmarks.md, "Localized but not inserted".) It succeeds when the tool's
+end reaches ``depth`` past the entry within ``time_limit`` of descent, with the sustained
+contact force (the lowest reading of the last ``FORCE_WINDOW`` s, so the ~200 N impact spike
+of 1-2 ms does not count) never above ``max_force``. Then the tool is pulled straight out.
 
 What the tool is (README.md, "Insertion"): the sim's object is the bare surface the map's
 labels give (``surface.grid_from_map``). For a probe-tip map that is the real bore and the
@@ -22,7 +25,6 @@ sliding on a chamfer in MuJoCo.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +33,8 @@ from touch_localizer.core.insertion import InsertRequest
 from touch_localizer.executor.result import TouchFault
 
 K_AXIAL = 1000.0  # N/m along the axis: 5 mm past a blocking face presses 5 N
-# N/m across it (20000 while touching): soft enough that 1 N of wall or chamfer force moves
+# N/m across it from contact on (before it the controller's own, 20000: the free descent
+# stays on the commanded axis): soft enough that 1 N of wall or chamfer force moves
 # the tool 0.5 mm, stiff enough that the arm's joint friction (~2 N at the tip, 90 % fed
 # forward) leaves it within 0.3 mm of the axis (500 N/m: 1.2 mm, measured at the true hole)
 K_LATERAL = 2000.0
@@ -56,13 +59,6 @@ class InsertResult:
     # force's magnitude), the tool end's position (robot frame, m); for plots of an insertion
     # (scripts/plot_insertion.py)
     trace: list = field(default_factory=list)
-
-
-def _lateral_gains(robot, k_lateral: float):
-    """The controller's gains with a softer lateral stiffness (restored by the caller)."""
-    saved = robot.ctrl.gains
-    robot.ctrl.gains = dataclasses.replace(saved, k_lateral=float(k_lateral))
-    return saved
 
 
 def insert(robot, req: InsertRequest, top_along_normal: float, feedback=None) -> InsertResult:
@@ -90,24 +86,21 @@ def insert(robot, req: InsertRequest, top_along_normal: float, feedback=None) ->
     except TouchFault as exc:
         return InsertResult(reason=f"refused: {exc}")
     res = InsertResult()
-    saved = None
+    k_lateral = robot.ctrl.gains.k_lateral  # the controller's own, restored after the push
     try:
         robot.refresh_dynamics()
         gt.approach_path(c0, a, R_goal)
         gt.idle(robot.motion.settle_time)
         gt.do_tare()
-        saved = _lateral_gains(robot, K_LATERAL)
         robot.begin_compliant(a, K_AXIAL)
         # the integrator holds (it would fight the compliance); the velocity friction term
         # stays on: without it the lateral lag grows to ~1 mm in free descent
         robot.ctrl.hold_integrator()
         _push(robot, gt, req, c0, R_goal, res, feedback)
-        robot.ctrl.gains = saved
-        saved = None
+        robot.ctrl.set_lateral_stiffness(k_lateral)
         gt.retract(c0, a, R_goal)
     except TouchFault as exc:
-        if saved is not None:
-            robot.ctrl.gains = saved
+        robot.ctrl.set_lateral_stiffness(k_lateral)
         robot.recover()
         res.inserted = False
         res.reason = f"fault: {exc}"
@@ -117,10 +110,13 @@ def insert(robot, req: InsertRequest, top_along_normal: float, feedback=None) ->
 
 def _push(robot, gt, req: InsertRequest, c0, R_goal, res: InsertResult, feedback) -> None:
     """Move the setpoint along the axis until the depth is reached, the force limit is hit,
-    the time limit ends or the setpoint is PUSH_PAST beyond the depth (then it waits)."""
+    the time limit ends or the setpoint is PUSH_PAST beyond the depth (then it waits); the
+    lateral stiffness drops to K_LATERAL once a contact force has lasted FORCE_WINDOW."""
     a, dt, r = req.axis, gt.dt, robot.tip_radius
     n_window = max(2, int(round(FORCE_WINDOW / dt)))
     recent = np.zeros(n_window)
+    onset = gt.motion.contact_onset_force
+    soft = False
     s0 = float(((c0 + r * a) - req.entry) @ a)  # the tool end's depth at the start (< 0)
     s_end = req.depth + PUSH_PAST
     t0 = robot.now()
@@ -138,7 +134,11 @@ def _push(robot, gt, req: InsertRequest, c0, R_goal, res: InsertResult, feedback
         res.depth = max(res.depth, depth)
         recent[k % n_window] = float(np.linalg.norm(gt.wrench()[:3]))
         if k >= n_window:
-            res.peak_force = max(res.peak_force, float(recent.min()))
+            sustained = float(recent.min())
+            res.peak_force = max(res.peak_force, sustained)
+            if not soft and sustained > onset:  # in contact: compliant across the axis
+                robot.ctrl.set_lateral_stiffness(K_LATERAL)
+                soft = True
         if k % 10 == 0:
             res.depths.append((robot.now(), depth))
             res.trace.append((robot.now() - t0, depth, float(recent[k % n_window]), *end))

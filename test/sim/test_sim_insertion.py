@@ -101,3 +101,23 @@ def test_a_robot_with_a_displacement_error_inserts_where_it_was_commanded_to():
     res = _insert(noisy, commanded)
     assert res.inserted, res.reason
     assert not _insert(noisy, _request(noisy)).inserted  # the true hole, commanded: 1.2 x past it
+
+
+@pytest.fixture(scope="module")
+def fr3_sim():
+    # the FR3's joint friction (the fr3 profile) is what drifts a laterally soft tool
+    return Simulation(
+        SimConfig(map_name="audio_pin_paper", seed=3, base_height=BASE, robot_profile="fr3")
+    )
+
+
+@pytest.mark.parametrize("angle_deg", [0, 90, 180, 270])
+def test_a_pin_just_inside_the_capture_region_stays_on_its_axis_and_goes_in(fr3_sim, angle_deg):
+    # 0.15 mm inside the capture region's edge (a localized run's reported hole can be that
+    # close: docs/benchmarks.md, "Localized but not inserted"): the free descent is stiff
+    # across the axis, so the arm's friction cannot drift the tool out of the region
+    r = capture_radius(fr3_sim.region_map) - 0.00015
+    u = np.array([math.cos(math.radians(angle_deg)), math.sin(math.radians(angle_deg))])
+    res = _insert(fr3_sim, _request(fr3_sim, tuple(r * u)))
+    assert res.inserted, res.reason
+    assert res.lateral < r + 5e-5, f"the axis drifted to {res.lateral * 1e3:.3f} mm"
