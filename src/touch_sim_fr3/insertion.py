@@ -2,15 +2,16 @@
 
 ROS-free. After a successful localization the robot moves the tool above the hole (stiffly,
 rising before it traverses: ``GuardedTouch.approach_path``), settles, tares the F/T sensor,
-then pushes the setpoint along the insertion axis with a soft axis (``K_AXIAL``), stiff
-across it until the tool meets the object and with a soft lateral stiffness from then on
-(``K_LATERAL``, the paper's lateral compliance, Sec. 4) so that an inclined contact can push
-the tool sideways into the bore. (Soft all the way, the arm's joint friction let the tool's
-axis drift 0.2-0.35 mm across the free descent: at the capture region's edge it then landed
-beside it; docs/benchmarks.md, "Localized but not inserted".) It succeeds when the tool's
-end reaches ``depth`` past the entry within ``time_limit`` of descent, with the sustained
-contact force (the lowest reading of the last ``FORCE_WINDOW`` s, so the ~200 N impact spike
-of 1-2 ms does not count) never above ``max_force``. Then the tool is pulled straight out.
+then pushes the setpoint along the insertion axis with a soft axis (``K_AXIAL``): stiff across
+it until the tool nears the entry (``SOFT_ABOVE``) or meets a face, with a soft lateral
+stiffness from then on (``K_LATERAL``, the paper's lateral compliance, Sec. 4) so that an
+inclined contact can push the tool sideways into the bore. (Soft all the way, the arm's
+joint friction let the tool's axis drift 0.2-0.35 mm across the free descent: at the capture
+region's edge it then landed beside it; docs/benchmarks.md, "Localized but not inserted".)
+It succeeds when the tool's end reaches ``depth`` past the entry within ``time_limit`` of
+descent, with the sustained contact force (the lowest reading of the last ``FORCE_WINDOW``
+s, so the ~200 N impact spike of 1-2 ms does not count) never above ``max_force``. Then the
+tool is pulled straight out.
 
 What the tool is (README.md, "Insertion"): the sim's object is the bare surface the map's
 labels give (``surface.grid_from_map``). For a probe-tip map that is the real bore and the
@@ -38,6 +39,10 @@ K_AXIAL = 1000.0  # N/m along the axis: 5 mm past a blocking face presses 5 N
 # the tool 0.5 mm, stiff enough that the arm's joint friction (~2 N at the tip, 90 % fed
 # forward) leaves it within 0.3 mm of the axis (500 N/m: 1.2 mm, measured at the true hole)
 K_LATERAL = 2000.0
+# m: compliant across the axis from this far above the entry on (before the tool can meet a
+# rim there): the free descent's drift against the joints' friction was 0.25 mm in 0.77 s
+# (docs/benchmarks.md, "Localized but not inserted"), so about 0.02 mm over these 0.05 s
+SOFT_ABOVE = 0.0005
 PUSH_PAST = 0.005  # m: the setpoint goes this far past the requested depth
 INSERT_SPEED = 0.01  # m/s of the setpoint along the axis
 CLEARANCE = 0.005  # m: the start is this far above the object's highest face
@@ -111,7 +116,8 @@ def insert(robot, req: InsertRequest, top_along_normal: float, feedback=None) ->
 def _push(robot, gt, req: InsertRequest, c0, R_goal, res: InsertResult, feedback) -> None:
     """Move the setpoint along the axis until the depth is reached, the force limit is hit,
     the time limit ends or the setpoint is PUSH_PAST beyond the depth (then it waits); the
-    lateral stiffness drops to K_LATERAL once a contact force has lasted FORCE_WINDOW."""
+    lateral stiffness drops to K_LATERAL SOFT_ABOVE above the entry, or at the first contact
+    force above the entry (a higher face)."""
     a, dt, r = req.axis, gt.dt, robot.tip_radius
     n_window = max(2, int(round(FORCE_WINDOW / dt)))
     recent = np.zeros(n_window)
@@ -134,11 +140,10 @@ def _push(robot, gt, req: InsertRequest, c0, R_goal, res: InsertResult, feedback
         res.depth = max(res.depth, depth)
         recent[k % n_window] = float(np.linalg.norm(gt.wrench()[:3]))
         if k >= n_window:
-            sustained = float(recent.min())
-            res.peak_force = max(res.peak_force, sustained)
-            if not soft and sustained > onset:  # in contact: compliant across the axis
-                robot.ctrl.set_lateral_stiffness(K_LATERAL)
-                soft = True
+            res.peak_force = max(res.peak_force, float(recent.min()))
+        if not soft and (depth >= -SOFT_ABOVE or recent[k % n_window] > onset):
+            robot.ctrl.set_lateral_stiffness(K_LATERAL)  # at the entry or on a face
+            soft = True
         if k % 10 == 0:
             res.depths.append((robot.now(), depth))
             res.trace.append((robot.now() - t0, depth, float(recent[k % n_window]), *end))
