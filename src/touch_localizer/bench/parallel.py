@@ -28,6 +28,7 @@ from threadpoolctl import threadpool_limits
 
 from touch_localizer.bench.runner import OracleKnobs, TrialResult, run_trial
 from touch_localizer.core.goal import MAX_TOUCHES_LIMIT, check_touch_budget
+from touch_localizer.core.parent_watch import DRIVER_PID_ENV, exit_with_parent
 from touch_localizer.core.region_map import RegionMap
 
 BACKENDS = ("process", "ray")
@@ -171,6 +172,7 @@ _WORKER_READY_CPU = 0.0
 
 def _init_worker(plan: BenchPlan) -> None:
     global _WORKER_PLAN, _WORKER_READY_CPU
+    exit_with_parent()  # a killed driver's workers stop, not at the end of their batch
     _WORKER_PLAN = plan
     _WORKER_READY_CPU = time.process_time()
 
@@ -204,14 +206,18 @@ def one_blas_thread():
 @contextmanager
 def worker_environment():
     """The environment the pool's workers are spawned with (WORKER_BLAS_THREADS added
-    where unset); the caller's environment is restored on exit."""
+    where unset, and this driver's pid, with which they end: core.parent_watch); the
+    caller's environment is restored on exit."""
     added = {k: v for k, v in WORKER_BLAS_THREADS.items() if k not in os.environ}
+    added[DRIVER_PID_ENV] = str(os.getpid())
+    before = {k: os.environ[k] for k in added if k in os.environ}
     os.environ.update(added)
     try:
         yield
     finally:
         for k in added:
             os.environ.pop(k, None)
+        os.environ.update(before)
 
 
 #: Batches queued for each pool worker beyond the one it runs: the driver runs batches too,

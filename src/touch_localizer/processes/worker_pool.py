@@ -11,7 +11,11 @@ Results come back in task order, whatever order the workers finish in. A run who
 dies (or answers nothing within ``run_timeout``, or garbles the protocol) gets
 ``failed(task, reason)`` instead of a hang: the worker's whole process group (it runs in its
 own session, so every process it started, e.g. a sim) is killed and a fresh worker takes its
-domain for the remaining tasks. ROS-free: the driver only starts processes and reads pipes.
+domain for the remaining tasks. A driver killed before it could stop them (SIGKILL, SIGTERM)
+leaves no worker behind: each gets the driver's pid (``core.parent_watch.DRIVER_PID_ENV``)
+and kills its group once the driver is gone (the worker program calls
+``core.parent_watch.exit_with_parent``). ROS-free: the driver only starts processes and reads
+pipes.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from touch_localizer.core.parent_watch import DRIVER_PID_ENV
 from touch_localizer.processes.domain_ids import child_env
 
 #: s a worker gets to exit after EOF on its stdin before its process group is killed.
@@ -48,6 +53,7 @@ def worker_env(domain_id: int, env: dict | None = None) -> dict:
     """The environment of the worker on ``domain_id``: its domain, discovery on loopback."""
     out = child_env(domain_id, env)  # the driver holds the domain: the worker's nodes join it
     out.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    out[DRIVER_PID_ENV] = str(os.getpid())  # the worker ends with this driver (parent_watch)
     return out
 
 

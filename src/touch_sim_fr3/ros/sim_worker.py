@@ -35,6 +35,7 @@ from rclpy.parameter import Parameter
 
 from touch_localizer.core.goal import judge_hole
 from touch_localizer.core.insertion import insertion_for
+from touch_localizer.core.parent_watch import exit_with_parent
 from touch_localizer.core.region_map import load_map
 from touch_localizer.core.share_dirs import config_dir
 from touch_localizer.core.trials import draw_first_touch
@@ -302,6 +303,7 @@ class SimRunner:
 
 
 def main() -> int:
+    exit_with_parent()  # a killed driver leaves no worker, sim or held domain behind
     # stdout carries the protocol alone: keep it, and send stray prints to stderr (the log)
     protocol = os.fdopen(os.dup(sys.stdout.fileno()), "w", buffering=1)
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())
