@@ -128,9 +128,11 @@ def test_sim_rows_count_the_insertion_and_report_the_time_to_hole():
                         "k": 2,
                         "success": True,
                         "inserted": False,
+                        "insert_reason": "time limit: blocked, not in the bore",
                         "touches": 3,
                         "error_mm": 0.2,
                         "wall_s": 2.0,
+                        "message": "hole found after 3 touches",
                     },
                 ],
                 # sim_bench's summary of the localized runs' robot time (target_log)
@@ -147,8 +149,18 @@ def test_sim_rows_count_the_insertion_and_report_the_time_to_hole():
     assert ours["mean"] == 3.0 and ours["time_s"] == pytest.approx(2.75)
     assert ours["time_to_hole_s"] == {"mean": 2.75, "p95": 3.1}
     assert ours["robot_s"]["mean"] == 2.7 and ours["idle_s"]["p95"] == 0.1
+    # each unsuccessful run says why: the localizer's message, and the insertion's reason
+    # for a run that found the hole
+    assert [f["k"] for f in ours["failed_runs"]] == [1, 2]
+    assert "insert_reason" not in ours["failed_runs"][0]
+    assert ours["failed_runs"][1]["insert_reason"] == "time limit: blocked, not in the bore"
     doc = {"citation": "c", "time_note": "n", "rows": [_sim_entry(row, ours)]}
-    assert "| 11.1 / 2.8 (p95 3.1) |" in table1.format_markdown(doc)
+    text = table1.format_markdown(doc)
+    assert "| 11.1 / 2.8 (p95 3.1) |" in text
+    assert (
+        "- audio_alg1 (sim fr3) run 2: hole found after 3 touches; not inserted: time limit: "
+        "blocked, not in the bore" in text
+    )
     bench["methods"]["alg1"]["runs"] = [
         {"k": 0, "success": False, "touches": 0, "message": "invalid goal: max_touches"}
     ]

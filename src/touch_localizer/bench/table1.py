@@ -253,7 +253,21 @@ def format_markdown(doc: dict) -> str:
             f"{_fmt(p.get('std'))} / {_fmt(o['std'])} | "
             f"{_fmt(p.get('time_s'), digits=1)} / {_time(o)} |"
         )
-    return "\n".join(lines)
+    return "\n".join(lines + _failed_runs(doc["rows"]))
+
+
+def _failed_runs(rows) -> list[str]:
+    """Lines after the table: each sim run that was not a success, and why."""
+    out = []
+    for r in rows:
+        for f in (r["ours"] or {}).get("failed_runs", []):
+            why = (
+                f"{f['message']}; not inserted: {f['insert_reason']}"
+                if "insert_reason" in f
+                else f["message"]
+            )
+            out.append(f"- {r['id']} ({r['where']}) run {f['k']}: {why}")
+    return ["", "Sim runs that were not a success:", *out] if out else []
 
 
 def _time(ours: dict) -> str:

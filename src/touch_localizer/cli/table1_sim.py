@@ -83,7 +83,18 @@ def sim_row(row: Row, bench: dict, radius: float) -> dict:
         # as sim_bench ran it (its JSON): what the localizer and the sim were given
         "params": bench.get("params", {}).get(row.method, {}),
         "displacement_scale": bench.get("displacement_scale", 1.0),
+        # why each unsuccessful run was one (sim_bench's logs go with its folder)
+        "failed_runs": [failure_of(r) for r, good in zip(runs, ok, strict=True) if not good],
     }
+
+
+def failure_of(run: dict) -> dict:
+    """A run that was not a success: its k, the localizer's message and, for a run that was
+    localized, why the tool did not go in."""
+    out = {"k": run.get("k"), "message": run.get("message", "")}
+    if run.get("success"):
+        out["insert_reason"] = run.get("insert_reason", "")
+    return out
 
 
 def param_args(row: Row) -> list[str]:
